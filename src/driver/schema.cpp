@@ -66,6 +66,41 @@ ParamSchema build_schema() {
   s.declare(spec("hydro.pressure_floor", T::Real, V{0.0}, "smallest pressure allowed (0: off); every use is counted",
                  -1, {}, check_at_least(0.0)));
 
+  s.declare(spec("amr.max_level", T::Int, V{std::int64_t{0}}, "finest refinement level (0: a uniform grid, no flagging or regridding)",
+                 -1, {}, check_range(0.0, 12.0)));
+  s.declare(spec("amr.refinement_ratio", T::Int, V{std::int64_t{2}}, "refinement ratio between consecutive levels (2 or 4)",
+                 -1, {}, [](const ParamValue& v) -> std::string {
+                   const std::int64_t r = std::get<std::int64_t>(v);
+                   return (r == 2 || r == 4) ? "" : "must be 2 or 4";
+                 }));
+  s.declare(spec("amr.regrid_interval", T::Int, V{std::int64_t{4}},
+                 "rebuild the finer levels every this many steps of a level", -1, {}, check_at_least(1)));
+  s.declare(spec("amr.flag_buffer", T::Int, V{std::int64_t{2}},
+                 "flags are grown by this many cells of the flagged level before clustering", -1, {}, check_at_least(0)));
+  s.declare(spec("amr.efficiency", T::Real, V{0.7},
+                 "Berger-Rigoutsos: accept a patch once this fraction of its cells is flagged", -1, {}, check_range(0.05, 1.0)));
+  s.declare(spec("amr.criteria.slope.fields", T::StringList, V{std::vector<std::string>{"density"}},
+                 "fields whose relative slope flags cells", -1, {"density", "pressure"}));
+  s.declare(spec("amr.criteria.slope.threshold", T::RealList, V{std::vector<double>{}},
+                 "relative slope 0.5|q(i+1)-q(i-1)|/|q(i)| above which a cell is flagged, per level (last repeats; empty: off)",
+                 -1, {}, check_greater(0.0)));
+  s.declare(spec("amr.criteria.shock.threshold", T::RealList, V{std::vector<double>{}},
+                 "pressure jump |p(i+1)-p(i-1)|/min(p(i+-1)) with converging flow above which a cell is flagged, per level "
+                 "(empty: off)", -1, {}, check_greater(0.0)));
+  s.declare(spec("amr.criteria.overdensity.gas", T::RealList, V{std::vector<double>{}},
+                 "flag when the gas mass of a cell exceeds this times the mean density times the root cell volume "
+                 "(times ratio^(level*exponent)), per level (empty: off)", -1, {}, check_greater(0.0)));
+  s.declare(spec("amr.criteria.overdensity.exponent", T::Real, V{0.0},
+                 "level exponent of the mass threshold (ENZO's MinimumMassForRefinementLevelExponent; < 0: super-Lagrangian)"));
+  s.declare(spec("amr.criteria.jeans.cells", T::RealList, V{std::vector<double>{}},
+                 "flag when the Jeans length spans fewer than this many cells, per level (empty: off)", -1, {},
+                 check_greater(0.0)));
+  s.declare(spec("amr.criteria.region.boxes", T::RealList, V{std::vector<double>{}},
+                 "static refinement: 6 numbers per level (lo x y z, hi x y z); level l flags the cells inside its box",
+                 -1, {}, {}));
+  s.declare(spec("gravity.gravitational_constant", T::Real, V{1.0}, "Newton's constant in code units", -1, {},
+                 check_greater(0.0)));
+
   s.declare(spec("output.dir", T::String, V{std::string("output")}, "directory for snapshots"));
   s.declare(spec("output.times", T::RealList, V{std::vector<double>{}}, "write a snapshot at each of these times", -1,
                  {}, check_at_least(0.0)));
@@ -120,6 +155,19 @@ Params load_parameters(const std::string& path, const std::vector<std::string>& 
     const auto b = params.get_string_list(bkey);
     if ((b[0] == "periodic") != (b[1] == "periodic"))
       params.fail(bkey, "periodic must be set on both faces or neither");
+  }
+  const auto regions = params.get_real_list("amr.criteria.region.boxes");
+  if (regions.size() % 6 != 0)
+    params.fail("amr.criteria.region.boxes", "needs 6 numbers per level (lo x y z, hi x y z), has " +
+                                                 std::to_string(regions.size()));
+  for (std::size_t r = 0; r + 5 < regions.size(); r += 6)
+    for (std::size_t d = 0; d < 3; ++d)
+      if (!(regions[r + 3 + d] > regions[r + d]))
+        params.fail("amr.criteria.region.boxes", "box " + std::to_string(r / 6) + " has hi <= lo along " + axis[d]);
+  if (params.get_int("amr.max_level") > 0) {
+    const std::int64_t ratio = params.get_int("amr.refinement_ratio");
+    if (params.get_int("mesh.max_patch_size") < 2 * ratio)
+      params.fail("mesh.max_patch_size", "must be at least twice amr.refinement_ratio with AMR on");
   }
   if (params.get_int("mesh.max_patch_size") < blocking)
     params.fail("mesh.max_patch_size", "must be at least mesh.blocking_factor");

@@ -78,6 +78,13 @@ Simulation::Simulation(const Params& params, const Comm& comm) : params_(params)
   output_dir_ = params_.get_string("output.dir");
   checkpoint_interval_ = params_.get_int("output.checkpoint_interval");
   checkpoint_seconds_ = 60.0 * params_.get_real("output.checkpoint_minutes");
+  max_level_ = static_cast<int>(params_.get_int("amr.max_level"));
+  regrid_interval_ = params_.get_int("amr.regrid_interval");
+  flag_buffer_ = params_.get_int("amr.flag_buffer");
+  efficiency_ = params_.get_real("amr.efficiency");
+  criteria_ = refine_criteria_from(params_);
+  if (max_level_ > 0 && !criteria_.any())
+    params_.fail("amr.max_level", "AMR needs at least one refinement criterion under [amr.criteria]");
 
   // Everything above can still fail on bad input; only now is anything written.
   io::ensure_output_dir(output_dir_, comm_);
@@ -98,44 +105,83 @@ void Simulation::initialise() {
     max_patch /= 2;
     tiles = tile_box(domain, max_patch, blocking);
   }
-  std::vector<double> weights(tiles.size());
-  for (std::size_t p = 0; p < tiles.size(); ++p) weights[p] = double(tiles[p].cells());
-  std::vector<int> owner = distribute(tiles, weights, comm_.size());
 
   std::vector<FieldInfo> fields = {{"density", -1}, {"momentum_x", 0}, {"momentum_y", 1}, {"momentum_z", 2},
                                    {"energy", -1}};
   if (hydro_config_.fields.dual_energy) fields.push_back({"internal_energy_density", -1});
   for (const std::string& name : hydro_config_.fields.scalars) fields.push_back({name + "_density", -1});
-  root_ = std::make_unique<Level>(geometry_, 0, IntVect{1, 1, 1}, std::move(tiles), std::move(owner),
-                                  geometry_.ghosts(hydro_->ghosts()), std::move(fields), comm_);
+  const Index ratio = params_.get_int("amr.refinement_ratio");
+  hierarchy_ = std::make_unique<Hierarchy>(geometry_, ratio, std::move(fields), hydro_->ghosts(), std::move(tiles), comm_);
+  // The coarse cells under a fine level's ghost zones and their slope stencil must be interior
+  // cells of the parent (Hierarchy::properly_nested).
+  nest_buffer_ = (hydro_->ghosts() + ratio - 1) / ratio + 1;
+  set_initial_state(root());
+  level_time_.assign(1, time_);
+  step_start_.assign(1, time_);
+  step_end_.assign(1, time_);
+  level_steps_.assign(1, 0);
 
-  const std::array<double, 3> dx{root_->dx(0), root_->dx(1), root_->dx(2)};
-  for (int p : root_->local_patches()) {
-    FieldSet& u = root_->data(p);
-    for_each_cell(root_->box(p), [&](Index i, Index j, Index k) {
-      const std::array<double, 3> c{root_->centre(0, i), root_->centre(1, j), root_->centre(2, k)};
+  if (max_level_ > 0) {
+    // The mean density of the box (the overdensity criterion) from the root level's cells.
+    const Totals tot = totals();
+    double volume = 1.0;
+    for (int d = 0; d < 3; ++d)
+      if (geometry_.active(d)) volume *= geometry_.hi[static_cast<std::size_t>(d)] - geometry_.lo[static_cast<std::size_t>(d)];
+    mean_density_ = tot.mass / volume;
+    // The initial hierarchy: flag level k, cluster, set the new level k+1 from the problem, repeat.
+    for (int k = 0; k < max_level_; ++k) {
+      std::vector<Box> boxes = refined_boxes(k);
+      if (boxes.empty()) break;
+      hierarchy_->set_level(k + 1, hierarchy_->make_level(k + 1, std::move(boxes)));
+      set_initial_state(hierarchy_->level(k + 1));
+      level_time_.push_back(time_);
+      step_start_.push_back(time_);
+      step_end_.push_back(time_);
+      level_steps_.push_back(0);
+    }
+    // The coarse cells under finer ones hold the average of their fine cells.
+    for (int k = hierarchy_->num_levels() - 1; k >= 1; --k) hierarchy_->restrict_to_parent(k);
+    rebuild_registers(1);
+  }
+  std::string levels;
+  for (int l = 0; l < num_levels(); ++l)
+    levels += (l ? ", " : "") + std::to_string(hierarchy_->level(l).num_patches()) + " patches / " +
+              std::to_string(hierarchy_->level(l).cells()) + " cells";
+  log::info(log::format("strata: problem ", params_.get_string("problem.name"), ", ", geometry_.dimensionality(), "D, root ",
+                        geometry_.root_dims[0], "x", geometry_.root_dims[1], "x", geometry_.root_dims[2], ", ",
+                        num_levels(), " level(s) (", levels, ") on ", comm_.size(), " rank(s), ",
+                        to_string(hydro_config_.reconstruction), "+", to_string(hydro_config_.riemann)));
+}
+
+void Simulation::set_initial_state(Level& level) {
+  const std::array<double, 3> dx{level.dx(0), level.dx(1), level.dx(2)};
+  for (int p : level.local_patches()) {
+    FieldSet& u = level.data(p);
+    for_each_cell(level.box(p), [&](Index i, Index j, Index k) {
+      const std::array<double, 3> c{level.centre(0, i), level.centre(1, j), level.centre(2, k)};
       const GasState s = problem_->state(c, dx);
       set_conserved(u, u.layout().index(i, j, k), s);
     });
   }
-  log::info(log::format("strata: problem ", params_.get_string("problem.name"), ", ", geometry_.dimensionality(), "D, root ",
-                        geometry_.root_dims[0], "x", geometry_.root_dims[1], "x", geometry_.root_dims[2], ", ",
-                        root_->num_patches(), " patches on ", comm_.size(), " rank(s), ",
-                        to_string(hydro_config_.reconstruction), "+", to_string(hydro_config_.riemann)));
+}
+
+double Simulation::level_rate(int l) {
+  const Level& level = hierarchy_->level(l);
+  const std::array<bool, 3> active{geometry_.active(0), geometry_.active(1), geometry_.active(2)};
+  const std::array<double, 3> dx{level.dx(0), level.dx(1), level.dx(2)};
+  double rate = 0.0;
+  for (int p : level.local_patches()) rate = std::max(rate, hydro_->signal_rate(level.data(p), active, dx));
+  rate = comm_.max(rate);
+  if (!(rate > 0.0) || !std::isfinite(rate)) {
+    check_state();
+    throw RuntimeFailure(log::format("time step: no finite signal speed on level ", l, " at t = ", level_time_[static_cast<std::size_t>(l)]));
+  }
+  return rate;
 }
 
 double Simulation::compute_dt() {
   ScopedTimer t(timers_, "timestep");
-  const std::array<bool, 3> active{geometry_.active(0), geometry_.active(1), geometry_.active(2)};
-  const std::array<double, 3> dx{root_->dx(0), root_->dx(1), root_->dx(2)};
-  double rate = 0.0;
-  for (int p : root_->local_patches()) rate = std::max(rate, hydro_->signal_rate(root_->data(p), active, dx));
-  rate = comm_.max(rate);
-  if (!(rate > 0.0) || !std::isfinite(rate)) {
-    check_state();
-    throw RuntimeFailure(log::format("time step: no finite signal speed at t = ", time_));
-  }
-  double dt = cfl_ / rate;
+  double dt = cfl_ / level_rate(0);
   if (time_ + dt > stop_time_) dt = stop_time_ - time_;
   if (next_output_time_ < output_times_.size() && time_ + dt > output_times_[next_output_time_])
     dt = output_times_[next_output_time_] - time_;
@@ -144,41 +190,14 @@ double Simulation::compute_dt() {
 
 void Simulation::step() {
   const double dt = compute_dt();
-  {
-    ScopedTimer t(timers_, "ghost_fill");
-    if (problem_->has_inflow()) {
-      root_->fill_ghosts([this](FieldSet& u, int dim, int side, const Box& region) { fill_inflow(u, dim, side, region); });
-    } else {
-      root_->fill_ghosts();
-    }
-  }
-  {
-    ScopedTimer t(timers_, "hydro_sweeps");
-    std::array<int, 3> order{};
-    int n = 0;
-    for (int d = 0; d < 3; ++d)
-      if (geometry_.active(d)) order[static_cast<std::size_t>(n++)] = d;
-    if (cycle_ % 2 == 1) std::reverse(order.begin(), order.begin() + n);
-    const std::array<double, 3> dx{root_->dx(0), root_->dx(1), root_->dx(2)};
-    for (int p : root_->local_patches()) hydro_->advance(root_->data(p), order, n, dt, dx, scratch_);
-  }
-  if (hydro_config_.density_floor > 0.0 || hydro_config_.pressure_floor > 0.0) {
-    ScopedTimer t(timers_, "floors");
-    long long raised = 0;
-    for (int p : root_->local_patches()) raised += apply_floors(root_->data(p), hydro_config_);
-    raised = comm_.sum(static_cast<std::int64_t>(raised));
-    if (raised > 0) {
-      floor_cells_ += raised;
-      log::warning(log::format("cycle ", cycle_ + 1, ": floors raised ", raised, " cell(s)"));
-    }
-  }
-  time_ += dt;
+  double t_new = time_ + dt;
   // Land exactly on requested output times despite rounding in the sum.
-  if (next_output_time_ < output_times_.size() && std::fabs(time_ - output_times_[next_output_time_]) <= 1e-14 * std::max(1.0, std::fabs(time_)))
-    time_ = output_times_[next_output_time_];
-  if (std::fabs(time_ - stop_time_) <= 1e-14 * std::max(1.0, std::fabs(stop_time_))) time_ = stop_time_;
+  if (next_output_time_ < output_times_.size() && std::fabs(t_new - output_times_[next_output_time_]) <= 1e-14 * std::max(1.0, std::fabs(t_new)))
+    t_new = output_times_[next_output_time_];
+  if (std::fabs(t_new - stop_time_) <= 1e-14 * std::max(1.0, std::fabs(stop_time_))) t_new = stop_time_;
+  level_step(0, dt, t_new);
+  time_ = t_new;
   ++cycle_;
-  cell_updates_ += double(root_->cells());
 
   if (progress_interval_ > 0 && cycle_ % progress_interval_ == 0) {
     const double elapsed = wall_seconds() - start_wall_;
@@ -188,7 +207,263 @@ void Simulation::step() {
     char buf[200];
     std::snprintf(buf, sizeof buf, "cycle %6lld  t = %.6e  dt = %.3e  %.3g cells/s  eta %s", cycle_, time_, dt, rate,
                   format_seconds(std::min(left_time, left_cycles)).c_str());
-    log::info(buf);
+    std::string line = buf;
+    if (num_levels() > 1) {
+      line += "  levels";
+      for (int l = 0; l < num_levels(); ++l) line += " " + std::to_string(hierarchy_->level(l).cells());
+    }
+    log::info(line);
+  }
+}
+
+double Simulation::time_fraction(int l) const {
+  if (l == 0) return 1.0;
+  const std::size_t p = static_cast<std::size_t>(l - 1);
+  const double span = step_end_[p] - step_start_[p];
+  if (!(span > 0.0)) return 1.0;
+  return std::clamp((level_time_[static_cast<std::size_t>(l)] - step_start_[p]) / span, 0.0, 1.0);
+}
+
+InflowFill Simulation::inflow_of(int l) {
+  if (!problem_->has_inflow() || l < 0) return {};
+  const Level* level = &hierarchy_->level(l);
+  return [this, level](FieldSet& u, int dim, int side, const Box& region) {
+    fill_inflow(*level, level_time_[static_cast<std::size_t>(level->index())], u, dim, side, region);
+  };
+}
+
+void Simulation::fill_level_ghosts(int l) {
+  ScopedTimer t(timers_, "ghost_fill");
+  if (l == 0) {
+    hierarchy_->fill_ghosts(0, 1.0, inflow_of(0));
+    return;
+  }
+  // The parent's boundary rule is evaluated at this level's time.
+  InflowFill coarse;
+  if (problem_->has_inflow()) {
+    const Level* parent = &hierarchy_->level(l - 1);
+    const double t = level_time_[static_cast<std::size_t>(l)];
+    coarse = [this, parent, t](FieldSet& u, int dim, int side, const Box& region) {
+      fill_inflow(*parent, t, u, dim, side, region);
+    };
+  }
+  hierarchy_->fill_ghosts(l, time_fraction(l), inflow_of(l), coarse);
+}
+
+void Simulation::level_step(int l, double dt, double t_new) {
+  const std::size_t ul = static_cast<std::size_t>(l);
+  Level& level = hierarchy_->level(l);
+  const bool has_child = l + 1 < num_levels();
+  fill_level_ghosts(l);
+  if (has_child) {
+    hierarchy_->save_old_state(l);
+    registers_[ul + 1]->reset();
+  }
+  {
+    ScopedTimer t(timers_, "hydro_sweeps");
+    std::array<int, 3> order{};
+    int n = 0;
+    for (int d = 0; d < 3; ++d)
+      if (geometry_.active(d)) order[static_cast<std::size_t>(n++)] = d;
+    if (level_steps_[ul] % 2 == 1) std::reverse(order.begin(), order.begin() + n);
+    const std::array<double, 3> dx{level.dx(0), level.dx(1), level.dx(2)};
+    FluxRegister* as_fine = l > 0 ? registers_[ul].get() : nullptr;
+    FluxRegister* as_coarse = has_child ? registers_[ul + 1].get() : nullptr;
+    for (int p : level.local_patches()) {
+      const bool fine_faces = as_fine && as_fine->has_fine_faces(p);
+      const bool coarse_faces = as_coarse && as_coarse->has_coarse_faces(p);
+      if (!fine_faces && !coarse_faces) {
+        hydro_->advance(level.data(p), order, n, dt, dx, scratch_);
+        continue;
+      }
+      // The fluxes through coarse-fine faces go to the flux registers (refluxing).
+      hydro_->advance(level.data(p), order, n, dt, dx, scratch_,
+                      [&](int dir, const Box& faces, const std::vector<double>& flux) {
+                        if (fine_faces) as_fine->add_fine(p, dir, faces, flux.data(), dt);
+                        if (coarse_faces) as_coarse->add_coarse(p, dir, faces, flux.data(), dt);
+                      });
+    }
+  }
+  if (hydro_config_.density_floor > 0.0 || hydro_config_.pressure_floor > 0.0) {
+    ScopedTimer t(timers_, "floors");
+    long long raised = 0;
+    for (int p : level.local_patches()) raised += apply_floors(level.data(p), hydro_config_);
+    raised = comm_.sum(static_cast<std::int64_t>(raised));
+    if (raised > 0) {
+      floor_cells_ += raised;
+      log::warning(log::format("cycle ", cycle_ + 1, ", level ", l, ": floors raised ", raised, " cell(s)"));
+    }
+  }
+  cell_updates_ += double(level.cells());
+  ++level_steps_[ul];
+  step_start_[ul] = level_time_[ul];
+  step_end_[ul] = t_new;
+  if (has_child) {
+    evolve_level(l + 1, t_new);
+    {
+      ScopedTimer t(timers_, "restriction");
+      hierarchy_->restrict_to_parent(l + 1);
+    }
+    {
+      ScopedTimer t(timers_, "reflux");
+      registers_[ul + 1]->reflux(level);
+    }
+  }
+  level_time_[ul] = t_new;
+  step_start_[ul] = t_new;  // synchronised with the finer levels again
+  if (l < max_level_ && level_steps_[ul] % regrid_interval_ == 0) regrid(l);
+}
+
+void Simulation::evolve_level(int l, double t_end) {
+  const std::size_t ul = static_cast<std::size_t>(l);
+  while (level_time_[ul] < t_end) {
+    double rate;
+    {
+      ScopedTimer t(timers_, "timestep");
+      rate = level_rate(l);
+    }
+    // Equal sub-steps to the parent's time, each within the CFL limit.
+    const double remaining = t_end - level_time_[ul];
+    const double steps = std::max(1.0, std::ceil(remaining * rate / cfl_ * (1.0 - 1e-12)));
+    const double dt = remaining / steps;
+    const bool last = steps == 1.0;
+    level_step(l, dt, last ? t_end : level_time_[ul] + dt);
+  }
+}
+
+void Simulation::rebuild_registers(int from) {
+  // A register holds the sums of its coarse level's current step: only those of changed levels
+  // may be rebuilt (a regrid of the levels above `base` happens while level base-1 is mid-step).
+  registers_.resize(static_cast<std::size_t>(num_levels()));
+  registers_[0].reset();
+  for (int l = std::max(1, from); l < num_levels(); ++l)
+    registers_[static_cast<std::size_t>(l)] =
+        std::make_unique<FluxRegister>(hierarchy_->level(l - 1), hierarchy_->level(l), hierarchy_->num_fields());
+}
+
+std::vector<Box> Simulation::refined_boxes(int k) {
+  Level& level = hierarchy_->level(k);
+  if (criteria_.stencil() > 0) fill_level_ghosts(k);
+  const IntVect ratio = hierarchy_->refinement_ratio();
+  // Flag every local patch; every rank then sees every flagged cell (the clustering runs on all
+  // ranks alike, so the new boxes do not depend on the decomposition).
+  FlagContext ctx;
+  ctx.level = k;
+  for (int d = 0; d < 3; ++d) {
+    const std::size_t ud = static_cast<std::size_t>(d);
+    ctx.active[ud] = geometry_.active(d);
+    ctx.dx[ud] = level.dx(d);
+    ctx.lo[ud] = geometry_.lo[ud];
+  }
+  ctx.mean_density = mean_density_;
+  ctx.root_cell_volume = 1.0;
+  for (int d = 0; d < 3; ++d)
+    if (geometry_.active(d)) ctx.root_cell_volume *= root().dx(d);
+  ctx.ratio = double(ratio[0] > 1 ? ratio[0] : (ratio[1] > 1 ? ratio[1] : ratio[2]));
+  std::vector<std::int64_t> mine;
+  for (int p : level.local_patches()) {
+    FlagField flags(level.box(p));
+    flag_cells(level.data(p), level.box(p), hydro_config_, criteria_, ctx, flags);
+    const std::uint8_t* f = flags.data();
+    Index at = 0;
+    for_each_cell(level.box(p), [&](Index i, Index j, Index kk) {
+      if (f[at++]) {
+        mine.push_back(i);
+        mine.push_back(j);
+        mine.push_back(kk);
+      }
+    });
+  }
+  const std::vector<std::int64_t> all = comm_.all_gather(mine);
+  // Cells under the existing level k+2 stay flagged (grown by the nesting buffer), so that the
+  // finer levels keep nesting in the new level k+1.
+  std::vector<Box> keep;
+  if (k + 2 < num_levels()) {
+    IntVect r2;
+    for (int d = 0; d < 3; ++d) r2[d] = ratio[d] * ratio[d];
+    for (const Box& b : hierarchy_->level(k + 2).boxes())
+      keep.push_back(intersect(b.coarsened(r2).grown(geometry_.ghosts(static_cast<int>(nest_buffer_))), level.domain()));
+  }
+  if (all.empty() && keep.empty()) return {};
+  Box bound;
+  bool first = true;
+  auto extend = [&](const Box& b) {
+    if (first) {
+      bound = b;
+      first = false;
+      return;
+    }
+    for (int d = 0; d < 3; ++d) {
+      bound.lo[d] = std::min(bound.lo[d], b.lo[d]);
+      bound.hi[d] = std::max(bound.hi[d], b.hi[d]);
+    }
+  };
+  for (std::size_t n = 0; n < all.size(); n += 3) extend(Box{{all[n], all[n + 1], all[n + 2]}, {all[n], all[n + 1], all[n + 2]}});
+  for (const Box& b : keep) extend(b);
+  const IntVect buffer = geometry_.ghosts(static_cast<int>(flag_buffer_));
+  FlagField flags(intersect(bound.grown(buffer), level.domain()));
+  for (std::size_t n = 0; n < all.size(); n += 3) flags.set(all[n], all[n + 1], all[n + 2]);
+  flags.grow(flag_buffer_, level.domain());
+  for (const Box& b : keep) flags.set(b);
+
+  // Cluster in level k's index space with the blocking factor of level k+1 coarsened, so that the
+  // refined boxes are multiples of mesh.blocking_factor and at most mesh.max_patch_size.
+  const Index r = ratio[0] > 1 ? ratio[0] : (ratio[1] > 1 ? ratio[1] : ratio[2]);
+  const Index blocking = std::max<Index>(1, params_.get_int("mesh.blocking_factor") / r);
+  ClusterOptions opt;
+  opt.domain = level.domain();
+  opt.efficiency = efficiency_;
+  opt.blocking = blocking;
+  opt.max_size = std::max<Index>(blocking, params_.get_int("mesh.max_patch_size") / r);
+  std::vector<Box> boxes = cluster_flags(flags, opt);
+  const std::array<bool, 3> periodic{geometry_.active(0) && geometry_.periodic(0), geometry_.active(1) && geometry_.periodic(1),
+                                     geometry_.active(2) && geometry_.periodic(2)};
+  if (k > 0) boxes = enforce_nesting(std::move(boxes), level.boxes(), nest_buffer_, level.domain(), blocking, periodic);
+  for (Box& b : boxes) b = b.refined(ratio);
+  return boxes;
+}
+
+void Simulation::regrid(int base) {
+  ScopedTimer t(timers_, "regrid");
+  bool changed = false;
+  for (int k = base; k < max_level_ && k < num_levels(); ++k) {
+    std::vector<Box> boxes = refined_boxes(k);
+    if (boxes.empty()) {
+      if (k + 1 < num_levels()) {
+        hierarchy_->truncate(k + 1);
+        changed = true;
+      }
+      break;
+    }
+    // Skip the rebuild when the level would come out the same.
+    if (k + 1 < num_levels() && boxes == hierarchy_->level(k + 1).boxes()) continue;
+    const std::size_t uk = static_cast<std::size_t>(k);
+    InflowFill coarse;
+    if (problem_->has_inflow()) {
+      const Level* parent = &hierarchy_->level(k);
+      const double tk = level_time_[uk];
+      coarse = [this, parent, tk](FieldSet& u, int dim, int side, const Box& region) {
+        fill_inflow(*parent, tk, u, dim, side, region);
+      };
+    }
+    const bool added = k + 1 == num_levels();
+    hierarchy_->regrid(k + 1, std::move(boxes), coarse);
+    if (added) {
+      level_time_.push_back(level_time_[uk]);
+      step_start_.push_back(level_time_[uk]);
+      step_end_.push_back(level_time_[uk]);
+      level_steps_.push_back(0);
+    }
+    changed = true;
+  }
+  const std::size_t n = static_cast<std::size_t>(num_levels());
+  level_time_.resize(n);
+  step_start_.resize(n);
+  step_end_.resize(n);
+  level_steps_.resize(n);
+  if (changed) {
+    ++regrids_;
+    rebuild_registers(base + 1);
   }
 }
 
@@ -207,13 +482,13 @@ void Simulation::set_conserved(FieldSet& u, Index n, const GasState& s) const {
     u.field(hydro_config_.fields.first_scalar() + static_cast<int>(q))[n] = s.density * s.scalars[q];
 }
 
-void Simulation::fill_inflow(FieldSet& u, int dim, int side, const Box& region) const {
-  const Box& domain = root_->domain();
+void Simulation::fill_inflow(const Level& level, double t, FieldSet& u, int dim, int side, const Box& region) const {
+  const Box& domain = level.domain();
   for_each_cell(region, [&](Index i, Index j, Index k) {
-    const std::array<double, 3> c{root_->centre(0, i), root_->centre(1, j), root_->centre(2, k)};
+    const std::array<double, 3> c{level.centre(0, i), level.centre(1, j), level.centre(2, k)};
     const Index n = u.layout().index(i, j, k);
     GasState s;
-    if (problem_->inflow(c, time_, dim, side, s)) {
+    if (problem_->inflow(c, t, dim, side, s)) {
       set_conserved(u, n, s);
       return;
     }
@@ -226,17 +501,21 @@ void Simulation::fill_inflow(FieldSet& u, int dim, int side, const Box& region) 
 
 void Simulation::check_state() {
   std::string message;
-  for (int p : root_->local_patches()) {
-    const BadCell bad = find_bad_cell(root_->data(p), hydro_config_);
-    if (bad.found) {
-      char buf[400];
-      std::snprintf(buf, sizeof buf,
-                    "bad state at t = %.9g (cycle %lld), level 0, patch %d, cell (%lld,%lld,%lld): density %.6g, "
-                    "pressure %.6g, velocity (%.6g, %.6g, %.6g)",
-                    time_, cycle_, p, (long long)bad.cell[0], (long long)bad.cell[1], (long long)bad.cell[2],
-                    bad.density, bad.pressure, bad.velocity[0], bad.velocity[1], bad.velocity[2]);
-      message = buf;
-      break;
+  for (int l = 0; l < num_levels() && message.empty(); ++l) {
+    const Level& level = hierarchy_->level(l);
+    for (int p : level.local_patches()) {
+      const BadCell bad = find_bad_cell(level.data(p), hydro_config_);
+      if (bad.found) {
+        char buf[400];
+        std::snprintf(buf, sizeof buf,
+                      "bad state at t = %.9g (cycle %lld), level %d, patch %d, cell (%lld,%lld,%lld): density %.6g, "
+                      "pressure %.6g, velocity (%.6g, %.6g, %.6g)",
+                      level_time_.empty() ? time_ : level_time_[static_cast<std::size_t>(l)], cycle_, l, p,
+                      (long long)bad.cell[0], (long long)bad.cell[1], (long long)bad.cell[2], bad.density, bad.pressure,
+                      bad.velocity[0], bad.velocity[1], bad.velocity[2]);
+        message = buf;
+        break;
+      }
     }
   }
   if (comm_.any(!message.empty())) {
@@ -244,7 +523,7 @@ void Simulation::check_state() {
     // Keep what there is for the post-mortem, under a name that cannot be mistaken for a result.
     const std::string path = (std::filesystem::path(output_dir_) / "snapshot_failure.h5").string();
     const io::SnapshotInfo info = snapshot_info();
-    io::write_snapshot(path, info, {root_.get()}, output_variables(), comm_);
+    io::write_snapshot(path, info, levels(), output_variables(), comm_);
     throw RuntimeFailure(message.empty() ? "bad state on another rank (see its message); wrote " + path
                                          : message + "; wrote " + path);
   }
@@ -261,6 +540,7 @@ io::SnapshotInfo Simulation::snapshot_info() const {
   info.mass_unit_g = params_.get_real("units.mass_g");
   info.time_unit_s = params_.get_real("units.time_s");
   info.geometry = geometry_;
+  info.refinement_ratio = static_cast<int>(params_.get_int("amr.refinement_ratio"));
   return info;
 }
 
@@ -300,8 +580,8 @@ void Simulation::write_output() {
   std::snprintf(name, sizeof name, "snapshot_%04d.h5", output_count_++);
   const std::string path = (std::filesystem::path(output_dir_) / name).string();
   io::SnapshotInfo info = snapshot_info();
-  io::write_snapshot(path, info, {root_.get()}, output_variables(), comm_);
-  if (comm_.root()) io::write_xdmf(path, info, {root_.get()}, output_variables());
+  io::write_snapshot(path, info, levels(), output_variables(), comm_);
+  if (comm_.root()) io::write_xdmf(path, info, levels(), output_variables());
   last_output_ = path;
   log::info("wrote " + path);
 }
@@ -320,14 +600,18 @@ void Simulation::write_checkpoint() {
                            {"next_output_time", double(next_output_time_)},
                            {"floor_cells", double(floor_cells_)},
                            {"fallback_faces", double(comm_.sum(static_cast<std::int64_t>(scratch_.fallback_faces)))},
-                           {"cell_updates", cell_updates_}};
+                           {"cell_updates", cell_updates_},
+                           {"regrids", double(regrids_)},
+                           {"mean_density", mean_density_}};
+  for (int l = 0; l < num_levels(); ++l)
+    info.checkpoint_state["level_steps_" + std::to_string(l)] = double(level_steps_[static_cast<std::size_t>(l)]);
   std::vector<io::OutputVariable> vars = output_variables();
-  for (int f = 0; f < root_->num_fields(); ++f)
-    vars.push_back({"conserved_" + root_->fields()[static_cast<std::size_t>(f)].name, [f](const FieldSet& u, double* out) {
+  for (int f = 0; f < hierarchy_->num_fields(); ++f)
+    vars.push_back({"conserved_" + hierarchy_->fields()[static_cast<std::size_t>(f)].name, [f](const FieldSet& u, double* out) {
                       Index at = 0;
                       for_each_cell(u.interior(), [&](Index i, Index j, Index k) { out[at++] = u(f, i, j, k); });
                     }});
-  io::write_snapshot(path, info, {root_.get()}, vars, comm_);
+  io::write_snapshot(path, info, levels(), vars, comm_);
   io::prune_checkpoints(output_dir_, static_cast<int>(params_.get_int("output.keep_checkpoints")), comm_);
   last_checkpoint_ = path;
   last_checkpoint_wall_ = wall_seconds();
@@ -344,24 +628,40 @@ void Simulation::restart(const std::string& checkpoint) {
   if (!(data.info.geometry.root_dims == geometry_.root_dims) || data.info.geometry.lo != geometry_.lo ||
       data.info.geometry.hi != geometry_.hi)
     fail("its domain or root grid differs from the parameter file's");
-  if (data.levels.size() != 1) fail("has " + std::to_string(data.levels.size()) + " levels; this run has 1");
-  const io::SnapshotLevel& level = data.levels[0];
-  for (int f = 0; f < root_->num_fields(); ++f) {
-    const std::string name = "conserved_" + root_->fields()[static_cast<std::size_t>(f)].name;
-    auto it = level.fields.find(name);
-    if (it == level.fields.end()) fail("has no dataset " + name + " (a run with other fields?)");
-    const std::vector<double>& values = it->second;
-    // The checkpoint's patches may be cut differently from this run's: copy by cell index.
-    for (int p : root_->local_patches()) {
-      FieldSet& u = root_->data(p);
-      for (std::size_t q = 0; q < level.boxes.size(); ++q) {
-        const Box overlap = intersect(level.boxes[q], root_->box(p));
-        if (overlap.empty()) continue;
-        const Box& src = level.boxes[q];
-        for_each_cell(overlap, [&](Index i, Index j, Index k) {
-          const Index at = level.offsets[q] + (i - src.lo[0]) + src.length(0) * ((j - src.lo[1]) + src.length(1) * (k - src.lo[2]));
-          u(f, i, j, k) = values[static_cast<std::size_t>(at)];
-        });
+  if (data.levels.empty() || static_cast<int>(data.levels.size()) > max_level_ + 1)
+    fail("has " + std::to_string(data.levels.size()) + " levels; this run allows " + std::to_string(max_level_ + 1) +
+         " (amr.max_level)");
+  if (data.levels.size() > 1 && data.info.refinement_ratio != params_.get_int("amr.refinement_ratio"))
+    fail("its refinement ratio differs from the parameter file's");
+  // The finer levels exactly as they were (same boxes, so the run continues bit for bit).
+  hierarchy_->truncate(1);
+  for (std::size_t l = 1; l < data.levels.size(); ++l) {
+    try {
+      hierarchy_->set_level(static_cast<int>(l), hierarchy_->make_level(static_cast<int>(l), data.levels[l].boxes));
+    } catch (const std::invalid_argument& e) {
+      fail("level " + std::to_string(l) + ": " + e.what());
+    }
+  }
+  for (std::size_t l = 0; l < data.levels.size(); ++l) {
+    const io::SnapshotLevel& level = data.levels[l];
+    Level& target = hierarchy_->level(static_cast<int>(l));
+    for (int f = 0; f < hierarchy_->num_fields(); ++f) {
+      const std::string name = "conserved_" + hierarchy_->fields()[static_cast<std::size_t>(f)].name;
+      auto it = level.fields.find(name);
+      if (it == level.fields.end()) fail("has no dataset " + name + " (a run with other fields?)");
+      const std::vector<double>& values = it->second;
+      // The checkpoint's patches may be cut differently from this run's: copy by cell index.
+      for (int p : target.local_patches()) {
+        FieldSet& u = target.data(p);
+        for (std::size_t q = 0; q < level.boxes.size(); ++q) {
+          const Box overlap = intersect(level.boxes[q], target.box(p));
+          if (overlap.empty()) continue;
+          const Box& src = level.boxes[q];
+          for_each_cell(overlap, [&](Index i, Index j, Index k) {
+            const Index at = level.offsets[q] + (i - src.lo[0]) + src.length(0) * ((j - src.lo[1]) + src.length(1) * (k - src.lo[2]));
+            u(f, i, j, k) = values[static_cast<std::size_t>(at)];
+          });
+        }
       }
     }
   }
@@ -379,31 +679,65 @@ void Simulation::restart(const std::string& checkpoint) {
   floor_cells_ = static_cast<long long>(get("floor_cells"));
   scratch_.fallback_faces = comm_.root() ? static_cast<long long>(get("fallback_faces")) : 0;
   cell_updates_ = get("cell_updates");
+  regrids_ = static_cast<long long>(get("regrids"));
+  mean_density_ = get("mean_density");
+  const std::size_t n = static_cast<std::size_t>(num_levels());
+  level_time_.assign(n, time_);
+  step_start_.assign(n, time_);
+  step_end_.assign(n, time_);
+  level_steps_.assign(n, 0);
+  for (std::size_t l = 0; l < n; ++l) level_steps_[l] = static_cast<long long>(get(("level_steps_" + std::to_string(l)).c_str()));
+  rebuild_registers(1);
   log::info(log::format("restarted from ", checkpoint, " at t = ", time_, ", cycle ", cycle_));
 }
 
 Totals Simulation::totals() const {
-  // Per-patch sums in cell order, gathered per patch, then summed in patch order.
-  const int np = root_->num_patches();
-  std::vector<std::vector<double>> per(5, std::vector<double>(static_cast<std::size_t>(np), 0.0));
-  const double volume = root_->dx(0) * root_->dx(1) * root_->dx(2);
-  for (int p : root_->local_patches()) {
-    const FieldSet& u = root_->data(p);
-    for (int f = 0; f < 5; ++f) {
-      CompensatedSum s;
-      for_each_cell(u.interior(), [&](Index i, Index j, Index k) { s.add(u.field(f)[u.layout().index(i, j, k)]); });
-      per[static_cast<std::size_t>(f)][static_cast<std::size_t>(p)] = s.value() * volume;
+  // Per patch, the sum over its cells not covered by the next finer level, in cell order; gathered
+  // per patch and summed in level and patch order (the same on any number of ranks).
+  const int nf = hierarchy_->num_fields();
+  std::vector<CompensatedSum> total(static_cast<std::size_t>(nf));
+  for (int l = 0; l < num_levels(); ++l) {
+    const Level& level = hierarchy_->level(l);
+    const int np = level.num_patches();
+    std::vector<std::vector<double>> per(static_cast<std::size_t>(nf), std::vector<double>(static_cast<std::size_t>(np), 0.0));
+    const double volume = level.dx(0) * level.dx(1) * level.dx(2);
+    std::vector<Box> covers;
+    if (l + 1 < num_levels())
+      for (const Box& b : hierarchy_->level(l + 1).boxes()) covers.push_back(b.coarsened(hierarchy_->refinement_ratio()));
+    for (int p : level.local_patches()) {
+      const FieldSet& u = level.data(p);
+      std::vector<Box> covered;
+      for (const Box& b : covers)
+        if (b.intersects(level.box(p))) covered.push_back(intersect(b, level.box(p)));
+      std::vector<std::uint8_t> skip(static_cast<std::size_t>(u.field_size()), 0);
+      for (const Box& b : covered) for_each_cell(b, [&](Index i, Index j, Index k) { skip[static_cast<std::size_t>(u.layout().index(i, j, k))] = 1; });
+      for (int f = 0; f < nf; ++f) {
+        CompensatedSum s;
+        const double* v = u.field(f);
+        for_each_cell(u.interior(), [&](Index i, Index j, Index k) {
+          const Index n = u.layout().index(i, j, k);
+          if (!skip[static_cast<std::size_t>(n)]) s.add(v[n]);
+        });
+        per[static_cast<std::size_t>(f)][static_cast<std::size_t>(p)] = s.value() * volume;
+      }
+    }
+    for (int f = 0; f < nf; ++f) {
+      comm_.gather_per_patch(per[static_cast<std::size_t>(f)], level.owner());
+      for (double v : per[static_cast<std::size_t>(f)]) total[static_cast<std::size_t>(f)].add(v);
     }
   }
   Totals t;
-  double* out[5] = {&t.mass, &t.momentum[0], &t.momentum[1], &t.momentum[2], &t.energy};
-  for (int f = 0; f < 5; ++f) {
-    comm_.gather_per_patch(per[static_cast<std::size_t>(f)], root_->owner());
-    CompensatedSum s;
-    for (double v : per[static_cast<std::size_t>(f)]) s.add(v);
-    *out[f] = s.value();
-  }
+  for (int f = 0; f < nf; ++f) t.fields.push_back(total[static_cast<std::size_t>(f)].value());
+  t.mass = t.fields[0];
+  for (int d = 0; d < 3; ++d) t.momentum[d] = t.fields[static_cast<std::size_t>(1 + d)];
+  t.energy = t.fields[4];
   return t;
+}
+
+std::vector<const Level*> Simulation::levels() const {
+  std::vector<const Level*> v;
+  for (int l = 0; l < num_levels(); ++l) v.push_back(&hierarchy_->level(l));
+  return v;
 }
 
 void Simulation::run() {

@@ -255,9 +255,8 @@ const FieldSet& Hierarchy::old_data(int l, int patch) const {
 
 // ---- coarse-fine ghost fill ---------------------------------------------------------------------
 
-Hierarchy::CoarseFinePlan Hierarchy::build_plan(int l) const {
-  const Level& fine = level(l);
-  const Level& coarse = level(l - 1);
+Hierarchy::CoarseFinePlan Hierarchy::build_plan(const Level& fine, const Level& coarse, bool interior) const {
+  const int l = fine.index();
   const IntVect g = fine.ghosts();
   const IntVect stencil = slope_stencil(ratio_);
   const std::vector<IntVect> fine_shifts = periodic_shifts(geometry_, fine.domain());
@@ -270,17 +269,22 @@ Hierarchy::CoarseFinePlan Hierarchy::build_plan(int l) const {
   plan.gather_box.resize(fine.local_patches().size());
   plan.regions.resize(fine.local_patches().size());
   for (int p = 0; p < fine.num_patches(); ++p) {
-    const Box grown = fine.box(p).grown(g);
-    // The ghost cells no sibling (nor an image of one, nor of the patch itself) covers, inside the
-    // domain or across a periodic face. Every rank computes them for every patch, since the owners
-    // of the coarse data need the copies too.
-    std::vector<Box> siblings;
-    for (int q = 0; q < fine.num_patches(); ++q)
-      for (const IntVect& shift : fine_shifts) {
-        const Box image = fine.box(q).shifted(shift);
-        if (image.intersects(grown)) siblings.push_back(image);
-      }
-    const std::vector<Box> regions = subtract_boxes(intersect(grown, fine_ext), siblings);
+    std::vector<Box> regions;
+    if (interior) {
+      regions.push_back(fine.box(p));
+    } else {
+      // The ghost cells no sibling (nor an image of one, nor of the patch itself) covers, inside the
+      // domain or across a periodic face. Every rank computes them for every patch, since the owners
+      // of the coarse data need the copies too.
+      const Box grown = fine.box(p).grown(g);
+      std::vector<Box> siblings;
+      for (int q = 0; q < fine.num_patches(); ++q)
+        for (const IntVect& shift : fine_shifts) {
+          const Box image = fine.box(q).shifted(shift);
+          if (image.intersects(grown)) siblings.push_back(image);
+        }
+      regions = subtract_boxes(intersect(grown, fine_ext), siblings);
+    }
     if (regions.empty()) continue;
 
     // The coarse cells they need (their coarse cells and slope stencils), as disjoint boxes.
@@ -326,6 +330,17 @@ void Hierarchy::fill_ghosts(int l, double alpha, const InflowFill& inflow, const
     level(0).fill_ghosts(inflow);
     return;
   }
+  if (!plans_[at(l)]) plans_[at(l)] = std::make_unique<CoarseFinePlan>(build_plan(level(l), level(l - 1), false));
+  Level& fine = level(l);
+  interpolate_from_parent(*plans_[at(l)], fine, alpha, coarse_inflow, [&](int p) -> FieldSet& { return fine.data(p); });
+  // (a) sibling copies, then (c) physical faces.
+  fine.fill_ghosts(inflow);
+}
+
+void Hierarchy::interpolate_from_parent(const CoarseFinePlan& plan, const Level& fine, double alpha,
+                                        const InflowFill& coarse_inflow,
+                                        const std::function<FieldSet&(int patch)>& target_of) {
+  const int l = fine.index();
   if (!(alpha >= 0.0 && alpha <= 1.0))
     throw std::invalid_argument("Hierarchy::fill_ghosts: time fraction outside [0, 1]");
   const bool use_new = alpha != 0.0;
@@ -333,13 +348,10 @@ void Hierarchy::fill_ghosts(int l, double alpha, const InflowFill& inflow, const
   if (use_old && !old_valid_[at(l - 1)])
     throw std::logic_error("Hierarchy::fill_ghosts: " + level_name(l - 1) +
                            " has no old state (save_old_state at the start of its step)");
-  if (!plans_[at(l)]) plans_[at(l)] = std::make_unique<CoarseFinePlan>(build_plan(l));
-  const CoarseFinePlan& plan = *plans_[at(l)];
-  Level& fine = level(l);
   Level& coarse = level(l - 1);
   const int nf = num_fields();
 
-  // (b) Gather the coarse cells, new state as patches [0, nc) → [0, nfine), old state as
+  // Gather the coarse cells, new state as patches [0, nc) → [0, nfine), old state as
   // [nc, 2nc) → [nfine, 2nfine), in one exchange (one message per peer).
   const int nc = coarse.num_patches();
   const int nfine = fine.num_patches();
@@ -392,12 +404,35 @@ void Hierarchy::fill_ghosts(int l, double alpha, const InflowFill& inflow, const
       source = use_new ? &gathered_new[s] : &gathered_old[s];
     }
     coarse.fill_physical_boundaries(*source, stencil_inflow);
-    FieldSet& target = fine.data(local[s]);
+    FieldSet& target = target_of(local[s]);
     for (const Box& region : plan.regions[s]) prolong(*source, target, region, ratio_, 0, nf);
   }
+}
 
-  // (a) sibling copies, then (c) physical faces.
-  fine.fill_ghosts(inflow);
+void Hierarchy::regrid(int l, std::vector<Box> boxes, const InflowFill& coarse_inflow) {
+  if (l < 1 || l > num_levels())
+    throw std::invalid_argument("Hierarchy::regrid: " + level_name(l) + " has no parent in the hierarchy");
+  std::unique_ptr<Level> fresh = make_level(l, std::move(boxes));
+  // Everything from the parent first (its current state), then the old level's cells on top.
+  const CoarseFinePlan plan = build_plan(*fresh, level(l - 1), true);
+  Level& target = *fresh;
+  interpolate_from_parent(plan, target, 1.0, coarse_inflow, [&](int p) -> FieldSet& { return target.data(p); });
+  if (l < num_levels()) {
+    const Level& old = level(l);
+    std::vector<CopyOp> ops;
+    const int me = comm_.rank();
+    for (int p = 0; p < target.num_patches(); ++p)
+      for (int q = 0; q < old.num_patches(); ++q) {
+        if (target.owner()[at(p)] != me && old.owner()[at(q)] != me) continue;
+        const Box overlap = intersect(target.box(p), old.box(q));
+        if (!overlap.empty()) ops.push_back({q, p, overlap, IntVect{0, 0, 0}});
+      }
+    Level& old_mut = level(l);
+    const PatchLookup src_local = [&](int q) -> FieldSet* { return old_mut.is_local(q) ? &old_mut.data(q) : nullptr; };
+    const PatchLookup dst_local = [&](int p) -> FieldSet* { return target.is_local(p) ? &target.data(p) : nullptr; };
+    exchange(ops, old.owner(), src_local, target.owner(), dst_local, 0, num_fields(), comm_);
+  }
+  set_level(l, std::move(fresh));
 }
 
 void Hierarchy::restrict_to_parent(int l) {

@@ -18,6 +18,12 @@ class Blast final : public Problem {
     radius_ = c.params.get_real(p + "radius");
     const auto centre = c.params.get_real_list(p + "centre");
     for (int d = 0; d < 3; ++d) centre_[static_cast<std::size_t>(d)] = centre[static_cast<std::size_t>(d)];
+    dye_ = c.params.get_bool(p + "dye");
+  }
+
+  std::vector<std::string> scalars() const override {
+    if (dye_) return {"dye"};
+    return {};
   }
 
   GasState state(const std::array<double, 3>& centre, const std::array<double, 3>& dx) const override {
@@ -44,12 +50,14 @@ class Blast final : public Problem {
     GasState s;
     s.density = density_;
     s.pressure = f * blast_pressure_ + (1.0 - f) * pressure_;
+    s.scalars[0] = f;  // the dye marks the gas that started inside the sphere
     return s;
   }
 
  private:
   Geometry geometry_;
   double density_ = 1, pressure_ = 0.1, blast_pressure_ = 10, radius_ = 0.1;
+  bool dye_ = false;
   std::array<double, 3> centre_{0.5, 0.5, 0.5};
 };
 
@@ -65,6 +73,8 @@ const RegisterProblem registration({
                  check_greater(0.0)});
       s.declare({p + "centre", ParamType::RealList, ParamValue{std::vector<double>{0.5, 0.5, 0.5}},
                  "centre of the sphere", 3, {}, {}});
+      s.declare({p + "dye", ParamType::Bool, ParamValue{false},
+                 "advect a passive scalar \"dye\" marking the gas that started inside the sphere", -1, {}, {}});
     },
     [](const ProblemContext& c) -> std::unique_ptr<Problem> { return std::make_unique<Blast>(c); },
 });

@@ -42,21 +42,53 @@ inline std::unique_ptr<Simulation> run_problem(const std::string& relative, std:
   return sim;
 }
 
-// L1 norm of (density − exact) at cell centres over the whole 1D level (collective).
+// Calls f(level, u, i, j, k, volume_fraction) for every cell of the composite solution held on this
+// rank: each level's cells not covered by the next finer level; volume_fraction is the cell's
+// share of the domain (1 / root cells, divided by the refinement of its level).
+template <class F>
+void for_each_composite_cell(const Simulation& sim, F&& f) {
+  const Hierarchy& h = sim.hierarchy();
+  const double root_cells = double(h.level(0).cells());
+  for (int l = 0; l < h.num_levels(); ++l) {
+    const Level& level = h.level(l);
+    const IntVect r = level.ratio_to_root();
+    const double fraction = 1.0 / (root_cells * double(r[0] * r[1] * r[2]));
+    std::vector<Box> covers;
+    if (l + 1 < h.num_levels())
+      for (const Box& b : h.level(l + 1).boxes()) covers.push_back(b.coarsened(h.refinement_ratio()));
+    for (int p : level.local_patches()) {
+      const FieldSet& u = level.data(p);
+      for_each_cell(level.box(p), [&](Index i, Index j, Index k) {
+        for (const Box& b : covers)
+          if (b.contains(IntVect{i, j, k})) return;
+        f(level, u, i, j, k, fraction);
+      });
+    }
+  }
+}
+
+// L1 norm of (density − exact) at cell centres over the whole 1D domain, volume-weighted over the
+// composite solution (collective).
 inline double shock_tube_l1_density(const Simulation& sim, const hydro::Prim& left, const hydro::Prim& right,
                                     double gamma, double x0) {
-  const Level& level = sim.root();
   const hydro::StarState star = hydro::exact_star(left, right, gamma);
-  double sum = 0.0;
-  for (int p : level.local_patches()) {
-    const FieldSet& u = level.data(p);
-    for_each_cell(level.box(p), [&](Index i, Index j, Index k) {
-      const double x = level.centre(0, i);
-      const double exact = hydro::exact_sample(left, right, gamma, star, (x - x0) / sim.time()).density;
-      sum += std::fabs(u(hydro::kDensity, i, j, k) - exact);
-    });
+  auto error = [&](const Level& level, const FieldSet& u, Index i, Index j, Index k) {
+    const double x = level.centre(0, i);
+    const double exact = hydro::exact_sample(left, right, gamma, star, (x - x0) / sim.time()).density;
+    return std::fabs(u(hydro::kDensity, i, j, k) - exact);
+  };
+  if (sim.num_levels() == 1) {
+    const Level& level = sim.root();
+    double sum = 0.0;
+    for (int p : level.local_patches())
+      for_each_cell(level.box(p), [&](Index i, Index j, Index k) { sum += error(level, level.data(p), i, j, k); });
+    return Comm::world().sum(sum) / double(level.cells());
   }
-  return Comm::world().sum(sum) / double(level.cells());
+  double sum = 0.0;
+  for_each_composite_cell(sim, [&](const Level& level, const FieldSet& u, Index i, Index j, Index k, double w) {
+    sum += w * error(level, u, i, j, k);
+  });
+  return Comm::world().sum(sum);
 }
 
 }  // namespace strata::test

@@ -9,8 +9,11 @@
 
 #include "strata/core/params.hpp"
 #include "strata/core/timer.hpp"
+#include "strata/driver/refine.hpp"
 #include "strata/hydro/hydro.hpp"
 #include "strata/io/snapshot.hpp"
+#include "strata/mesh/hierarchy.hpp"
+#include "strata/mesh/interlevel.hpp"
 #include "strata/mesh/level.hpp"
 #include "strata/parallel/comm.hpp"
 #include "strata/problems/problem.hpp"
@@ -24,9 +27,11 @@ ParamSchema build_schema();
 // Throws InputError with file, line and key.
 Params load_parameters(const std::string& path, const std::vector<std::string>& overrides);
 
-// Conserved totals over the whole domain, summed in a fixed patch order (decomposition independent).
+// Conserved totals over the whole domain (the composite solution: each level's cells not covered by
+// a finer level), summed in a fixed level and patch order (decomposition independent).
 struct Totals {
   double mass = 0, momentum[3] = {0, 0, 0}, energy = 0;
+  std::vector<double> fields;  // every evolved field (ρe and passive scalars included), FieldSet order
 };
 
 // Asks a running simulation to write a checkpoint and stop at the end of its cycle (async-signal
@@ -39,7 +44,7 @@ class Simulation {
   ~Simulation();
 
   void run();                  // to the stop time / cycle limit, writing outputs
-  void step();                 // one root step
+  void step();                 // one root step (with the finer levels' sub-steps: the W-cycle)
   void write_output();         // next snapshot_NNNN.h5 in the output directory
   void write_checkpoint();     // next checkpoint_NNNN.h5: the snapshot plus the full evolved state
   // Continue from a checkpoint written by a run of the same problem (any number of ranks).
@@ -52,20 +57,36 @@ class Simulation {
 
   double time() const { return time_; }
   long long cycle() const { return cycle_; }
-  const Level& root() const { return *root_; }
-  Level& root() { return *root_; }
+  const Level& root() const { return hierarchy_->level(0); }
+  Level& root() { return hierarchy_->level(0); }
+  const Hierarchy& hierarchy() const { return *hierarchy_; }
+  int num_levels() const { return hierarchy_->num_levels(); }
   const Timers& timers() const { return timers_; }
   const Params& params() const { return params_; }
+  const Problem& problem() const { return *problem_; }
   const Geometry& geometry() const { return geometry_; }
   const std::string& last_output() const { return last_output_; }
   const std::string& last_checkpoint() const { return last_checkpoint_; }
   std::string timing_table() const;
+  std::vector<const Level*> levels() const;  // every level, root first
 
  private:
   double compute_dt();
+  double level_rate(int l);  // max signal rate of level l (checks the state when it is not finite)
   void initialise();
+  void set_initial_state(Level& level);
   void check_state();
-  void fill_inflow(FieldSet& u, int dim, int side, const Box& region) const;
+  // One step of level l by dt to t_new, then (W-cycle) the finer levels up to t_new, restriction
+  // and refluxing, and a regrid of the finer levels when due.
+  void level_step(int l, double dt, double t_new);
+  void evolve_level(int l, double t_end);  // sub-steps of level l >= 1 until it reaches t_end
+  void fill_level_ghosts(int l);
+  double time_fraction(int l) const;       // where level l's time lies in its parent's step
+  void regrid(int base);                   // rebuild levels base+1 ... from the flags
+  std::vector<Box> refined_boxes(int k);   // the new level-(k+1) boxes from level k's flags
+  void rebuild_registers(int from);  // the flux registers of levels from, from+1, ...
+  InflowFill inflow_of(int l);
+  void fill_inflow(const Level& level, double t, FieldSet& u, int dim, int side, const Box& region) const;
   void set_conserved(FieldSet& u, Index n, const GasState& s) const;  // primitive state -> conserved cell
   std::vector<io::OutputVariable> output_variables() const;
   io::SnapshotInfo snapshot_info() const;  // the attributes of a snapshot of the current state
@@ -76,8 +97,20 @@ class Simulation {
   hydro::HydroConfig hydro_config_;
   std::unique_ptr<hydro::HydroSolver> hydro_;
   std::unique_ptr<Problem> problem_;
-  std::unique_ptr<Level> root_;
+  std::unique_ptr<Hierarchy> hierarchy_;
+  std::vector<std::unique_ptr<FluxRegister>> registers_;  // [l]: between levels l-1 and l (l >= 1)
   hydro::SweepScratch scratch_;
+  // AMR: per level, its time, the start and end of its current step, its step count.
+  std::vector<double> level_time_, step_start_, step_end_;
+  std::vector<long long> level_steps_;
+  int max_level_ = 0;
+  long long regrid_interval_ = 4;
+  Index flag_buffer_ = 2;
+  Index nest_buffer_ = 3;
+  double efficiency_ = 0.7;
+  RefineCriteria criteria_;
+  double mean_density_ = 1.0;
+  long long regrids_ = 0;
   Timers timers_;
 
   double time_ = 0.0;

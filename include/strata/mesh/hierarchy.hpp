@@ -13,6 +13,7 @@
 // alpha = (t_fine − t_old) / (t_new − t_old) between old_data (alpha = 0) and data (alpha = 1).
 
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -107,6 +108,15 @@ class Hierarchy {
   // Collective: volume-average level l onto the level l-1 cells it covers (average_down).
   void restrict_to_parent(int l);
 
+  // ---- regridding -----------------------------------------------------------------------------
+  // Collective. Replace level l (1 <= l <= num_levels(); l == num_levels() adds a level) by a level
+  // on `boxes` (as make_level), filled where the old level l existed with its data and elsewhere by
+  // conservative, limited, linear interpolation from level l-1's current state (stencil cells
+  // beyond non-periodic faces as in fill_ghosts, `coarse_inflow` across inflow faces). Level l-1
+  // must nest the boxes deeply enough for the one-cell slope stencil; finer levels are kept (the
+  // caller rebuilds them when they no longer nest). Ghost cells of the new level are not filled.
+  void regrid(int l, std::vector<Box> boxes, const InflowFill& coarse_inflow = {});
+
  private:
   // The gather of coarse data for the interpolated ghosts of one fine level (see fill_ghosts).
   struct CoarseFinePlan {
@@ -121,7 +131,13 @@ class Hierarchy {
 
   void check_level(int l, const char* who) const;
   void check_boxes(int l, const std::vector<Box>& boxes) const;
-  CoarseFinePlan build_plan(int l) const;
+  // The gather plan of `fine` (level l, installed or about to be) from `coarse` (level l-1): for its
+  // uncovered ghost cells, or (interior) for all its interior cells.
+  CoarseFinePlan build_plan(const Level& fine, const Level& coarse, bool interior) const;
+  // Gather level l-1 at time fraction alpha along `plan` and prolong into target_of(patch) for each
+  // local patch of `fine` (a level-l level).
+  void interpolate_from_parent(const CoarseFinePlan& plan, const Level& fine, double alpha,
+                               const InflowFill& coarse_inflow, const std::function<FieldSet&(int patch)>& target_of);
   static int local_slot(const Level& level, int patch);  // -1 when not local
 
   Geometry geometry_;

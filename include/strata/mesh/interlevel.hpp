@@ -113,6 +113,10 @@ class FluxRegister {
   Index num_faces() const;  // coarse faces on the interface, all ranks
   int num_fields() const { return num_fields_; }
   const IntVect& ratio() const { return ratio_; }
+  // Whether local coarse (fine) patch p has faces on the interface: only then need its fluxes be
+  // captured and added.
+  bool has_coarse_faces(int p) const { return !by_coarse_[static_cast<std::size_t>(p)].empty(); }
+  bool has_fine_faces(int p) const { return !by_fine_[static_cast<std::size_t>(p)].empty(); }
 
   // Zero every sum (start of a coarse step).
   void reset();

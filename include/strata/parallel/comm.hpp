@@ -44,6 +44,8 @@ class Comm {
   void sum(std::vector<std::int64_t>& values) const;
   // Gather one double per patch owned here into the global per-patch array (owner fills its slots).
   void gather_per_patch(std::vector<double>& values, const std::vector<int>& owner) const;
+  // Every rank's values, concatenated in rank order, on every rank.
+  std::vector<std::int64_t> all_gather(const std::vector<std::int64_t>& mine) const;
   bool any(bool v) const;
   void barrier() const;
   std::string broadcast(const std::string& s, int from = 0) const;
