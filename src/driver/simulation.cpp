@@ -7,6 +7,7 @@
 #include <csignal>
 #include <filesystem>
 #include <map>
+#include <tuple>
 
 #include "strata/core/error.hpp"
 #include "strata/core/sum.hpp"
@@ -115,6 +116,10 @@ void Simulation::initialise() {
   // The coarse cells under a fine level's ghost zones and their slope stencil must be interior
   // cells of the parent (Hierarchy::properly_nested).
   nest_buffer_ = (hydro_->ghosts() + ratio - 1) / ratio + 1;
+  if (max_level_ > 0)
+    hierarchy_->set_prolong_fix([this](const FieldSet& coarse, FieldSet& fine, const Box& region, const IntVect& r) {
+      prolong_fallbacks_ += keep_positive(coarse, fine, region, r);
+    });
   set_initial_state(root());
   level_time_.assign(1, time_);
   step_start_.assign(1, time_);
@@ -163,6 +168,40 @@ void Simulation::set_initial_state(Level& level) {
       set_conserved(u, u.layout().index(i, j, k), s);
     });
   }
+}
+
+long long Simulation::keep_positive(const FieldSet& coarse, FieldSet& fine, const Box& region, const IntVect& r) const {
+  // The limited linear profiles keep ρ and E within their coarse neighbourhoods but not E − ρv²/2:
+  // in cold, fast flow a fine cell can come out with negative internal energy. Its whole coarse
+  // cell then takes the coarse value (piecewise constant: conservative, and as valid as the parent).
+  const HydroConfig& c = hydro_config_;
+  const int ie = c.fields.internal_energy();
+  std::vector<IntVect> bad;
+  for_each_cell(region, [&](Index i, Index j, Index k) {
+    const Index n = fine.layout().index(i, j, k);
+    const double rho = fine.field(kDensity)[n];
+    const double e = specific_internal_energy(rho, fine.field(kMomentumX)[n], fine.field(kMomentumY)[n],
+                                              fine.field(kMomentumZ)[n], fine.field(kEnergy)[n],
+                                              ie >= 0 ? fine.field(ie)[n] : 0.0, c.fields.dual_energy, c.dual_energy_eta);
+    if (!(rho > 0.0) || !(e > 0.0)) {
+      const IntVect cell{floor_div(i, r[0]), floor_div(j, r[1]), floor_div(k, r[2])};
+      if (bad.empty() || !(bad.back() == cell)) bad.push_back(cell);
+    }
+  });
+  long long replaced = 0;
+  std::sort(bad.begin(), bad.end(), [](const IntVect& a, const IntVect& b) {
+    return std::make_tuple(a[2], a[1], a[0]) < std::make_tuple(b[2], b[1], b[0]);
+  });
+  bad.erase(std::unique(bad.begin(), bad.end(), [](const IntVect& a, const IntVect& b) { return a == b; }), bad.end());
+  for (const IntVect& cell : bad) {
+    const Box children = intersect(Box{cell, cell}.refined(r), region);
+    for (int f = 0; f < fine.num_fields(); ++f) {
+      const double v = coarse(f, cell[0], cell[1], cell[2]);
+      for_each_cell(children, [&](Index i, Index j, Index k) { fine(f, i, j, k) = v; });
+    }
+    replaced += children.cells();
+  }
+  return replaced;
 }
 
 double Simulation::level_rate(int l) {
@@ -797,6 +836,10 @@ void Simulation::run() {
   log::info(buf);
   if (floor_cells_ > 0) log::warning(log::format("floors acted on ", floor_cells_, " cell updates in this run"));
   const long long fallbacks = comm_.sum(static_cast<std::int64_t>(scratch_.fallback_faces));
+  const long long flat = comm_.sum(static_cast<std::int64_t>(prolong_fallbacks_));
+  if (flat > 0)
+    log::warning(log::format("interpolation from the parent fell back to the coarse value in ", flat,
+                             " fine cells (the linear profile would have left them with non-positive internal energy)"));
   if (fallbacks > 0)
     log::warning(log::format("first-order flux correction replaced ", fallbacks,
                              " face fluxes in this run (cells the high-order update would have left non-positive)"));

@@ -405,7 +405,10 @@ void Hierarchy::interpolate_from_parent(const CoarseFinePlan& plan, const Level&
     }
     coarse.fill_physical_boundaries(*source, stencil_inflow);
     FieldSet& target = target_of(local[s]);
-    for (const Box& region : plan.regions[s]) prolong(*source, target, region, ratio_, 0, nf);
+    for (const Box& region : plan.regions[s]) {
+      prolong(*source, target, region, ratio_, 0, nf);
+      if (prolong_fix_) prolong_fix_(*source, target, region, ratio_);
+    }
   }
 }
 

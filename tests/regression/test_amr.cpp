@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "run_problem.hpp"
+#include "strata/problems/sedov_taylor.hpp"
 
 using namespace strata;
 
@@ -104,4 +105,72 @@ TEST(AmrPulse, GivenAPulseAdvectedThroughCoarseFineBoundaries_ThenL1IsWithin1Poi
   // No spurious waves from the coarse-fine boundaries: far from the pulse the gas stays at rest
   // in its background state to within a small fraction of the pulse amplitude (1).
   EXPECT_LE(a.far_max, 1e-3);
+}
+
+namespace {
+// Radius of the density maximum of a radial profile (bins of `width`), refined by the parabola
+// through the peak bin and its neighbours.
+double peak_radius(const std::vector<double>& sum, const std::vector<double>& weight, double width) {
+  std::size_t peak = 1;
+  auto mean = [&](std::size_t b) { return weight[b] > 0 ? sum[b] / weight[b] : 0.0; };
+  for (std::size_t b = 1; b + 1 < sum.size(); ++b)
+    if (mean(b) > mean(peak)) peak = b;
+  const double a = mean(peak - 1), c = mean(peak), e = mean(peak + 1);
+  const double denom = a - 2 * c + e;
+  const double offset = denom != 0.0 ? 0.5 * (a - e) / denom : 0.0;
+  return (double(peak) + 0.5 + offset) * width;
+}
+}  // namespace
+
+TEST(AmrSedov, GivenA32CubedRootAndTwoLevels_ThenTheShockRadiusIsWithin1PercentAndRoundToAFinestCell) {
+  // 32³ root + 2 levels (finest 128³), the deposit as large as sedov3d.toml's at 64³.
+  const std::vector<std::string> sets = {"domain.root_dims=[32, 32, 32]", "problem.sedov.radius_cells=1.5",
+                                         "mesh.max_patch_size=16", "amr.criteria.slope.fields=[\"pressure\"]", "amr.criteria.slope.threshold=[0.5]",
+                                         "amr.criteria.shock.threshold=[1.0]", "amr.regrid_interval=2"};
+  std::vector<std::string> run_sets = sets;
+  if (const char* extra = std::getenv("STRATA_TEST_SETS")) run_sets.push_back(extra);
+  auto sim = test::run_problem("problems/hydro/sedov3d_amr.toml", run_sets, "amr_sedov");
+  const double finest = sim->hierarchy().level(sim->num_levels() - 1).dx(0);
+  const double width = 0.5 * finest;
+  const std::size_t nbins = static_cast<std::size_t>(0.6 / width);
+  // Directions: 6 bins in cos θ and 12 in φ (equal solid angle); one radial profile each, and the
+  // angle average (volume-weighted composite cells).
+  const int nmu = 6, nphi = 12, ndir = nmu * nphi;
+  std::vector<double> sum(nbins * std::size_t(ndir + 1), 0.0), weight(sum.size(), 0.0);
+  test::for_each_composite_cell(*sim, [&](const Level& level, const FieldSet& u, Index i, Index j, Index k, double w) {
+    const double x = level.centre(0, i), y = level.centre(1, j), z = level.centre(2, k);
+    const double r = std::sqrt(x * x + y * y + z * z);
+    const std::size_t b = static_cast<std::size_t>(r / width);
+    if (b >= nbins || r == 0.0) return;
+    const int mu = std::min(nmu - 1, static_cast<int>((z / r + 1.0) * 0.5 * nmu));
+    const int phi = std::min(nphi - 1, static_cast<int>((std::atan2(y, x) + M_PI) / (2 * M_PI) * nphi));
+    const double rho = u(hydro::kDensity, i, j, k);
+    for (std::size_t slot : {std::size_t(mu * nphi + phi), std::size_t(ndir)}) {
+      sum[slot * nbins + b] += w * rho;
+      weight[slot * nbins + b] += w;
+    }
+  });
+  Comm::world().sum(sum);
+  Comm::world().sum(weight);
+  auto profile = [&](int slot, std::vector<double>& s, std::vector<double>& wt) {
+    s.assign(sum.begin() + slot * std::ptrdiff_t(nbins), sum.begin() + (slot + 1) * std::ptrdiff_t(nbins));
+    wt.assign(weight.begin() + slot * std::ptrdiff_t(nbins), weight.begin() + (slot + 1) * std::ptrdiff_t(nbins));
+  };
+  std::vector<double> s, wt;
+  profile(ndir, s, wt);
+  const double radius = peak_radius(s, wt, width);
+  double spread = 0.0;
+  for (int dir = 0; dir < ndir; ++dir) {
+    profile(dir, s, wt);
+    const double rd = peak_radius(s, wt, width);
+    spread += (rd - radius) * (rd - radius);
+  }
+  spread = std::sqrt(spread / ndir);
+  const sedov_taylor::Blast blast(1.4, 3);
+  const double exact = blast.shock_radius(1.0, 1.0, sim->time());
+  std::printf("AMR Sedov 3D (32^3 + 2 levels): shock radius %.5f, exact %.5f (%+.2f%%); rms spread over %d directions "
+              "%.3f finest cells\n",
+              radius, exact, 100 * (radius / exact - 1), ndir, spread / finest);
+  EXPECT_NEAR(radius / exact, 1.0, 0.01);
+  EXPECT_LE(spread, finest);
 }

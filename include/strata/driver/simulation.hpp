@@ -84,7 +84,10 @@ class Simulation {
   double time_fraction(int l) const;       // where level l's time lies in its parent's step
   void regrid(int base);                   // rebuild levels base+1 ... from the flags
   std::vector<Box> refined_boxes(int k);   // the new level-(k+1) boxes from level k's flags
-  void rebuild_registers(int from);  // the flux registers of levels from, from+1, ...
+  void rebuild_registers(int from);
+  // Hierarchy::ProlongFix: coarse values where prolongation left a fine cell unphysical; returns
+  // how many fine cells were replaced.
+  long long keep_positive(const FieldSet& coarse, FieldSet& fine, const Box& region, const IntVect& ratio) const;  // the flux registers of levels from, from+1, ...
   InflowFill inflow_of(int l);
   void fill_inflow(const Level& level, double t, FieldSet& u, int dim, int side, const Box& region) const;
   void set_conserved(FieldSet& u, Index n, const GasState& s) const;  // primitive state -> conserved cell
@@ -111,6 +114,7 @@ class Simulation {
   RefineCriteria criteria_;
   double mean_density_ = 1.0;
   long long regrids_ = 0;
+  long long prolong_fallbacks_ = 0;
   Timers timers_;
 
   double time_ = 0.0;

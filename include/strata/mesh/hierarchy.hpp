@@ -108,6 +108,14 @@ class Hierarchy {
   // Collective: volume-average level l onto the level l-1 cells it covers (average_down).
   void restrict_to_parent(int l);
 
+  // A check the owner of the physics may hang on every interpolation from the parent (ghost fill
+  // and regrid): called after each prolonged region with the coarse data it came from, it may
+  // replace fine values (for instance by the coarse cell's own value where the linear profile
+  // would leave the fine cells in an unphysical state). The mesh knows nothing of what it checks.
+  using ProlongFix = std::function<void(const FieldSet& coarse, FieldSet& fine, const Box& fine_region,
+                                        const IntVect& ratio)>;
+  void set_prolong_fix(ProlongFix fix) { prolong_fix_ = std::move(fix); }
+
   // ---- regridding -----------------------------------------------------------------------------
   // Collective. Replace level l (1 <= l <= num_levels(); l == num_levels() adds a level) by a level
   // on `boxes` (as make_level), filled where the old level l existed with its data and elsewhere by
@@ -149,6 +157,7 @@ class Hierarchy {
   std::vector<std::vector<FieldSet>> old_;  // per level, per local patch; empty until saved
   std::vector<bool> old_valid_;
   std::vector<std::unique_ptr<CoarseFinePlan>> plans_;  // per level (null: not built)
+  ProlongFix prolong_fix_;
 };
 
 }  // namespace strata
