@@ -131,20 +131,26 @@ PoissonFFT::PoissonFFT(const Level& root, Boundaries boundaries)
   for (int p : local) local_boxes_.push_back(root.box(p));
   send_counts_.assign(static_cast<std::size_t>(nranks), 0);
   recv_counts_.assign(static_cast<std::size_t>(nranks), 0);
+  const int me = comm_.rank();
   for (int r = 0; r < nranks; ++r) {
-    // Both sides list the pieces between a patch and a slab in increasing patch number.
+    // Both sides list the pieces between a patch and a slab in increasing patch number. Pieces
+    // between a local patch and this rank's own slab are copied directly, outside the messages.
     const Box their_slab = slab_of(r);
     Index count = 0;
     for (std::size_t s = 0; s < local.size(); ++s) {
       const Box region = intersect(local_boxes_[s], their_slab);
       if (region.empty()) continue;
+      if (r == me) {
+        self_.push_back({static_cast<int>(s), r, region});
+        continue;
+      }
       send_.push_back({static_cast<int>(s), r, region});
       count += region.cells();
     }
     send_counts_[static_cast<std::size_t>(r)] = as_count(count);
     count = 0;
     for (int p = 0; p < root.num_patches(); ++p) {
-      if (root.owner()[static_cast<std::size_t>(p)] != r) continue;
+      if (root.owner()[static_cast<std::size_t>(p)] != r || r == me) continue;
       const Box region = intersect(root.box(p), slab_);
       if (region.empty()) continue;
       recv_.push_back({p, r, region});
@@ -267,24 +273,27 @@ void PoissonFFT::solve(const std::vector<const FieldSet*>& rhs, int rhs_field, c
         rhs_field < 0 || rhs_field >= rhs[s]->num_fields() || phi_field < 0 || phi_field >= phi[s]->num_fields())
       throw std::invalid_argument("PoissonFFT::solve: a field set does not hold its patch or the field");
 
-  // Patches → slabs. Zero first: the padding of the isolated grid (and FFTW's row padding).
-  for (const Piece& piece : send_)
-    copy_region(rhs[static_cast<std::size_t>(piece.patch)]->layout(),
-                const_cast<double*>(rhs[static_cast<std::size_t>(piece.patch)]->field(rhs_field)), piece.region,
-                send_buf_.data() + piece.offset, true);
+  // Patches → slabs: pack the pieces for other ranks, exchange, unpack; copy this rank's own
+  // pieces directly. The isolated grid's padding must be zero again (the inverse transform of the
+  // previous solve filled it); FFTW's in-place row padding is never read.
+  for (const Piece& piece : send_) {
+    const FieldSet& f = *rhs[static_cast<std::size_t>(piece.patch)];
+    copy_region(f.layout(), const_cast<double*>(f.field(rhs_field)), piece.region, send_buf_.data() + piece.offset, true);
+  }
   MPI_Alltoallv(send_buf_.data(), send_counts_.data(), send_displs_.data(), MPI_DOUBLE, recv_buf_.data(),
                 recv_counts_.data(), recv_displs_.data(), MPI_DOUBLE, comm_.raw());
-  std::memset(real_, 0, sizeof(double) * 2 * std::max<std::size_t>(green_.size(), 1));
-  {
-    const double* from = recv_buf_.data();
-    for (const Piece& piece : recv_) {
-      for (Index k = piece.region.lo[2]; k <= piece.region.hi[2]; ++k)
-        for (Index j = piece.region.lo[1]; j <= piece.region.hi[1]; ++j) {
-          const Index nx = piece.region.length(0);
-          std::memcpy(&slab_at(piece.region.lo[0], j, k), from, static_cast<std::size_t>(nx) * sizeof(double));
-          from += nx;
-        }
-    }
+  if (boundaries_ == Boundaries::Isolated)
+    std::memset(real_, 0, sizeof(double) * 2 * std::max<std::size_t>(green_.size(), 1));
+  for (const Piece& piece : recv_) slab_rows(piece.region, recv_buf_.data() + piece.offset, false);
+  for (const Piece& piece : self_) {
+    const FieldSet& f = *rhs[static_cast<std::size_t>(piece.patch)];
+    const ArrayLayout& a = f.layout();
+    const double* field = f.field(rhs_field);
+    const Index nx = piece.region.length(0);
+    for (Index k = piece.region.lo[2]; k <= piece.region.hi[2]; ++k)
+      for (Index j = piece.region.lo[1]; j <= piece.region.hi[1]; ++j)
+        std::memcpy(&slab_at(piece.region.lo[0], j, k), field + a.index(piece.region.lo[0], j, k),
+                    static_cast<std::size_t>(nx) * sizeof(double));
   }
 
   fftw_execute(as_plan(plan_forward_));
@@ -295,23 +304,37 @@ void PoissonFFT::solve(const std::vector<const FieldSet*>& rhs, int rhs_field, c
   fftw_execute(as_plan(plan_backward_));
 
   // Slabs → patches: the same pieces the other way.
-  {
-    double* to = recv_buf_.data();
-    for (const Piece& piece : recv_) {
-      for (Index k = piece.region.lo[2]; k <= piece.region.hi[2]; ++k)
-        for (Index j = piece.region.lo[1]; j <= piece.region.hi[1]; ++j) {
-          const Index nx = piece.region.length(0);
-          std::memcpy(to, &slab_at(piece.region.lo[0], j, k), static_cast<std::size_t>(nx) * sizeof(double));
-          to += nx;
-        }
-    }
-  }
+  for (const Piece& piece : recv_) slab_rows(piece.region, recv_buf_.data() + piece.offset, true);
   MPI_Alltoallv(recv_buf_.data(), recv_counts_.data(), recv_displs_.data(), MPI_DOUBLE, send_buf_.data(),
                 send_counts_.data(), send_displs_.data(), MPI_DOUBLE, comm_.raw());
-  for (const Piece& piece : send_)
-    copy_region(phi[static_cast<std::size_t>(piece.patch)]->layout(),
-                phi[static_cast<std::size_t>(piece.patch)]->field(phi_field), piece.region,
-                send_buf_.data() + piece.offset, false);
+  for (const Piece& piece : send_) {
+    FieldSet& f = *phi[static_cast<std::size_t>(piece.patch)];
+    copy_region(f.layout(), f.field(phi_field), piece.region, send_buf_.data() + piece.offset, false);
+  }
+  for (const Piece& piece : self_) {
+    FieldSet& f = *phi[static_cast<std::size_t>(piece.patch)];
+    const ArrayLayout& a = f.layout();
+    double* field = f.field(phi_field);
+    const Index nx = piece.region.length(0);
+    for (Index k = piece.region.lo[2]; k <= piece.region.hi[2]; ++k)
+      for (Index j = piece.region.lo[1]; j <= piece.region.hi[1]; ++j)
+        std::memcpy(field + a.index(piece.region.lo[0], j, k), &slab_at(piece.region.lo[0], j, k),
+                    static_cast<std::size_t>(nx) * sizeof(double));
+  }
+}
+
+void PoissonFFT::slab_rows(const Box& region, double* buffer, bool to_buffer) {
+  const Index nx = region.length(0);
+  const auto row_bytes = static_cast<std::size_t>(nx) * sizeof(double);
+  for (Index k = region.lo[2]; k <= region.hi[2]; ++k)
+    for (Index j = region.lo[1]; j <= region.hi[1]; ++j) {
+      double* row = &slab_at(region.lo[0], j, k);
+      if (to_buffer)
+        std::memcpy(buffer, row, row_bytes);
+      else
+        std::memcpy(row, buffer, row_bytes);
+      buffer += nx;
+    }
 }
 
 }  // namespace strata

@@ -182,12 +182,15 @@ PoissonMG::PoissonMG(const Level& level, PoissonMGOptions options) : options_(op
     check(HYPRE_StructVectorAssemble(v), "VectorAssemble");
   }
 
-  // The solver: PFMG with symmetric red-black Gauss–Seidel smoothing (one sweep down, one up),
-  // Galerkin coarse operators; alone, or one V-cycle of it as the preconditioner of CG on the
-  // residual's two-norm.
+  // The solver: PFMG V(1,1) cycles with red-black Gauss–Seidel smoothing and Galerkin coarse
+  // operators; alone (red-black sweeps both ways down and up, the fastest cycle measured), or one
+  // cycle as the preconditioner of CG on the residual's two-norm (symmetric smoothing: red-black
+  // down, black-red up, so the preconditioner is symmetric as CG needs). At 64³ (tests/perf/
+  // perf_gravity.cpp) PCG+PFMG takes 13 iterations and PFMG alone 19 to a 1e-10 residual, in
+  // about the same time; PCG is the default for its robustness on irregular level unions.
   HYPRE_StructSolver pfmg = nullptr;
   check(HYPRE_StructPFMGCreate(mpi, &pfmg), "PFMGCreate");
-  HYPRE_StructPFMGSetRelaxType(pfmg, 2);
+  HYPRE_StructPFMGSetRelaxType(pfmg, options_.solver == PoissonMGOptions::Solver::Pfmg ? 3 : 2);
   HYPRE_StructPFMGSetRAPType(pfmg, 0);
   HYPRE_StructPFMGSetNumPreRelax(pfmg, 1);
   HYPRE_StructPFMGSetNumPostRelax(pfmg, 1);

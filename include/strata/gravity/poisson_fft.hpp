@@ -87,6 +87,8 @@ class PoissonFFT {
   void build_green_isolated();
   template <class F>
   void for_each_mode(F&& f) const;
+  // Copy the cells `region` of this rank's slab to (to_buffer) or from a packed buffer, x fastest.
+  void slab_rows(const Box& region, double* buffer, bool to_buffer);
   double& slab_at(Index i, Index j, Index k) {
     return real_[static_cast<std::size_t>((i - slab_.lo[0]) + slab_stride_[1] * (j - slab_.lo[1]) +
                                           slab_stride_[2] * (k - slab_.lo[2]))];
@@ -105,6 +107,7 @@ class PoissonFFT {
   std::vector<Box> local_boxes_;       // boxes of the local patches, local_patches order
   std::vector<Piece> send_;            // patch → slab pieces leaving this rank, ordered by rank
   std::vector<Piece> recv_;            // patch → slab pieces arriving here, ordered by rank
+  std::vector<Piece> self_;            // local patch ↔ own slab pieces, copied directly
   std::vector<int> send_counts_, send_displs_, recv_counts_, recv_displs_;
   std::vector<double> send_buf_, recv_buf_;
   double* real_ = nullptr;        // FFTW's in-place buffer (real view)
