@@ -49,3 +49,8 @@ if(STRATA_CLANGXX)
   add_test(NAME slow.fuzz COMMAND bash ${PROJECT_SOURCE_DIR}/tests/fuzz/run_fuzz.sh 60 ${CMAKE_CURRENT_BINARY_DIR}/fuzz)
   set_tests_properties(slow.fuzz PROPERTIES LABELS slow TIMEOUT 3600)
 endif()
+
+# The Poisson solvers give the same potential on 1, 2 and 4 ranks (tests/unit/test_poisson_mpi.cpp).
+add_test(NAME mpi.poisson
+         COMMAND bash -c "mpirun --oversubscribe -n 2 $<TARGET_FILE:unit_poisson_mpi> && mpirun --oversubscribe -n 4 $<TARGET_FILE:unit_poisson_mpi>")
+set_tests_properties(mpi.poisson PROPERTIES LABELS mpi ENVIRONMENT "${STRATA_MPI_ENV}" PROCESSORS 2)
