@@ -89,7 +89,10 @@ PoissonFFT::PoissonFFT(const Level& root, Boundaries boundaries)
   ptrdiff_t local_n0 = 0, local_0_start = 0, local_n1 = 0, local_1_start = 0;
   const ptrdiff_t alloc =
       fftw_mpi_local_size_transposed(rank_, nc, comm_.raw(), &local_n0, &local_0_start, &local_n1, &local_1_start);
-  real_ = fftw_alloc_real(static_cast<std::size_t>(2 * std::max<ptrdiff_t>(alloc, 1)));
+  // The buffer holds this rank's real slab and its part of the transposed complex array, whose
+  // sizes differ in general (either may be the larger): FFTW's `alloc` covers both.
+  buffer_doubles_ = static_cast<std::size_t>(2 * std::max<ptrdiff_t>(alloc, 1));
+  real_ = fftw_alloc_real(buffer_doubles_);
   if (real_ == nullptr) throw std::bad_alloc();
   if (local_n0 > 0) {
     slab_ = Box{{0, 0, 0}, {dims_[0] - 1, dims_[1] - 1, dims_[2] - 1}};
@@ -245,7 +248,7 @@ void PoissonFFT::build_green_isolated() {
     if (dim == 2) return r == 0.0 ? (std::log(h) - 1.0611754056889242) / (2.0 * pi) : std::log(r) / (2.0 * pi);
     return r == 0.0 ? h / 8.0 : 0.5 * r;
   };
-  std::memset(real_, 0, sizeof(double) * 2 * std::max<std::size_t>(green_.size(), 1));
+  std::memset(real_, 0, sizeof(double) * buffer_doubles_);
   if (!slab_.empty())
     for_each_cell(slab_, [&](Index i, Index j, Index k) {
       const Index c[3] = {i, j, k};
@@ -283,7 +286,7 @@ void PoissonFFT::solve(const std::vector<const FieldSet*>& rhs, int rhs_field, c
   MPI_Alltoallv(send_buf_.data(), send_counts_.data(), send_displs_.data(), MPI_DOUBLE, recv_buf_.data(),
                 recv_counts_.data(), recv_displs_.data(), MPI_DOUBLE, comm_.raw());
   if (boundaries_ == Boundaries::Isolated)
-    std::memset(real_, 0, sizeof(double) * 2 * std::max<std::size_t>(green_.size(), 1));
+    std::memset(real_, 0, sizeof(double) * buffer_doubles_);
   for (const Piece& piece : recv_) slab_rows(piece.region, recv_buf_.data() + piece.offset, false);
   for (const Piece& piece : self_) {
     const FieldSet& f = *rhs[static_cast<std::size_t>(piece.patch)];

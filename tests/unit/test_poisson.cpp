@@ -281,6 +281,32 @@ TEST(IsolatedFFT, GivenAGaussianInFreeSpace_WhenSolved_ThenTheMaximumErrorIsSeco
   EXPECT_NEAR(order, 2.0, 0.15);
 }
 
+// A 2D Gaussian f = A exp(−r²/2σ²) in free space (the log kernel): φ = (Aσ²/2)(ln r² + E1(r²/2σ²)),
+// the convolution with ln(r)/(2π) including its constant (no offset: the monopole term is exact).
+TEST(IsolatedFFT, GivenA2DGaussianInFreeSpace_WhenSolvedWithTheLogKernel_ThenTheErrorIsSecondOrder) {
+  double errors[2];
+  const double sigma = 0.1, amplitude = 1.0;
+  for (int r = 0; r < 2; ++r) {
+    const Index n = r == 0 ? 64 : 128;
+    auto h = make_hierarchy(make_geometry(2, n, Boundary::Outflow), 32);
+    Level& root = h->level(0);
+    auto r2 = [](const std::array<double, 3>& x) { return (x[0] - 0.5) * (x[0] - 0.5) + (x[1] - 0.5) * (x[1] - 0.5); };
+    set_field(root, kRhs, [&](const std::array<double, 3>& x) { return amplitude * std::exp(-0.5 * r2(x) / (sigma * sigma)); });
+    PoissonFFT fft(root, PoissonFFT::Boundaries::Isolated);
+    fft.solve(const_sets(root), kRhs, sets(root), kPhi);
+    errors[r] = max_difference(
+                    root, [](const FieldSet& u, Index i, Index j, Index k) { return u(kPhi, i, j, k); },
+                    [&](const std::array<double, 3>& x, const FieldSet&, Index, Index, Index) {
+                      const double u = 0.5 * r2(x) / (sigma * sigma);
+                      return 0.5 * amplitude * sigma * sigma * (std::log(r2(x)) - std::expint(-u));
+                    })
+                    .relative();
+  }
+  const double order = std::log2(errors[0] / errors[1]);
+  std::printf("isolated 2D Gaussian: max error 64^2 %.4e 128^2 %.4e (order %.3f)\n", errors[0], errors[1], order);
+  EXPECT_NEAR(order, 2.0, 0.15);
+}
+
 // ---- multigrid ---------------------------------------------------------------------------------
 
 // A Gaussian of mass 1 and width σ at the centre of the periodic unit box; the free-space potential
@@ -406,6 +432,53 @@ TEST(LevelMultigrid, GivenTwoTouchingPatches_WhenSolved_ThenTheyMatchOnePatchWit
   std::printf("one patch vs three: max relative difference %.2e (iterations %d, %d)\n", diff / ref, r1.iterations,
               r3.iterations);
   EXPECT_LE(diff / ref, 1e-10);
+}
+
+// A level spanning the whole periodic x extent, in two patches: it couples to itself across the
+// periodic face (hypre's grid periodicity), so the ghosts beyond the x faces must not be read —
+// they hold garbage here. φ = sin(2πx) exp(−((y−½)² + (z−½)²)/w), periodic in x, analytic ghosts
+// on the y and z faces.
+TEST(LevelMultigrid, GivenALevelAcrossAPeriodicFace_WhenSolved_ThenItCouplesToItsImageAndConvergesAtSecondOrder) {
+  const double w = 0.05, k = 2 * kPi;
+  auto exact = [&](const std::array<double, 3>& x) {
+    const double q = ((x[1] - 0.5) * (x[1] - 0.5) + (x[2] - 0.5) * (x[2] - 0.5));
+    return std::sin(k * x[0]) * std::exp(-q / w);
+  };
+  auto laplacian_exact = [&](const std::array<double, 3>& x) {
+    const double q = ((x[1] - 0.5) * (x[1] - 0.5) + (x[2] - 0.5) * (x[2] - 0.5));
+    // ∇² of e^{−q/w} in (y, z): (4q/w² − 4/w) e^{−q/w}.
+    return std::sin(k * x[0]) * std::exp(-q / w) * (-k * k + 4.0 * q / (w * w) - 4.0 / w);
+  };
+  double errors[2];
+  for (int r = 0; r < 2; ++r) {
+    const Index n = r == 0 ? 8 : 16;  // root cells; the level has 2n cells along x
+    auto h = make_hierarchy(make_geometry(3, n, Boundary::Periodic), 16);
+    const Index lo = n / 2, hi = 3 * n / 2 - 1;
+    h->set_level(1, h->make_level(1, {Box{{0, lo, lo}, {n - 1, hi, hi}}, Box{{n, lo, lo}, {2 * n - 1, hi, hi}}}));
+    Level& level = h->level(1);
+    set_field(level, kPhi, exact, true);
+    set_field(level, kPhi, [](const std::array<double, 3>&) { return 0.0; });
+    set_field(level, kRhs, laplacian_exact);
+    for (int p : level.local_patches()) {  // garbage beyond the periodic x faces
+      FieldSet& u = level.data(p);
+      for_each_cell(u.grown(), [&](Index i, Index j, Index kk) {
+        if (i < 0 || i >= 2 * n) u(kPhi, i, j, kk) = 1e3;
+      });
+    }
+    PoissonMGOptions options;
+    options.tolerance = 1e-12;
+    PoissonMG mg(level, options);
+    const PoissonMGResult result = mg.solve(const_sets(level), kRhs, sets(level), kPhi);
+    EXPECT_TRUE(result.converged) << result.relative_residual;
+    errors[r] = max_difference(
+                    level, [](const FieldSet& u, Index i, Index j, Index kk) { return u(kPhi, i, j, kk); },
+                    [&](const std::array<double, 3>& x, const FieldSet&, Index, Index, Index) { return exact(x); })
+                    .relative();
+  }
+  const double order = std::log2(errors[0] / errors[1]);
+  std::printf("multigrid across a periodic face: max error %.4e %.4e (order %.3f)\n", errors[0], errors[1], order);
+  EXPECT_LE(errors[1], 0.05);
+  EXPECT_NEAR(order, 2.0, 0.2);
 }
 
 // ---- accelerations -----------------------------------------------------------------------------

@@ -1,5 +1,5 @@
-// The Poisson solvers do not depend on the rank count: the root FFT solve (periodic 2D and 3D,
-// isolated 3D) and the level multigrid solve on 1, 2 and 4 ranks give the same potential to
+// The Poisson solvers do not depend on the rank count: the root FFT solve (periodic 1D, 2D and 3D,
+// isolated 2D and 3D) and the level multigrid solve on 1, 2 and 4 ranks give the same potential to
 // round-off (FFT) or to the solver tolerance (multigrid). Run alone this compares one rank with
 // itself; ctest's mpi.poisson runs it under mpirun -n 2 and -n 4, where groups of 1, 2 (and 4)
 // ranks each solve the same problem and compare with the one-rank answer computed on every rank.
@@ -123,6 +123,16 @@ TEST(PoissonRanks, GivenAPeriodic3DSource_WhenSolvedByFFTOn1_2_4Ranks_ThenThePot
 TEST(PoissonRanks, GivenAPeriodic2DSource_WhenSolvedByFFTOn1_2_4Ranks_ThenThePotentialsAgreeToRoundOff) {
   expect_rank_independent(make_geometry(2, 64, Boundary::Periodic), 24, {}, fft_solve(PoissonFFT::Boundaries::Periodic),
                           1e-12, "periodic FFT 64^2");
+}
+
+TEST(PoissonRanks, GivenAPeriodic1DSource_WhenSolvedByFFTOn1_2_4Ranks_ThenThePotentialsAgreeToRoundOff) {
+  expect_rank_independent(make_geometry(1, 64, Boundary::Periodic), 16, {}, fft_solve(PoissonFFT::Boundaries::Periodic),
+                          1e-12, "periodic FFT 64");
+}
+
+TEST(PoissonRanks, GivenAnIsolated2DSource_WhenSolvedByFFTOn1_2_4Ranks_ThenThePotentialsAgreeToRoundOff) {
+  expect_rank_independent(make_geometry(2, 32, Boundary::Outflow), 8, {}, fft_solve(PoissonFFT::Boundaries::Isolated),
+                          1e-12, "isolated FFT 32^2");
 }
 
 TEST(PoissonRanks, GivenAnIsolated3DSource_WhenSolvedByFFTOn1_2_4Ranks_ThenThePotentialsAgreeToRoundOff) {

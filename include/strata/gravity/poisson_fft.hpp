@@ -111,6 +111,7 @@ class PoissonFFT {
   std::vector<int> send_counts_, send_displs_, recv_counts_, recv_displs_;
   std::vector<double> send_buf_, recv_buf_;
   double* real_ = nullptr;        // FFTW's in-place buffer (real view)
+  std::size_t buffer_doubles_ = 0;
   std::vector<double> green_;     // per local complex element, normalisation included
   void* plan_forward_ = nullptr;  // fftw_plan
   void* plan_backward_ = nullptr;
