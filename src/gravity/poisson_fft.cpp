@@ -24,20 +24,19 @@ void init_fftw_mpi() {
   std::call_once(once, [] { fftw_mpi_init(); });
 }
 
-// Copy the cells `region` between a field array with layout `a` and a packed buffer (x fastest),
-// row by row. to_buffer: array → buffer.
-void copy_region(const ArrayLayout& a, double* field, const Box& region, double* buffer, bool to_buffer) {
+// Pack the cells `region` of a field array with layout `a` into a buffer (x fastest), row by row,
+// and the reverse.
+void pack_region(const ArrayLayout& a, const double* field, const Box& region, double* buffer) {
   const Index nx = region.length(0);
-  const auto row_bytes = static_cast<std::size_t>(nx) * sizeof(double);
   for (Index k = region.lo[2]; k <= region.hi[2]; ++k)
-    for (Index j = region.lo[1]; j <= region.hi[1]; ++j) {
-      double* row = field + a.index(region.lo[0], j, k);
-      if (to_buffer)
-        std::memcpy(buffer, row, row_bytes);
-      else
-        std::memcpy(row, buffer, row_bytes);
-      buffer += nx;
-    }
+    for (Index j = region.lo[1]; j <= region.hi[1]; ++j, buffer += nx)
+      std::memcpy(buffer, field + a.index(region.lo[0], j, k), static_cast<std::size_t>(nx) * sizeof(double));
+}
+void unpack_region(const ArrayLayout& a, double* field, const Box& region, const double* buffer) {
+  const Index nx = region.length(0);
+  for (Index k = region.lo[2]; k <= region.hi[2]; ++k)
+    for (Index j = region.lo[1]; j <= region.hi[1]; ++j, buffer += nx)
+      std::memcpy(field + a.index(region.lo[0], j, k), buffer, static_cast<std::size_t>(nx) * sizeof(double));
 }
 
 int as_count(Index n) {
@@ -281,7 +280,7 @@ void PoissonFFT::solve(const std::vector<const FieldSet*>& rhs, int rhs_field, c
   // previous solve filled it); FFTW's in-place row padding is never read.
   for (const Piece& piece : send_) {
     const FieldSet& f = *rhs[static_cast<std::size_t>(piece.patch)];
-    copy_region(f.layout(), const_cast<double*>(f.field(rhs_field)), piece.region, send_buf_.data() + piece.offset, true);
+    pack_region(f.layout(), f.field(rhs_field), piece.region, send_buf_.data() + piece.offset);
   }
   MPI_Alltoallv(send_buf_.data(), send_counts_.data(), send_displs_.data(), MPI_DOUBLE, recv_buf_.data(),
                 recv_counts_.data(), recv_displs_.data(), MPI_DOUBLE, comm_.raw());
@@ -312,7 +311,7 @@ void PoissonFFT::solve(const std::vector<const FieldSet*>& rhs, int rhs_field, c
                 send_counts_.data(), send_displs_.data(), MPI_DOUBLE, comm_.raw());
   for (const Piece& piece : send_) {
     FieldSet& f = *phi[static_cast<std::size_t>(piece.patch)];
-    copy_region(f.layout(), f.field(phi_field), piece.region, send_buf_.data() + piece.offset, false);
+    unpack_region(f.layout(), f.field(phi_field), piece.region, send_buf_.data() + piece.offset);
   }
   for (const Piece& piece : self_) {
     FieldSet& f = *phi[static_cast<std::size_t>(piece.patch)];

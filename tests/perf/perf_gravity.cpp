@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <memory>
 #include <numbers>
+#include <utility>
 #include <vector>
 
 #include "strata/gravity/poisson_fft.hpp"
@@ -48,41 +49,65 @@ Geometry cube(Index n, Boundary b) {
   return g;
 }
 
-double bare_fftw(Index n, int reps) {
-  const ptrdiff_t N = static_cast<ptrdiff_t>(n);
-  ptrdiff_t ln0, s0, ln1, s1;
-  const ptrdiff_t alloc = fftw_mpi_local_size_3d_transposed(N, N, N / 2 + 1, MPI_COMM_WORLD, &ln0, &s0, &ln1, &s1);
-  double* data = fftw_alloc_real(static_cast<std::size_t>(2 * std::max<ptrdiff_t>(alloc, 1)));
-  auto* c = reinterpret_cast<fftw_complex*>(data);
-  fftw_plan fwd = fftw_mpi_plan_dft_r2c_3d(N, N, N, data, c, MPI_COMM_WORLD, FFTW_ESTIMATE | FFTW_MPI_TRANSPOSED_OUT);
-  fftw_plan bwd = fftw_mpi_plan_dft_c2r_3d(N, N, N, c, data, MPI_COMM_WORLD, FFTW_ESTIMATE | FFTW_MPI_TRANSPOSED_IN);
-  for (ptrdiff_t i = 0; i < 2 * alloc; ++i) data[i] = std::sin(0.001 * double(i));
-  const double t = median_time(reps, [&] {
+// A bare FFTW MPI forward + inverse of an n³ real grid, in place, with PoissonFFT's plan flags.
+struct BareFFT {
+  fftw_plan fwd = nullptr, bwd = nullptr;
+  double* data = nullptr;
+  explicit BareFFT(Index n) {
+    const ptrdiff_t N = static_cast<ptrdiff_t>(n);
+    ptrdiff_t ln0, s0, ln1, s1;
+    const ptrdiff_t alloc = fftw_mpi_local_size_3d_transposed(N, N, N / 2 + 1, MPI_COMM_WORLD, &ln0, &s0, &ln1, &s1);
+    data = fftw_alloc_real(static_cast<std::size_t>(2 * std::max<ptrdiff_t>(alloc, 1)));
+    auto* c = reinterpret_cast<fftw_complex*>(data);
+    fwd = fftw_mpi_plan_dft_r2c_3d(N, N, N, data, c, MPI_COMM_WORLD, FFTW_ESTIMATE | FFTW_MPI_TRANSPOSED_OUT);
+    bwd = fftw_mpi_plan_dft_c2r_3d(N, N, N, c, data, MPI_COMM_WORLD, FFTW_ESTIMATE | FFTW_MPI_TRANSPOSED_IN);
+    for (ptrdiff_t i = 0; i < 2 * alloc; ++i) data[i] = std::sin(0.001 * double(i));
+  }
+  ~BareFFT() {
+    fftw_destroy_plan(fwd);
+    fftw_destroy_plan(bwd);
+    fftw_free(data);
+  }
+  void run() {
     fftw_execute(fwd);
     fftw_execute(bwd);
-  });
-  fftw_destroy_plan(fwd);
-  fftw_destroy_plan(bwd);
-  fftw_free(data);
-  return t;
-}
+  }
+};
 
-double strata_fft(Index n, PoissonFFT::Boundaries b, int reps) {
-  const Geometry g = cube(n, b == PoissonFFT::Boundaries::Periodic ? Boundary::Periodic : Boundary::Outflow);
-  Hierarchy h(g, 2, {{"rhs", -1}, {"phi", -1}}, 1, tile_box(g.root_box(), 32, 8));
-  Level& root = h.level(0);
+// The root FFT solve of an n³ level tiled by 32³ patches.
+struct StrataFFT {
+  Hierarchy h;
   std::vector<const FieldSet*> rhs;
   std::vector<FieldSet*> phi;
-  for (int p : root.local_patches()) {
-    FieldSet& u = root.data(p);
-    for_each_cell(u.interior(), [&](Index i, Index j, Index k) {
-      u(0, i, j, k) = std::sin(2 * std::numbers::pi * (double(i) + 0.5) / double(n)) * std::cos(0.3 * double(j + k));
-    });
-    rhs.push_back(&u);
-    phi.push_back(&u);
+  std::unique_ptr<PoissonFFT> fft;
+  StrataFFT(Index n, PoissonFFT::Boundaries b)
+      : h(cube(n, b == PoissonFFT::Boundaries::Periodic ? Boundary::Periodic : Boundary::Outflow), 2,
+          {{"rhs", -1}, {"phi", -1}}, 1, tile_box(Box{IntVect::uniform(0), IntVect::uniform(n - 1)}, 32, 8)) {
+    Level& root = h.level(0);
+    for (int p : root.local_patches()) {
+      FieldSet& u = root.data(p);
+      for_each_cell(u.interior(), [&](Index i, Index j, Index k) {
+        u(0, i, j, k) = std::sin(2 * std::numbers::pi * (double(i) + 0.5) / double(n)) * std::cos(0.3 * double(j + k));
+      });
+      rhs.push_back(&u);
+      phi.push_back(&u);
+    }
+    fft = std::make_unique<PoissonFFT>(root, b);
   }
-  PoissonFFT fft(root, b);
-  return median_time(reps, [&] { fft.solve(rhs, 0, phi, 1); });
+  void run() { fft->solve(rhs, 0, phi, 1); }
+};
+
+// Median times of a and b, timed alternately (the machine's load drifts; both see the same).
+template <class A, class B>
+std::pair<double, double> alternate(int reps, A& a, B& b) {
+  std::vector<double> ta, tb;
+  for (int r = 0; r < reps; ++r) {
+    ta.push_back(median_time(1, [&] { a.run(); }));
+    tb.push_back(median_time(1, [&] { b.run(); }));
+  }
+  std::sort(ta.begin(), ta.end());
+  std::sort(tb.begin(), tb.end());
+  return {ta[ta.size() / 2], tb[tb.size() / 2]};
 }
 
 void multigrid(PoissonMGOptions::Solver solver, int reps, bool print) {
@@ -151,18 +176,20 @@ int main(int argc, char** argv) {
   const int reps = argc > 1 ? std::atoi(argv[1]) : 5;
   if (rank == 0) std::printf("perf_gravity: %d rank(s), median of %d repetitions\n", size, reps);
   for (Index n : {Index(64), Index(128)}) {
-    const double bare = bare_fftw(n, reps);
-    const double periodic = strata_fft(n, PoissonFFT::Boundaries::Periodic, reps);
+    BareFFT bare(n);
+    StrataFFT periodic(n, PoissonFFT::Boundaries::Periodic);
+    const auto [t_bare, t_solve] = alternate(reps, bare, periodic);
     if (rank == 0)
       std::printf("FFT %lld^3: bare FFTW r2c+c2r %.4f s, PoissonFFT periodic solve %.4f s (%.2fx)\n",
-                  static_cast<long long>(n), bare, periodic, periodic / bare);
+                  static_cast<long long>(n), t_bare, t_solve, t_solve / t_bare);
   }
   {
-    const double bare = bare_fftw(128, reps);
-    const double isolated = strata_fft(64, PoissonFFT::Boundaries::Isolated, reps);
+    BareFFT bare(128);
+    StrataFFT isolated(64, PoissonFFT::Boundaries::Isolated);
+    const auto [t_bare, t_solve] = alternate(reps, bare, isolated);
     if (rank == 0)
-      std::printf("FFT isolated 64^3 (padded 128^3): PoissonFFT solve %.4f s (%.2fx a bare 128^3 r2c+c2r)\n", isolated,
-                  isolated / bare);
+      std::printf("FFT isolated 64^3 (padded to 128^3): PoissonFFT solve %.4f s, bare 128^3 r2c+c2r %.4f s (%.2fx)\n",
+                  t_solve, t_bare, t_solve / t_bare);
   }
   multigrid(PoissonMGOptions::Solver::PcgPfmg, reps, rank == 0);
   multigrid(PoissonMGOptions::Solver::Pfmg, reps, rank == 0);
