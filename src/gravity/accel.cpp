@@ -39,8 +39,7 @@ void compute_acceleration(const FieldSet& phi, int phi_field, FieldSet& accel, i
           for (Index i = 0; i < n; ++i) out[i] = c * (q[i + s] - q[i - s]);
         } else {
           const double c = -1.0 / (12.0 * h);
-          for (Index i = 0; i < n; ++i)
-            out[i] = c * (8.0 * (q[i + s] - q[i - s]) - (q[i + 2 * s] - q[i - 2 * s]));
+          for (Index i = 0; i < n; ++i) out[i] = c * (8.0 * (q[i + s] - q[i - s]) - (q[i + 2 * s] - q[i - 2 * s]));
         }
       }
   }

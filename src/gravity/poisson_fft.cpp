@@ -69,11 +69,13 @@ PoissonFFT::PoissonFFT(const Level& root, Boundaries boundaries)
     if (boundaries == Boundaries::Isolated && g.periodic(d))
       throw std::invalid_argument("PoissonFFT: isolated solve on a domain periodic in dimension " + std::to_string(d));
   }
-  for (int d = 0; d < 3; ++d) dims_[d] = domain_.length(d) * ((boundaries == Boundaries::Isolated && g.active(d)) ? 2 : 1);
+  for (int d = 0; d < 3; ++d)
+    dims_[d] = domain_.length(d) * ((boundaries == Boundaries::Isolated && g.active(d)) ? 2 : 1);
   if (boundaries == Boundaries::Isolated)
     for (int d = 0; d < 3; ++d)
       for (int e = 0; e < 3; ++e)
-        if (g.active(d) && g.active(e) && std::abs(dx_[static_cast<std::size_t>(d)] / dx_[static_cast<std::size_t>(e)] - 1.0) > 1e-12)
+        if (g.active(d) && g.active(e) &&
+            std::abs(dx_[static_cast<std::size_t>(d)] / dx_[static_cast<std::size_t>(e)] - 1.0) > 1e-12)
           throw std::invalid_argument("PoissonFFT: isolated boundaries need cubic cells");
 
   // FFTW's row-major dimensions, slowest first: (z, y, x) in 3D, (y, x) otherwise (a 1D problem
@@ -112,9 +114,12 @@ PoissonFFT::PoissonFFT(const Level& root, Boundaries boundaries)
   green_.assign(static_cast<std::size_t>(complex_count), 0.0);
 
   auto* complex_view = reinterpret_cast<fftw_complex*>(real_);
-  plan_forward_ = fftw_mpi_plan_dft_r2c(rank_, n, real_, complex_view, comm_.raw(), FFTW_ESTIMATE | FFTW_MPI_TRANSPOSED_OUT);
-  plan_backward_ = fftw_mpi_plan_dft_c2r(rank_, n, complex_view, real_, comm_.raw(), FFTW_ESTIMATE | FFTW_MPI_TRANSPOSED_IN);
-  if (plan_forward_ == nullptr || plan_backward_ == nullptr) throw std::runtime_error("PoissonFFT: FFTW planning failed");
+  plan_forward_ =
+      fftw_mpi_plan_dft_r2c(rank_, n, real_, complex_view, comm_.raw(), FFTW_ESTIMATE | FFTW_MPI_TRANSPOSED_OUT);
+  plan_backward_ =
+      fftw_mpi_plan_dft_c2r(rank_, n, complex_view, real_, comm_.raw(), FFTW_ESTIMATE | FFTW_MPI_TRANSPOSED_IN);
+  if (plan_forward_ == nullptr || plan_backward_ == nullptr)
+    throw std::runtime_error("PoissonFFT: FFTW planning failed");
 
   // Redistribution plan. Every rank knows every slab: gather (start, count) along slab_dim_.
   const int nranks = comm_.size();
@@ -218,7 +223,8 @@ void PoissonFFT::build_green_periodic() {
     v.resize(static_cast<std::size_t>(dims_[d]));
     const double h = dx_[static_cast<std::size_t>(d)];
     for (Index m = 0; m < dims_[d]; ++m)
-      v[static_cast<std::size_t>(m)] = -(2.0 - 2.0 * std::cos(2.0 * std::numbers::pi * double(m) / double(dims_[d]))) / (h * h);
+      v[static_cast<std::size_t>(m)] =
+          -(2.0 - 2.0 * std::cos(2.0 * std::numbers::pi * double(m) / double(dims_[d]))) / (h * h);
   }
   for_each_mode([&](Index mx, Index my, Index mz, std::size_t n) {
     const double lambda = part[0][static_cast<std::size_t>(mx)] + part[1][static_cast<std::size_t>(my)] +
@@ -271,8 +277,8 @@ void PoissonFFT::solve(const std::vector<const FieldSet*>& rhs, int rhs_field, c
   if (rhs.size() != local_boxes_.size() || phi.size() != local_boxes_.size())
     throw std::invalid_argument("PoissonFFT::solve: one rhs and one phi field set per local patch");
   for (std::size_t s = 0; s < local_boxes_.size(); ++s)
-    if (!rhs[s]->grown().contains(local_boxes_[s]) || !phi[s]->grown().contains(local_boxes_[s]) ||
-        rhs_field < 0 || rhs_field >= rhs[s]->num_fields() || phi_field < 0 || phi_field >= phi[s]->num_fields())
+    if (!rhs[s]->grown().contains(local_boxes_[s]) || !phi[s]->grown().contains(local_boxes_[s]) || rhs_field < 0 ||
+        rhs_field >= rhs[s]->num_fields() || phi_field < 0 || phi_field >= phi[s]->num_fields())
       throw std::invalid_argument("PoissonFFT::solve: a field set does not hold its patch or the field");
 
   // Patches → slabs: pack the pieces for other ranks, exchange, unpack; copy this rank's own
@@ -284,8 +290,7 @@ void PoissonFFT::solve(const std::vector<const FieldSet*>& rhs, int rhs_field, c
   }
   MPI_Alltoallv(send_buf_.data(), send_counts_.data(), send_displs_.data(), MPI_DOUBLE, recv_buf_.data(),
                 recv_counts_.data(), recv_displs_.data(), MPI_DOUBLE, comm_.raw());
-  if (boundaries_ == Boundaries::Isolated)
-    std::memset(real_, 0, sizeof(double) * buffer_doubles_);
+  if (boundaries_ == Boundaries::Isolated) std::memset(real_, 0, sizeof(double) * buffer_doubles_);
   for (const Piece& piece : recv_) slab_rows(piece.region, recv_buf_.data() + piece.offset, false);
   for (const Piece& piece : self_) {
     const FieldSet& f = *rhs[static_cast<std::size_t>(piece.patch)];

@@ -61,6 +61,10 @@ PoissonMG::PoissonMG(const Level& level, PoissonMGOptions options) : options_(op
       inv_dx2_[static_cast<std::size_t>(d)] = 1.0 / (level.dx(d) * level.dx(d));
     }
   if (ndim_ == 0) throw std::invalid_argument("PoissonMG: no active dimension");
+  active_dims_ = ndim_;
+  // hypre's PFMG has no 1D operators (3-point stencils): a 1D problem is a 2D hypre problem of one
+  // row, the second hypre dimension an unused strata one (boxes [0, 0] there, zero couplings).
+  if (ndim_ == 1) dims_[static_cast<std::size_t>(ndim_++)] = dims_[0] == 0 ? 1 : 0;
   cells_ = level.cells();
   static_assert(sizeof(HYPRE_Int) == sizeof(int), "hypre built with 64-bit indices");
 
@@ -81,7 +85,7 @@ PoissonMG::PoissonMG(const Level& level, PoissonMGOptions options) : options_(op
     const Box& box = level.box(p);
     local_boxes_.push_back(box);
     std::vector<DirichletFace> faces;
-    for (int q = 0; q < ndim_; ++q) {
+    for (int q = 0; q < active_dims_; ++q) {
       const int d = dims_[static_cast<std::size_t>(q)];
       for (int side = 0; side < 2; ++side) {
         Box layer = box;
@@ -148,7 +152,8 @@ PoissonMG::PoissonMG(const Level& level, PoissonMGOptions options) : options_(op
   std::vector<int> entries(static_cast<std::size_t>(nentries));
   for (int e = 0; e < nentries; ++e) entries[static_cast<std::size_t>(e)] = e;
   double diagonal = 0.0;
-  for (int q = 0; q < ndim_; ++q) diagonal += 2.0 * inv_dx2_[static_cast<std::size_t>(dims_[static_cast<std::size_t>(q)])];
+  for (int q = 0; q < ndim_; ++q)
+    diagonal += 2.0 * inv_dx2_[static_cast<std::size_t>(dims_[static_cast<std::size_t>(q)])];
   for (std::size_t s = 0; s < local_boxes_.size(); ++s) {
     const Box& box = local_boxes_[s];
     std::vector<double> values(static_cast<std::size_t>(box.cells() * nentries));
@@ -165,7 +170,8 @@ PoissonMG::PoissonMG(const Level& level, PoissonMGOptions options) : options_(op
         values[static_cast<std::size_t>(c * nentries + entry_of(f.dim, f.side))] = 0.0;
       });
     to_hypre(box, lower, upper);
-    check(HYPRE_StructMatrixSetBoxValues(A, lower, upper, nentries, entries.data(), values.data()), "MatrixSetBoxValues");
+    check(HYPRE_StructMatrixSetBoxValues(A, lower, upper, nentries, entries.data(), values.data()),
+          "MatrixSetBoxValues");
   }
   check(HYPRE_StructMatrixAssemble(A), "MatrixAssemble");
 
@@ -242,7 +248,7 @@ PoissonMGResult PoissonMG::solve(const std::vector<const FieldSet*>& rhs, int rh
   for (std::size_t s = 0; s < local_boxes_.size(); ++s) {
     const Box& box = local_boxes_[s];
     IntVect one{0, 0, 0};
-    for (int q = 0; q < ndim_; ++q) one[dims_[static_cast<std::size_t>(q)]] = 1;
+    for (int q = 0; q < active_dims_; ++q) one[dims_[static_cast<std::size_t>(q)]] = 1;
     if (!rhs[s]->grown().contains(box) || !phi[s]->grown().contains(box.grown(one)) || rhs_field < 0 ||
         rhs_field >= rhs[s]->num_fields() || phi_field < 0 || phi_field >= phi[s]->num_fields())
       throw std::invalid_argument("PoissonMG::solve: a field set lacks its patch, one ghost cell or the field");

@@ -131,7 +131,8 @@ void multigrid(PoissonMGOptions::Solver solver, int reps, bool print) {
       FieldSet& u = level.data(p);
       for_each_cell(u.grown(), [&](Index i, Index j, Index k) {
         const double r = r_of(i, j, k), s = r / sigma;
-        u(0, i, j, k) = 4 * std::numbers::pi * std::exp(-0.5 * s * s) / std::pow(2 * std::numbers::pi * sigma * sigma, 1.5);
+        u(0, i, j, k) =
+            4 * std::numbers::pi * std::exp(-0.5 * s * s) / std::pow(2 * std::numbers::pi * sigma * sigma, 1.5);
         u(1, i, j, k) = u.interior().contains(IntVect{i, j, k}) ? 0.0 : -std::erf(r / (std::sqrt(2.0) * sigma)) / r;
       });
     }
@@ -159,10 +160,11 @@ void multigrid(PoissonMGOptions::Solver solver, int reps, bool print) {
   const double t_reset = median_time(reps, reset);
   const double solve = t - t_reset;
   if (print)
-    std::printf("multigrid 64^3 level (8 patches), %-9s: set-up %.3f s, solve %.3f s, %d iterations, residual %.1e, "
-                "%.1f ns per cell per iteration\n",
-                solver == PoissonMGOptions::Solver::Pfmg ? "PFMG" : "PCG+PFMG", setup, solve, result.iterations,
-                result.relative_residual, 1e9 * solve / (double(level.cells()) * std::max(result.iterations, 1)));
+    std::printf(
+        "multigrid 64^3 level (8 patches), %-9s: set-up %.3f s, solve %.3f s, %d iterations, residual %.1e, "
+        "%.1f ns per cell per iteration\n",
+        solver == PoissonMGOptions::Solver::Pfmg ? "PFMG" : "PCG+PFMG", setup, solve, result.iterations,
+        result.relative_residual, 1e9 * solve / (double(level.cells()) * std::max(result.iterations, 1)));
 }
 
 }  // namespace

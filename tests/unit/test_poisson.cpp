@@ -73,8 +73,9 @@ struct MaxPair {
   double diff = 0.0, ref = 0.0;
   double relative() const { return diff / ref; }
 };
-MaxPair max_difference(const Level& level, const std::function<double(const FieldSet&, Index, Index, Index)>& a,
-                       const std::function<double(const std::array<double, 3>&, const FieldSet&, Index, Index, Index)>& b) {
+MaxPair max_difference(
+    const Level& level, const std::function<double(const FieldSet&, Index, Index, Index)>& a,
+    const std::function<double(const std::array<double, 3>&, const FieldSet&, Index, Index, Index)>& b) {
   MaxPair m;
   for (int p : level.local_patches()) {
     const FieldSet& u = level.data(p);
@@ -192,9 +193,7 @@ struct SphereErrors {
   double l1_error = 0.0;   // mean |φ − φ_exact| / |φ_exact(0)|
 };
 
-double sphere_potential(double r, double R) {
-  return r < R ? -(3.0 * R * R - r * r) / (2.0 * R * R * R) : -1.0 / r;
-}
+double sphere_potential(double r, double R) { return r < R ? -(3.0 * R * R - r * r) / (2.0 * R * R * R) : -1.0 / r; }
 
 SphereErrors isolated_sphere(Index n) {
   auto h = make_hierarchy(make_geometry(3, n, Boundary::Outflow, -1.0, 1.0), 16);
@@ -225,7 +224,8 @@ SphereErrors isolated_sphere(Index n) {
     const FieldSet& u = root.data(p);
     for_each_cell(u.interior(), [&](Index i, Index j, Index k) {
       const auto x = centre(root, i, j, k);
-      const double err = std::abs(u(kPhi, i, j, k) - sphere_potential(std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]), R));
+      const double err =
+          std::abs(u(kPhi, i, j, k) - sphere_potential(std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]), R));
       e.max_error = std::max(e.max_error, err);
       sum += err;
     });
@@ -291,7 +291,8 @@ TEST(IsolatedFFT, GivenA2DGaussianInFreeSpace_WhenSolvedWithTheLogKernel_ThenThe
     auto h = make_hierarchy(make_geometry(2, n, Boundary::Outflow), 32);
     Level& root = h->level(0);
     auto r2 = [](const std::array<double, 3>& x) { return (x[0] - 0.5) * (x[0] - 0.5) + (x[1] - 0.5) * (x[1] - 0.5); };
-    set_field(root, kRhs, [&](const std::array<double, 3>& x) { return amplitude * std::exp(-0.5 * r2(x) / (sigma * sigma)); });
+    set_field(root, kRhs,
+              [&](const std::array<double, 3>& x) { return amplitude * std::exp(-0.5 * r2(x) / (sigma * sigma)); });
     PoissonFFT fft(root, PoissonFFT::Boundaries::Isolated);
     fft.solve(const_sets(root), kRhs, sets(root), kPhi);
     errors[r] = max_difference(
@@ -334,12 +335,14 @@ struct MGSetup {
   std::unique_ptr<Hierarchy> h;
   Level* level = nullptr;
 };
-MGSetup gaussian_level(Index n, const std::vector<Box>& boxes, const Gaussian& gauss, const Comm& comm = Comm::world()) {
+MGSetup gaussian_level(Index n, const std::vector<Box>& boxes, const Gaussian& gauss,
+                       const Comm& comm = Comm::world()) {
   MGSetup s;
   s.h = make_hierarchy(make_geometry(3, n, Boundary::Periodic), 16, 1, comm);
   s.h->set_level(1, s.h->make_level(1, boxes));
   s.level = &s.h->level(1);
-  set_field(*s.level, kPhi, [&](const std::array<double, 3>& x) { return gauss.phi(x); }, true);
+  set_field(
+      *s.level, kPhi, [&](const std::array<double, 3>& x) { return gauss.phi(x); }, true);
   set_field(*s.level, kPhi, [](const std::array<double, 3>&) { return 0.0; });
   set_field(*s.level, kRhs, [&](const std::array<double, 3>& x) { return gauss.rhs(x); });
   return s;
@@ -481,6 +484,109 @@ TEST(LevelMultigrid, GivenALevelAcrossAPeriodicFace_WhenSolved_ThenItCouplesToIt
   EXPECT_NEAR(order, 2.0, 0.2);
 }
 
+// The 3-point (1D) and 5-point (2D) stencils: a product of sines on a level over the central half
+// of a periodic root, analytic Dirichlet ghosts.
+class LowerDimensionMultigrid : public ::testing::TestWithParam<int> {};
+
+TEST_P(LowerDimensionMultigrid, GivenAProductOfSinesWithAnalyticGhosts_WhenSolved_ThenTheErrorIsSecondOrder) {
+  const int dim = GetParam();
+  const double k = 2 * kPi;
+  auto exact = [&](const std::array<double, 3>& x) {
+    double v = 1.0;
+    for (int d = 0; d < dim; ++d) v *= std::sin(k * x[static_cast<std::size_t>(d)] + 0.3 * (d + 1));
+    return v;
+  };
+  double errors[2];
+  int iterations[2];
+  for (int r = 0; r < 2; ++r) {
+    const Index n = r == 0 ? 16 : 32;
+    auto h = make_hierarchy(make_geometry(dim, n, Boundary::Periodic), 16);
+    Box box = centre_box(n);
+    for (int d = dim; d < 3; ++d) box.lo[d] = box.hi[d] = 0;
+    h->set_level(1, h->make_level(1, {box}));
+    Level& level = h->level(1);
+    set_field(level, kPhi, exact, true);
+    set_field(level, kPhi, [](const std::array<double, 3>&) { return 0.0; });
+    set_field(level, kRhs, [&](const std::array<double, 3>& x) { return -double(dim) * k * k * exact(x); });
+    PoissonMGOptions options;
+    options.tolerance = 1e-12;
+    PoissonMG mg(level, options);
+    const PoissonMGResult result = mg.solve(const_sets(level), kRhs, sets(level), kPhi);
+    EXPECT_TRUE(result.converged) << result.relative_residual;
+    iterations[r] = result.iterations;
+    errors[r] = max_difference(
+                    level, [](const FieldSet& u, Index i, Index j, Index kk) { return u(kPhi, i, j, kk); },
+                    [&](const std::array<double, 3>& x, const FieldSet&, Index, Index, Index) { return exact(x); })
+                    .relative();
+  }
+  const double order = std::log2(errors[0] / errors[1]);
+  std::printf("multigrid %dD: max error %.4e %.4e (order %.3f), iterations %d %d\n", dim, errors[0], errors[1], order,
+              iterations[0], iterations[1]);
+  EXPECT_NEAR(order, 2.0, 0.15);
+}
+
+INSTANTIATE_TEST_SUITE_P(Dimensions, LowerDimensionMultigrid, ::testing::Values(1, 2));
+
+// The workflow of a root step: FFT on a periodic root, the parent potential interpolated into the
+// ghost cells of a refined level by the hierarchy's coarse–fine fill, then the level solve. The
+// level's potential must converge at second order to the periodic solution at the level's
+// resolution (an FFT solve of a root as fine as the level).
+double two_level_error(Index n) {
+  const Geometry g = make_geometry(3, n, Boundary::Periodic);
+  const Gaussian gauss;
+  auto source = [&](const std::array<double, 3>& x) { return gauss.rhs(x) - 4.0 * kPi; };  // mean density 1
+  auto h = make_hierarchy(g, 16);
+  Level& root = h->level(0);
+  set_field(root, kRhs, source);
+  PoissonFFT fft(root, PoissonFFT::Boundaries::Periodic);
+  fft.solve(const_sets(root), kRhs, sets(root), kPhi);
+  h->set_level(1, h->make_level(1, {centre_box(n)}));
+  Level& level = h->level(1);
+  set_field(level, kRhs, source);
+  h->fill_ghosts(1, 1.0);  // φ's Dirichlet ghosts from the parent (the rhs ghosts are not used)
+  PoissonMGOptions options;
+  options.tolerance = 1e-12;
+  PoissonMG mg(level, options);
+  EXPECT_TRUE(mg.solve(const_sets(level), kRhs, sets(level), kPhi).converged);
+
+  auto fine = make_hierarchy(make_geometry(3, 2 * n, Boundary::Periodic), 16);
+  Level& reference = fine->level(0);
+  set_field(reference, kRhs, source);
+  PoissonFFT fine_fft(reference, PoissonFFT::Boundaries::Periodic);
+  fine_fft.solve(const_sets(reference), kRhs, sets(reference), kPhi);
+  // Compare on the level's cells (the fine root's index space is the level's): gather both.
+  const Box box = centre_box(n);
+  std::vector<double> a(static_cast<std::size_t>(box.cells()), 0.0), b(a.size(), 0.0);
+  auto slot = [&](Index i, Index j, Index k) {
+    return static_cast<std::size_t>((i - box.lo[0]) +
+                                    box.length(0) * ((j - box.lo[1]) + box.length(1) * (k - box.lo[2])));
+  };
+  for (int p : level.local_patches())
+    for_each_cell(level.box(p), [&](Index i, Index j, Index k) { a[slot(i, j, k)] = level.data(p)(kPhi, i, j, k); });
+  for (int p : reference.local_patches())
+    for_each_cell(intersect(reference.box(p), box),
+                  [&](Index i, Index j, Index k) { b[slot(i, j, k)] = reference.data(p)(kPhi, i, j, k); });
+  level.comm().sum(a);
+  level.comm().sum(b);
+  double diff = 0.0, ref = 0.0;
+  for (std::size_t c = 0; c < a.size(); ++c) {
+    diff = std::max(diff, std::abs(a[c] - b[c]));
+    ref = std::max(ref, std::abs(b[c]));
+  }
+  return diff / ref;
+}
+
+TEST(TwoLevels, GivenAPeriodicRootAndARefinedLevel_WhenSolvedWithParentGhosts_ThenTheLevelConvergesToTheFineSolution) {
+  // Measured: 8.80e-3, 3.21e-3, 1.02e-3, 2.90e-4 for roots of 8³ … 64³ (orders 1.45, 1.65, 1.82):
+  // the σ = 0.1 Gaussian is resolved by only a few coarse cells at first. The two finest here.
+  const double coarse = two_level_error(32), fine = two_level_error(64);
+  const double order = std::log2(coarse / fine);
+  std::printf("root FFT + level multigrid vs fine FFT: max relative difference %.4e %.4e (order %.3f)\n", coarse, fine,
+              order);
+  EXPECT_LE(fine, 1e-3);
+  EXPECT_GE(order, 1.75);
+}
+
 // ---- accelerations -----------------------------------------------------------------------------
 
 double acceleration_error(Index n, GradientOrder order) {
@@ -505,8 +611,10 @@ double acceleration_error(Index n, GradientOrder order) {
 }
 
 TEST(Acceleration, GivenASmoothPotential_WhenDifferenced_ThenTheSecondAndFourthOrderStencilsConvergeAtTheirOrders) {
-  const double o2 = std::log2(acceleration_error(32, GradientOrder::Second) / acceleration_error(64, GradientOrder::Second));
-  const double o4 = std::log2(acceleration_error(32, GradientOrder::Fourth) / acceleration_error(64, GradientOrder::Fourth));
+  const double o2 =
+      std::log2(acceleration_error(32, GradientOrder::Second) / acceleration_error(64, GradientOrder::Second));
+  const double o4 =
+      std::log2(acceleration_error(32, GradientOrder::Fourth) / acceleration_error(64, GradientOrder::Fourth));
   std::printf("acceleration orders: %.3f (second), %.3f (fourth)\n", o2, o4);
   EXPECT_NEAR(o2, 2.0, 0.05);
   EXPECT_NEAR(o4, 4.0, 0.1);

@@ -35,7 +35,8 @@ Geometry make_geometry(int dim, Index n, Boundary boundary) {
 double source(const std::array<double, 3>& x) {
   const double pi = std::numbers::pi;
   return std::sin(2 * pi * x[0] + 0.3) * std::cos(4 * pi * x[1] - 0.2) * std::sin(6 * pi * x[2] + 1.1) +
-         0.5 * std::exp(-40.0 * ((x[0] - 0.4) * (x[0] - 0.4) + (x[1] - 0.55) * (x[1] - 0.55) + (x[2] - 0.6) * (x[2] - 0.6)));
+         0.5 * std::exp(-40.0 *
+                        ((x[0] - 0.4) * (x[0] - 0.4) + (x[1] - 0.55) * (x[1] - 0.55) + (x[2] - 0.6) * (x[2] - 0.6)));
 }
 
 std::vector<const FieldSet*> const_sets(Level& level) {
@@ -101,7 +102,8 @@ void expect_rank_independent(const Geometry& g, Index max_patch, const std::vect
     }
     diff = world.max(diff);
     ref = world.max(ref);
-    if (world.root()) std::printf("%s on %d rank(s): max relative difference from 1 rank %.2e\n", what, group, diff / ref);
+    if (world.root())
+      std::printf("%s on %d rank(s): max relative difference from 1 rank %.2e\n", what, group, diff / ref);
     EXPECT_LE(diff, tolerance * ref) << what << " on " << group << " ranks";
     MPI_Comm_free(&sub);
   }

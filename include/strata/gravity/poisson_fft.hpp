@@ -20,17 +20,19 @@
 //    the root and the refined levels see one discrete operator, so the potential and its
 //    finite-difference acceleration are consistent across coarse–fine boundaries and a level
 //    covering the whole root reproduces the root solution. The price is the usual second-order
-//    error, ≈ (kΔx)²/12 relative for a single mode, instead of the spectral answer. (ENZO makes
-//    the same choice for the same reason.)
+//    error, ≈ (kΔx)²/12 relative for a single mode, instead of the spectral answer.
 //  - Isolated (every active face non-periodic): zero padding to twice the domain in each active
 //    dimension and cyclic convolution with the free-space Green's function of a cell, sampled at
 //    the minimum-image cell offsets of the padded grid and transformed once in the constructor:
-//        3D  G(r) = −1/(4π r),        self value −(1/(4π Δx)) · 2.3800772 (the average of 1/r over
-//                                    a cube of side Δx, seen from its centre: 3 ln(2+√3) − π/2),
-//        2D  G(r) = ln(r)/(2π),       self value (ln Δx − 1.0611755)/(2π) (the cell average of ln r: π/4 − 3/2 − ln(2)/2),
-//        1D  G(x) = |x|/2,            self value Δx/8 (the cell average of |x|/2).
-//    φ_i = Σ_j G(x_i − x_j) f_j ΔV: the potential of the cells' mass as uniform cubes (to the
-//    accuracy of the self value), with no periodic images. Isolated boundaries need cubic cells.
+//      3D: G(r) = −1/(4π r), self value −2.3800772/(4π Δx): the average of 1/r over a cube of
+//          side Δx seen from its centre is (3 ln(2+√3) − π/2)/Δx;
+//      2D: G(r) = ln(r)/(2π), self value (ln Δx − 1.0611755)/(2π): the cell average of ln r is
+//          ln Δx + π/4 − 3/2 − ln(2)/2;
+//      1D: G(x) = |x|/2, self value Δx/8 (the cell average of |x|/2).
+//    φ_i = Σ_j G(x_i − x_j) f_j ΔV: on its own cell a cell's mass acts as a uniform cube (the
+//    self value), on the others as a point at its centre, which is what a uniform cube gives
+//    there to O(Δx⁴/r⁴) (cubic symmetry: no quadrupole). No periodic images. Isolated boundaries
+//    need cubic cells.
 //    In 2D the potential is defined up to a constant (that of this G); in 1D it grows as |x|.
 //
 // Plans are FFTW_ESTIMATE (no timing-dependent choice of algorithm): the same rank count gives
@@ -65,8 +67,7 @@ class PoissonFFT {
   // (Level::local_patches() order); field `rhs_field` of the first holds f on (at least) the
   // patch's interior, field `phi_field` of the second receives φ on the interior. They may be the
   // same FieldSet (two fields of a patch's data).
-  void solve(const std::vector<const FieldSet*>& rhs, int rhs_field, const std::vector<FieldSet*>& phi,
-             int phi_field);
+  void solve(const std::vector<const FieldSet*>& rhs, int rhs_field, const std::vector<FieldSet*>& phi, int phi_field);
 
   Boundaries boundaries() const { return boundaries_; }
   // The FFT grid (the domain, or the padded domain for isolated boundaries) and this rank's slab.
@@ -96,21 +97,21 @@ class PoissonFFT {
 
   Boundaries boundaries_;
   Comm comm_;
-  Box domain_;                   // the root's index box
-  IntVect dims_;                 // FFT grid, per dimension (1 in unused ones)
+  Box domain_;                  // the root's index box
+  IntVect dims_;                // FFT grid, per dimension (1 in unused ones)
   std::array<double, 3> dx_{};  // root cell size
-  int rank_ = 0;                 // of the FFTW transform (2 or 3)
-  int slab_dim_ = 0;             // the strata dimension FFTW distributes (the slowest, 1 or 2)
-  Box slab_;                     // this rank's real slab in FFT-grid indices (may be empty)
+  int rank_ = 0;                // of the FFTW transform (2 or 3)
+  int slab_dim_ = 0;            // the strata dimension FFTW distributes (the slowest, 1 or 2)
+  Box slab_;                    // this rank's real slab in FFT-grid indices (may be empty)
   Index slab_stride_[3] = {1, 0, 0};
   Index complex_n1_ = 0, complex_1_start_ = 0;  // this rank's part of the transposed complex array
-  std::vector<Box> local_boxes_;       // boxes of the local patches, local_patches order
-  std::vector<Piece> send_;            // patch → slab pieces leaving this rank, ordered by rank
-  std::vector<Piece> recv_;            // patch → slab pieces arriving here, ordered by rank
-  std::vector<Piece> self_;            // local patch ↔ own slab pieces, copied directly
+  std::vector<Box> local_boxes_;                // boxes of the local patches, local_patches order
+  std::vector<Piece> send_;                     // patch → slab pieces leaving this rank, ordered by rank
+  std::vector<Piece> recv_;                     // patch → slab pieces arriving here, ordered by rank
+  std::vector<Piece> self_;                     // local patch ↔ own slab pieces, copied directly
   std::vector<int> send_counts_, send_displs_, recv_counts_, recv_displs_;
   std::vector<double> send_buf_, recv_buf_;
-  double* real_ = nullptr;        // FFTW's in-place buffer (real view)
+  double* real_ = nullptr;  // FFTW's in-place buffer (real view)
   std::size_t buffer_doubles_ = 0;
   std::vector<double> green_;     // per local complex element, normalisation included
   void* plan_forward_ = nullptr;  // fftw_plan

@@ -4,7 +4,8 @@
 #pragma once
 
 // Discretisation. The (2d+1)-point Laplacian on the cell centres, the operator of the root FFT
-// solver (poisson_fft.hpp), in the active dimensions:
+// solver (poisson_fft.hpp), in the active dimensions (a 1D problem runs as a one-row 2D hypre
+// problem: PFMG has no 1D operators):
 //     Σ_d (φ_{i+e_d} − 2φ_i + φ_{i−e_d}) / Δx_d² = f_i
 // The unknowns are the interior cells of every patch of the level; siblings are coupled through the
 // hypre grid (one global problem, not per-patch solves), and so are patches touching across a
@@ -79,12 +80,13 @@ class PoissonMG {
 
   PoissonMGOptions options_;
   Comm comm_;
-  int ndim_ = 0;                   // active dimensions
-  std::array<int, 3> dims_{};      // hypre dimension q ↔ strata dimension dims_[q]
+  int ndim_ = 0;               // hypre's dimensions (2 for a 1D problem)
+  int active_dims_ = 0;        // active strata dimensions, the first of dims_
+  std::array<int, 3> dims_{};  // hypre dimension q ↔ strata dimension dims_[q]
   std::array<double, 3> inv_dx2_{};
   Index cells_ = 0;
-  std::vector<Box> local_boxes_;                    // local_patches order
-  std::vector<std::vector<DirichletFace>> faces_;   // per local patch
+  std::vector<Box> local_boxes_;                   // local_patches order
+  std::vector<std::vector<DirichletFace>> faces_;  // per local patch
   std::vector<double> buffer_;
   void* grid_ = nullptr;  // hypre handles (opaque here so the header needs no hypre)
   void* stencil_ = nullptr;
