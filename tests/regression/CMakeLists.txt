@@ -50,7 +50,8 @@ if(STRATA_CLANGXX)
   set_tests_properties(slow.fuzz PROPERTIES LABELS slow TIMEOUT 3600)
 endif()
 
-# The Poisson solvers give the same potential on 1, 2 and 4 ranks (tests/unit/test_poisson_mpi.cpp).
+# The Poisson solvers give the same potential on 1, 2 and 4 ranks (tests/unit/test_poisson_mpi.cpp),
+# and their accuracy tests pass on an odd rank count (uneven FFT slabs, ranks without patches).
 add_test(NAME mpi.poisson
-         COMMAND bash -c "mpirun --oversubscribe -n 2 $<TARGET_FILE:unit_poisson_mpi> && mpirun --oversubscribe -n 4 $<TARGET_FILE:unit_poisson_mpi>")
+         COMMAND bash -c "mpirun --oversubscribe -n 2 $<TARGET_FILE:unit_poisson_mpi> && mpirun --oversubscribe -n 4 $<TARGET_FILE:unit_poisson_mpi> && mpirun --oversubscribe -n 3 $<TARGET_FILE:unit_poisson>")
 set_tests_properties(mpi.poisson PROPERTIES LABELS mpi ENVIRONMENT "${STRATA_MPI_ENV}" PROCESSORS 2)

@@ -25,6 +25,12 @@ constexpr double kPi = std::numbers::pi;
 constexpr int kRhs = 0;
 constexpr int kPhi = 1;
 
+// The measured figures, printed once (rank 0) whatever the rank count.
+template <class... Args>
+void report(const char* format, Args... args) {
+  if (Comm::world().root()) std::printf(format, args...);
+}
+
 std::vector<FieldInfo> poisson_fields() { return {{"rhs", -1}, {"phi", -1}}; }
 
 Geometry make_geometry(int dim, Index n, Boundary boundary, double lo = 0.0, double hi = 1.0) {
@@ -150,8 +156,8 @@ TEST_P(PeriodicFFT, GivenAFourierMode_WhenSolved_ThenTheFiniteDifferenceEquation
   const ModeErrors coarse = periodic_mode(dim, 16);
   const ModeErrors fine = periodic_mode(dim, 32);
   const double order = std::log2(coarse.error / fine.error);
-  std::printf("periodic %dD: residual %.2e %.2e, error N=16 %.4e N=32 %.4e, order %.3f\n", dim, coarse.residual,
-              fine.residual, coarse.error, fine.error, order);
+  report("periodic %dD: residual %.2e %.2e, error N=16 %.4e N=32 %.4e, order %.3f\n", dim, coarse.residual,
+         fine.residual, coarse.error, fine.error, order);
   EXPECT_LE(coarse.residual, 1e-12);
   EXPECT_LE(fine.residual, 1e-12);
   EXPECT_NEAR(order, 2.0, 0.05);
@@ -245,8 +251,8 @@ TEST(IsolatedFFT, GivenAUniformSphere_WhenSolved_ThenThePotentialConvergesToTheA
   const SphereErrors fine = isolated_sphere(64);
   const double order_max = std::log2(coarse.max_error / fine.max_error);
   const double order_l1 = std::log2(coarse.l1_error / fine.l1_error);
-  std::printf("isolated sphere: max error 32^3 %.4e 64^3 %.4e (order %.3f); L1 %.4e %.4e (order %.3f)\n",
-              coarse.max_error, fine.max_error, order_max, coarse.l1_error, fine.l1_error, order_l1);
+  report("isolated sphere: max error 32^3 %.4e 64^3 %.4e (order %.3f); L1 %.4e %.4e (order %.3f)\n", coarse.max_error,
+         fine.max_error, order_max, coarse.l1_error, fine.l1_error, order_l1);
   EXPECT_LE(fine.max_error, 1e-3);
   EXPECT_GE(order_l1, 1.8);
   EXPECT_GE(order_max, 1.4);
@@ -277,7 +283,7 @@ TEST(IsolatedFFT, GivenAGaussianInFreeSpace_WhenSolved_ThenTheMaximumErrorIsSeco
                     .relative();
   }
   const double order = std::log2(errors[0] / errors[1]);
-  std::printf("isolated Gaussian: max error 32^3 %.4e 64^3 %.4e (order %.3f)\n", errors[0], errors[1], order);
+  report("isolated Gaussian: max error 32^3 %.4e 64^3 %.4e (order %.3f)\n", errors[0], errors[1], order);
   EXPECT_NEAR(order, 2.0, 0.15);
 }
 
@@ -304,7 +310,7 @@ TEST(IsolatedFFT, GivenA2DGaussianInFreeSpace_WhenSolvedWithTheLogKernel_ThenThe
                     .relative();
   }
   const double order = std::log2(errors[0] / errors[1]);
-  std::printf("isolated 2D Gaussian: max error 64^2 %.4e 128^2 %.4e (order %.3f)\n", errors[0], errors[1], order);
+  report("isolated 2D Gaussian: max error 64^2 %.4e 128^2 %.4e (order %.3f)\n", errors[0], errors[1], order);
   EXPECT_NEAR(order, 2.0, 0.15);
 }
 
@@ -370,11 +376,11 @@ TEST(LevelMultigrid, GivenAGaussianWithAnalyticDirichletGhosts_WhenSolved_ThenTh
     const PoissonMGResult result = mg.solve(const_sets(*s.level), kRhs, sets(*s.level), kPhi);
     EXPECT_TRUE(result.converged) << result.relative_residual;
     errors[r] = gaussian_error(*s.level, gauss);
-    std::printf("multigrid Gaussian: %lld^3 level cells, %d PCG iterations, residual %.2e, max error %.4e\n",
-                static_cast<long long>(roots[r]), result.iterations, result.relative_residual, errors[r]);
+    report("multigrid Gaussian: %lld^3 level cells, %d PCG iterations, residual %.2e, max error %.4e\n",
+           static_cast<long long>(roots[r]), result.iterations, result.relative_residual, errors[r]);
   }
   const double order_a = std::log2(errors[0] / errors[1]), order_b = std::log2(errors[1] / errors[2]);
-  std::printf("multigrid Gaussian: orders %.3f %.3f\n", order_a, order_b);
+  report("multigrid Gaussian: orders %.3f %.3f\n", order_a, order_b);
   EXPECT_NEAR(order_b, 2.0, 0.15);
 }
 
@@ -390,7 +396,7 @@ TEST(LevelMultigrid, GivenPFMGAlone_WhenIteratedOneCycleAtATime_ThenEachCycleRed
     PoissonMG mg(*s.level, options);
     const PoissonMGResult result = mg.solve(const_sets(*s.level), kRhs, sets(*s.level), kPhi);
     const double factor = result.relative_residual / previous;
-    std::printf("PFMG cycle %d: relative residual %.3e (reduction %.3f)\n", it, result.relative_residual, factor);
+    report("PFMG cycle %d: relative residual %.3e (reduction %.3f)\n", it, result.relative_residual, factor);
     EXPECT_EQ(result.iterations, it);
     EXPECT_LT(factor, 0.35);
     previous = result.relative_residual;
@@ -432,8 +438,8 @@ TEST(LevelMultigrid, GivenTwoTouchingPatches_WhenSolved_ThenTheyMatchOnePatchWit
     diff = std::max(diff, std::abs(a[c] - b[c]));
     ref = std::max(ref, std::abs(a[c]));
   }
-  std::printf("one patch vs three: max relative difference %.2e (iterations %d, %d)\n", diff / ref, r1.iterations,
-              r3.iterations);
+  report("one patch vs three: max relative difference %.2e (iterations %d, %d)\n", diff / ref, r1.iterations,
+         r3.iterations);
   EXPECT_LE(diff / ref, 1e-10);
 }
 
@@ -479,7 +485,7 @@ TEST(LevelMultigrid, GivenALevelAcrossAPeriodicFace_WhenSolved_ThenItCouplesToIt
                     .relative();
   }
   const double order = std::log2(errors[0] / errors[1]);
-  std::printf("multigrid across a periodic face: max error %.4e %.4e (order %.3f)\n", errors[0], errors[1], order);
+  report("multigrid across a periodic face: max error %.4e %.4e (order %.3f)\n", errors[0], errors[1], order);
   EXPECT_LE(errors[1], 0.05);
   EXPECT_NEAR(order, 2.0, 0.2);
 }
@@ -520,8 +526,8 @@ TEST_P(LowerDimensionMultigrid, GivenAProductOfSinesWithAnalyticGhosts_WhenSolve
                     .relative();
   }
   const double order = std::log2(errors[0] / errors[1]);
-  std::printf("multigrid %dD: max error %.4e %.4e (order %.3f), iterations %d %d\n", dim, errors[0], errors[1], order,
-              iterations[0], iterations[1]);
+  report("multigrid %dD: max error %.4e %.4e (order %.3f), iterations %d %d\n", dim, errors[0], errors[1], order,
+         iterations[0], iterations[1]);
   EXPECT_NEAR(order, 2.0, 0.15);
 }
 
@@ -581,8 +587,8 @@ TEST(TwoLevels, GivenAPeriodicRootAndARefinedLevel_WhenSolvedWithParentGhosts_Th
   // the σ = 0.1 Gaussian is resolved by only a few coarse cells at first. The two finest here.
   const double coarse = two_level_error(32), fine = two_level_error(64);
   const double order = std::log2(coarse / fine);
-  std::printf("root FFT + level multigrid vs fine FFT: max relative difference %.4e %.4e (order %.3f)\n", coarse, fine,
-              order);
+  report("root FFT + level multigrid vs fine FFT: max relative difference %.4e %.4e (order %.3f)\n", coarse, fine,
+         order);
   EXPECT_LE(fine, 1e-3);
   EXPECT_GE(order, 1.75);
 }
@@ -615,7 +621,7 @@ TEST(Acceleration, GivenASmoothPotential_WhenDifferenced_ThenTheSecondAndFourthO
       std::log2(acceleration_error(32, GradientOrder::Second) / acceleration_error(64, GradientOrder::Second));
   const double o4 =
       std::log2(acceleration_error(32, GradientOrder::Fourth) / acceleration_error(64, GradientOrder::Fourth));
-  std::printf("acceleration orders: %.3f (second), %.3f (fourth)\n", o2, o4);
+  report("acceleration orders: %.3f (second), %.3f (fourth)\n", o2, o4);
   EXPECT_NEAR(o2, 2.0, 0.05);
   EXPECT_NEAR(o4, 4.0, 0.1);
 }
