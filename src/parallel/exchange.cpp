@@ -103,4 +103,67 @@ void exchange(const std::vector<CopyOp>& ops, const std::vector<int>& src_owner,
   }
 }
 
+// exchange_add: messages are packed per peer in op order as above; after they arrive, the ops are
+// applied in list order (local ones straight from the source patch, remote ones from the next
+// slice of their peer's buffer), so every destination cell sums in the same order on any rank count.
+void exchange_add(const std::vector<CopyOp>& ops, const std::vector<int>& owner, const PatchLookup& local,
+                  int field_begin, int field_end, const Comm& comm) {
+  const int me = comm.rank();
+  const int nf = field_end - field_begin;
+  std::map<int, std::vector<double>> send, recv;
+  for (const CopyOp& op : ops) {
+    const int so = owner[static_cast<std::size_t>(op.src)];
+    const int dO = owner[static_cast<std::size_t>(op.dst)];
+    if (so == me && dO != me) {
+      pack(*local(op.src), op.region.shifted(IntVect{0, 0, 0} - op.shift), field_begin, field_end, send[dO]);
+    } else if (dO == me && so != me) {
+      recv[so].resize(recv[so].size() + static_cast<std::size_t>(op.region.cells() * nf));
+    }
+  }
+  std::vector<MPI_Request> requests;
+  requests.reserve(send.size() + recv.size());
+  constexpr int tag = 7302;
+  for (auto& [peer, buffer] : recv) {
+    requests.emplace_back();
+    MPI_Irecv(buffer.data(), static_cast<int>(buffer.size()), MPI_DOUBLE, peer, tag, comm.raw(), &requests.back());
+  }
+  for (auto& [peer, buffer] : send) {
+    requests.emplace_back();
+    MPI_Isend(buffer.data(), static_cast<int>(buffer.size()), MPI_DOUBLE, peer, tag, comm.raw(), &requests.back());
+  }
+  if (!requests.empty()) MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
+
+  std::map<int, std::size_t> cursor;
+  for (const CopyOp& op : ops) {
+    const int so = owner[static_cast<std::size_t>(op.src)];
+    if (owner[static_cast<std::size_t>(op.dst)] != me) continue;
+    FieldSet& dst = *local(op.dst);
+    const Index n = op.region.length(0);
+    if (so == me) {
+      const FieldSet& src = *local(op.src);
+      for (int f = field_begin; f < field_end; ++f) {
+        const double* sfield = src.field(f);
+        double* dfield = dst.field(f);
+        for_each_row(op.region, [&](Index j, Index k) {
+          const double* s = sfield + src.layout().index(op.region.lo[0] - op.shift[0], j - op.shift[1], k - op.shift[2]);
+          double* d = dfield + dst.layout().index(op.region.lo[0], j, k);
+          for (Index i = 0; i < n; ++i) d[i] += s[i];
+        });
+      }
+    } else {
+      const double* buffer = recv[so].data() + cursor[so];
+      std::size_t used = 0;
+      for (int f = field_begin; f < field_end; ++f) {
+        double* dfield = dst.field(f);
+        for_each_row(op.region, [&](Index j, Index k) {
+          double* d = dfield + dst.layout().index(op.region.lo[0], j, k);
+          for (Index i = 0; i < n; ++i) d[i] += buffer[used + static_cast<std::size_t>(i)];
+          used += static_cast<std::size_t>(n);
+        });
+      }
+      cursor[so] += used;
+    }
+  }
+}
+
 }  // namespace strata

@@ -34,4 +34,16 @@ void exchange(const std::vector<CopyOp>& ops, const std::vector<int>& src_owner,
               const std::vector<int>& dst_owner, const PatchLookup& dst_local, int field_begin, int field_end,
               const Comm& comm);
 
+// Accumulating exchange (added for the particle deposit): for every op, the cells `region - shift`
+// of patch `src` are ADDED onto the cells `region` of patch `dst`, fields [field_begin,
+// field_end); same CopyOp conventions, owners and lookup as exchange(). Typical use: ghost zones
+// of a deposit folded back onto the interiors of the patches (or periodic images) they cover.
+// Contract: no op's destination region may overlap any op's source region (e.g. sources are
+// ghost cells, destinations interior cells), so the result does not depend on execution order
+// between ops. Determinism: each destination cell receives its contributions in op-list order,
+// whether the source is local or remote, so with a rank-independent op list the sums are
+// bit-identical on any number of ranks.
+void exchange_add(const std::vector<CopyOp>& ops, const std::vector<int>& owner, const PatchLookup& local,
+                  int field_begin, int field_end, const Comm& comm);
+
 }  // namespace strata

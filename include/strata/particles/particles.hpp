@@ -1,0 +1,142 @@
+// Dark-matter (collisionless) particles: structure-of-arrays storage per rank, ownership by the
+// finest patch of a hierarchy that contains each particle, migration between ranks, and the
+// pieces of the kick-drift-kick leapfrog in comoving form (DESIGN.md §1, §2 "Particles"):
+//
+//     dx/dt = v / a,     dv/dt = −(ȧ/a) v + g / a,     g = −∇φ.
+//
+// Storage: every rank holds the particles owned by its patches, in one Particles object (not one
+// per patch), sorted by id after each assign_to_hierarchy. Each particle records the level and
+// patch that own it (the finest patch containing its cell), so a level's operators select "its"
+// particles without a search. Positions are in the domain's coordinates (Geometry::lo/hi),
+// velocities are peculiar velocities (v = a dx/dt in comoving form; with a = 1 plain velocities).
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "strata/core/box.hpp"
+#include "strata/mesh/geometry.hpp"
+#include "strata/mesh/hierarchy.hpp"
+#include "strata/mesh/level.hpp"
+
+namespace strata {
+
+// Position mapped into the domain across periodic faces (active, periodic dimensions only): the
+// result lies in [lo, hi). Other dimensions are returned unchanged. A pure function of the input,
+// so every rank wraps a particle the same way.
+std::array<double, 3> wrap_periodic(const Geometry& geometry, std::array<double, 3> x);
+
+// The cell of `level` holding position x (already wrapped): floor((x − lo)/Δx) in active
+// dimensions, 0 in unused ones. A position inside the domain whose quotient rounds up onto the
+// high face is put in the last cell, so every x in [lo, hi) has a cell of the domain.
+IntVect cell_of(const Level& level, const std::array<double, 3>& x);
+
+// Finds the patch of one level holding a cell: a uniform grid of bins over the level's domain,
+// each listing the patches that intersect it, so a look-up checks a handful of boxes.
+class PatchLocator {
+ public:
+  explicit PatchLocator(const Level& level);
+  // The patch whose box contains `cell`, or −1 (outside every patch of the level).
+  int find(const IntVect& cell) const;
+
+ private:
+  const std::vector<Box>* boxes_ = nullptr;
+  Box domain_;
+  IntVect bins_{1, 1, 1};   // bins per dimension
+  IntVect width_{1, 1, 1};  // cells per bin per dimension
+  std::vector<std::int32_t> start_;    // CSR: patches of bin b are list_[start_[b] .. start_[b+1])
+  std::vector<std::int32_t> list_;
+};
+
+// What one assign_to_hierarchy did on this rank.
+struct MigrationStats {
+  std::int64_t sent = 0;      // particles sent to other ranks
+  std::int64_t received = 0;  // particles received from other ranks
+  std::int64_t removed = 0;   // particles that left the domain through an outflow or inflow face
+};
+
+class Particles {
+ public:
+  Particles() = default;
+
+  std::size_t size() const { return id_.size(); }
+  bool empty() const { return id_.empty(); }
+  void reserve(std::size_t n);
+  void clear();
+  // Appends one particle (extra attributes zero, not assigned to any patch); returns its index.
+  std::size_t add(std::int64_t id, double mass, const std::array<double, 3>& x, const std::array<double, 3>& v);
+
+  // The arrays, one value per particle. Ids should be unique: they fix the order of every sum
+  // over particles (the deposit) and of the storage after migration.
+  std::vector<std::int64_t>& ids() { return id_; }
+  const std::vector<std::int64_t>& ids() const { return id_; }
+  std::vector<double>& masses() { return mass_; }
+  const std::vector<double>& masses() const { return mass_; }
+  std::vector<double>& position(int d) { return x_[static_cast<std::size_t>(d)]; }
+  const std::vector<double>& position(int d) const { return x_[static_cast<std::size_t>(d)]; }
+  std::vector<double>& velocity(int d) { return v_[static_cast<std::size_t>(d)]; }
+  const std::vector<double>& velocity(int d) const { return v_[static_cast<std::size_t>(d)]; }
+  std::array<double, 3> position_of(std::size_t i) const { return {x_[0][i], x_[1][i], x_[2][i]}; }
+
+  // Extra named per-particle attributes (doubles), carried through migration. add_attribute
+  // throws std::invalid_argument for a name already present; existing particles get 0.
+  int add_attribute(const std::string& name);
+  int attribute_index(const std::string& name) const;  // −1 when absent
+  int num_attributes() const { return static_cast<int>(attr_names_.size()); }
+  const std::vector<std::string>& attribute_names() const { return attr_names_; }
+  std::vector<double>& attribute(int a) { return attr_[static_cast<std::size_t>(a)]; }
+  const std::vector<double>& attribute(int a) const { return attr_[static_cast<std::size_t>(a)]; }
+  std::vector<double>& attribute(const std::string& name);  // throws std::out_of_range when absent
+  const std::vector<double>& attribute(const std::string& name) const;
+
+  // Owner of particle i from the last assign_to_hierarchy: its level and patch there (−1 before
+  // the first assignment and for particles added since).
+  int level(std::size_t i) const { return level_[i]; }
+  int patch(std::size_t i) const { return patch_[i]; }
+
+  // Collective over the hierarchy's communicator. Every particle (of every rank) is
+  //  1. mapped back into the domain: wrapped across periodic faces; mirrored across reflecting
+  //     faces (the normal velocity flips sign); removed beyond outflow and inflow faces;
+  //  2. assigned to the finest level whose patches contain its cell, and that patch;
+  //  3. sent to the rank owning that patch (one MPI_Alltoallv, with the attributes);
+  // and each rank's particles are then sorted by id (ties, which unique ids never have, by
+  // position), so the storage and every later id-ordered sum are the same on any rank count.
+  // Particles outside every patch cannot happen for a hierarchy whose root tiles the domain.
+  MigrationStats assign_to_hierarchy(const Hierarchy& hierarchy);
+
+  // Kick: v ← solution of dv/dt = −(ȧ/a)v + g/a over dt with a, ȧ and g held fixed, i.e.
+  //     v ← v e^{−H dt} + (g/a) (1 − e^{−H dt}) / H,    H = ȧ/a
+  // (exact integrating factor for the expansion drag; pass a, ȧ at the middle of the kick for a
+  // second-order step). With ȧ = 0 it is v ← v + g dt / a, and with a = 1 exactly v ← v + g dt.
+  // g[d][i] is the acceleration −∇φ at particle i (see interpolate_to_particles). `level` ≥ 0
+  // restricts the kick to the particles owned by that level (the W-cycle kicks level by level);
+  // −1 kicks all. Throws std::invalid_argument when g has the wrong size or a ≤ 0.
+  void kick(double dt, const std::array<std::vector<double>, 3>& g, double a, double adot, int level = -1);
+
+  // Drift: x ← x + v dt / a (a at the middle of the drift for second order). Positions may leave
+  // their patch or the domain; assign_to_hierarchy brings them back and to their new owner.
+  void drift(double dt, double a, int level = -1);
+
+  // Collective over level.comm(): the particle time-step limit of level `level`,
+  //     Δt = C_p a min_d (Δx_d / max_i |v_d,i|)
+  // over the active dimensions and the particles owned by that level (after assignment);
+  // +infinity when they are all at rest or there are none.
+  double timestep(const Level& level, double courant, double a) const;
+
+ private:
+  void resize(std::size_t n);
+  // Keeps particle order[k] at position k, for k < order.size() (drops the others).
+  void permute(const std::vector<std::size_t>& order);
+
+  std::vector<std::int64_t> id_;
+  std::vector<double> mass_;
+  std::array<std::vector<double>, 3> x_, v_;
+  std::vector<std::string> attr_names_;
+  std::vector<std::vector<double>> attr_;
+  std::vector<int> level_, patch_;
+};
+
+}  // namespace strata
