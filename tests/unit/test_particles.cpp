@@ -1,0 +1,347 @@
+// Particles: storage and attributes, the comoving kick-drift-kick pieces against analytic
+// solutions (harmonic oscillator, power-law and exponential expansion), the time-step limit, and
+// migration to the rank of the finest containing patch of a two-level hierarchy with periodic,
+// reflecting and outflow faces.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <numbers>
+#include <vector>
+
+#include "strata/mesh/hierarchy.hpp"
+#include "strata/particles/particles.hpp"
+
+using namespace strata;
+
+namespace {
+
+// A reproducible uniform deviate in [0, 1) from (id, stream): every rank draws the same numbers.
+double uniform01(std::uint64_t id, std::uint64_t stream) {
+  std::uint64_t z = id * 0x9E3779B97F4A7C15ull + stream * 0xD1B54A32D192ED03ull + 0x632BE59BD9B4E019ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  z ^= z >> 31;
+  return double(z >> 11) * 0x1.0p-53;
+}
+
+Geometry periodic_geometry(int dim, Index n) {
+  Geometry g;
+  g.root_dims = {n, dim >= 2 ? n : 1, dim >= 3 ? n : 1};
+  g.lo = {-1.0, 0.0, 0.5};
+  g.hi = {1.0, 1.0, 2.5};
+  for (auto& f : g.boundary) f = {Boundary::Periodic, Boundary::Periodic};
+  return g;
+}
+
+std::vector<FieldInfo> fields() { return {{"density", -1}}; }
+
+// Root 16^dim in tiles of 8, and a level 1 of two boxes in the middle of the domain.
+std::unique_ptr<Hierarchy> two_levels(const Geometry& g, const Comm& comm) {
+  auto h = std::make_unique<Hierarchy>(g, 2, fields(), 2, tile_box(g.root_box(), 8, 4), comm);
+  const int dim = g.dimensionality();
+  auto box = [&](Index x0, Index x1) {
+    return Box{{x0, dim >= 2 ? 8 : 0, dim >= 3 ? 8 : 0}, {x1, dim >= 2 ? 23 : 0, dim >= 3 ? 19 : 0}};
+  };
+  h->set_level(1, h->make_level(1, {box(4, 15), box(16, 27)}));
+  return h;
+}
+
+// The finest (level, patch) containing x, by brute force over every box.
+std::pair<int, int> finest_by_search(const Hierarchy& h, const std::array<double, 3>& x) {
+  for (int l = h.num_levels() - 1; l >= 0; --l) {
+    const Level& level = h.level(l);
+    const IntVect c = cell_of(level, x);
+    for (int p = 0; p < level.num_patches(); ++p)
+      if (level.box(p).contains(c)) return {l, p};
+  }
+  return {-1, -1};
+}
+
+// Checks the state after assign_to_hierarchy: wrapped, owned here by the finest patch, sorted
+// by id, each of the `total` ids exactly once over all ranks.
+void expect_assigned(const Hierarchy& h, const Particles& parts, std::int64_t total) {
+  const Geometry& g = h.geometry();
+  const int me = h.comm().rank();
+  std::vector<std::int64_t> seen(static_cast<std::size_t>(total), 0);
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    const auto x = parts.position_of(i);
+    for (int d = 0; d < 3; ++d) {
+      if (!g.active(d)) continue;
+      EXPECT_GE(x[static_cast<std::size_t>(d)], g.lo[static_cast<std::size_t>(d)]);
+      EXPECT_LT(x[static_cast<std::size_t>(d)], g.hi[static_cast<std::size_t>(d)]);
+    }
+    const auto [l, p] = finest_by_search(h, x);
+    ASSERT_GE(l, 0);
+    EXPECT_EQ(parts.level(i), l);
+    EXPECT_EQ(parts.patch(i), p);
+    EXPECT_EQ(h.level(l).owner()[static_cast<std::size_t>(p)], me);
+    if (i > 0) {
+      EXPECT_LT(parts.ids()[i - 1], parts.ids()[i]);
+    }
+    ++seen[static_cast<std::size_t>(parts.ids()[i])];
+    EXPECT_EQ(parts.attribute("tag")[i], 0.5 * double(parts.ids()[i]));
+  }
+  h.comm().sum(seen);
+  for (std::int64_t id = 0; id < total; ++id) EXPECT_EQ(seen[static_cast<std::size_t>(id)], 1) << "id " << id;
+}
+
+}  // namespace
+
+TEST(ParticleStorage, GivenAttributes_WhenParticlesAreAdded_ThenEveryArrayKeepsOneValuePerParticle) {
+  Particles p;
+  const int mass2 = p.add_attribute("metallicity");
+  EXPECT_THROW(p.add_attribute("metallicity"), std::invalid_argument);
+  p.add(7, 2.0, {0.1, 0.2, 0.3}, {1, 2, 3});
+  p.add(3, 1.0, {0.4, 0.5, 0.6}, {4, 5, 6});
+  ASSERT_EQ(p.size(), 2u);
+  EXPECT_EQ(p.attribute(mass2).size(), 2u);
+  EXPECT_EQ(p.attribute_index("nope"), -1);
+  EXPECT_THROW(p.attribute("nope"), std::out_of_range);
+  p.attribute("metallicity")[1] = 0.02;
+  EXPECT_EQ(p.level(0), -1);
+  EXPECT_EQ(p.patch(1), -1);
+  EXPECT_EQ(p.position(2)[1], 0.6);  // position(d)[i]
+  EXPECT_EQ(p.velocity(1)[0], 2.0);
+}
+
+// g = −ω² x supplied analytically; period 1; KDK with a = 1, ȧ = 0.
+namespace {
+struct Oscillator {
+  double omega = 2.0 * std::numbers::pi;
+  void accel(const Particles& p, std::array<std::vector<double>, 3>& g) const {
+    for (int d = 0; d < 3; ++d) {
+      g[static_cast<std::size_t>(d)].resize(p.size());
+      for (std::size_t i = 0; i < p.size(); ++i) g[static_cast<std::size_t>(d)][i] = -omega * omega * p.position(d)[i];
+    }
+  }
+  void step(Particles& p, double dt, std::array<std::vector<double>, 3>& g) const {
+    accel(p, g);
+    p.kick(0.5 * dt, g, 1.0, 0.0);
+    p.drift(dt, 1.0);
+    accel(p, g);
+    p.kick(0.5 * dt, g, 1.0, 0.0);
+  }
+  double energy(const Particles& p, std::size_t i) const {
+    double e = 0;
+    for (int d = 0; d < 3; ++d)
+      e += 0.5 * p.velocity(d)[i] * p.velocity(d)[i] + 0.5 * omega * omega * p.position(d)[i] * p.position(d)[i];
+    return e;
+  }
+  // Largest relative energy error over the first and the last 10 of `periods` periods.
+  std::pair<double, double> run(int steps_per_period, int periods) const {
+    Particles p;
+    p.add(0, 1.0, {1.0, 0.0, -0.3}, {0.0, 2.0, 1.0});
+    const double e0 = energy(p, 0), dt = 1.0 / steps_per_period;
+    std::array<std::vector<double>, 3> g;
+    double first = 0, last = 0;
+    for (int n = 0; n < periods * steps_per_period; ++n) {
+      step(p, dt, g);
+      const double err = std::fabs(energy(p, 0) - e0) / e0;
+      if (n < 10 * steps_per_period) first = std::max(first, err);
+      if (n >= (periods - 10) * steps_per_period) last = std::max(last, err);
+    }
+    return {first, last};
+  }
+};
+}  // namespace
+
+TEST(Leapfrog, GivenAHarmonicOscillator_WhenRunFor100Periods_ThenEnergyErrorIsSecondOrderAndDoesNotDrift) {
+  const Oscillator osc;
+  const auto [first64, last64] = osc.run(64, 100);
+  const auto [first128, last128] = osc.run(128, 100);
+  const double wdt = osc.omega / 64.0;
+  EXPECT_LT(first64, 0.25 * wdt * wdt);
+  // Bounded, not growing: the last periods are no worse than the first.
+  EXPECT_LT(last64, 1.001 * first64);
+  EXPECT_LT(last128, 1.001 * first128);
+  // Second order: halving dt quarters the error.
+  EXPECT_NEAR(first64 / first128, 4.0, 0.2);
+}
+
+TEST(Leapfrog, GivenAnOscillatorRunForward_WhenRunBackWithMinusDt_ThenItReturnsToTheStartToRoundOff) {
+  const Oscillator osc;
+  Particles p;
+  p.add(0, 1.0, {1.0, 0.0, -0.3}, {0.0, 2.0, 1.0});
+  p.add(1, 1.0, {-0.2, 0.7, 0.1}, {0.5, -1.0, 0.0});
+  const Particles start = p;
+  std::array<std::vector<double>, 3> g;
+  const double dt = 1.0 / 64.0;
+  for (int n = 0; n < 64 * 100; ++n) osc.step(p, dt, g);
+  EXPECT_GT(std::fabs(p.velocity(0)[1] - start.velocity(0)[1]), 1e-6);  // it did move
+  for (int n = 0; n < 64 * 100; ++n) osc.step(p, -dt, g);
+  for (std::size_t i = 0; i < 2; ++i)
+    for (int d = 0; d < 3; ++d) {
+      EXPECT_NEAR(p.position(d)[i], start.position(d)[i], 1e-11);
+      EXPECT_NEAR(p.velocity(d)[i], start.velocity(d)[i], 1e-10);
+    }
+}
+
+TEST(Kick, GivenNoExpansion_WhenKicked_ThenVelocityIsExactlyVPlusGDt) {
+  Particles p;
+  p.add(0, 1.0, {0, 0, 0}, {0.3, -1.7, 2.9});
+  const std::array<std::vector<double>, 3> g{std::vector<double>{0.123}, {-4.56}, {7.89}};
+  const double dt = 0.0137;
+  p.kick(dt, g, 1.0, 0.0);
+  EXPECT_EQ(p.velocity(0)[0], 0.3 + 0.123 * dt);
+  EXPECT_EQ(p.velocity(1)[0], -1.7 + -4.56 * dt);
+  EXPECT_EQ(p.velocity(2)[0], 2.9 + 7.89 * dt);
+  p.drift(dt, 1.0);
+  EXPECT_EQ(p.position(0)[0], p.velocity(0)[0] * dt);
+  // Drift in comoving form: x += v dt / a.
+  p.drift(dt, 2.0);
+  EXPECT_DOUBLE_EQ(p.position(0)[0], p.velocity(0)[0] * dt * 1.5);
+  EXPECT_THROW(p.kick(dt, {std::vector<double>{}, {}, {}}, 1.0, 0.0), std::invalid_argument);
+  EXPECT_THROW(p.drift(dt, 0.0), std::invalid_argument);
+}
+
+TEST(Kick, GivenExponentialExpansion_WhenKicked_ThenTheDragIsIntegratedExactly) {
+  // a = e^{Ht}: ȧ/a = H constant, so v(t) = v0 e^{−Ht} (+ the exact g term) for any step size.
+  const double h = 0.8, g0 = 0.3;
+  Particles p;
+  p.add(0, 1.0, {0, 0, 0}, {1.0, 0.0, 0.0});
+  std::array<std::vector<double>, 3> g{std::vector<double>{0.0}, {g0}, {0.0}};
+  double t = 0.0;
+  for (int n = 0; n < 10; ++n, t += 0.25) {
+    const double tm = t + 0.125, a = std::exp(h * tm);
+    // The g term with a held at tm: (g/a)(1 − e^{−H dt})/H per kick; compare the drag alone.
+    p.kick(0.25, g, a, h * a);
+  }
+  EXPECT_NEAR(p.velocity(0)[0], std::exp(-h * t), 1e-14);
+  EXPECT_GT(p.velocity(1)[0], 0.0);
+}
+
+namespace {
+// dv/dt = −(ȧ/a)v + g/a with a = t^p and constant g: d(av)/dt = g, so a v = a0 v0 + g (t − t0).
+// KDK from t = 1 to 8 in n steps, a and ȧ at the middle of every half-kick; returns |v − exact|.
+double power_law_error(int n, double g0) {
+  const double p = 2.0 / 3.0, t0 = 1.0, t1 = 8.0, v0 = 1.0;
+  auto a_of = [&](double t) { return std::pow(t, p); };
+  auto adot_of = [&](double t) { return p * std::pow(t, p - 1.0); };
+  Particles parts;
+  parts.add(0, 1.0, {0, 0, 0}, {v0, 0.0, 0.0});
+  const std::array<std::vector<double>, 3> g{std::vector<double>{g0}, {0.0}, {0.0}};
+  const double dt = (t1 - t0) / n;
+  for (int s = 0; s < n; ++s) {
+    const double t = t0 + s * dt;
+    parts.kick(0.5 * dt, g, a_of(t + 0.25 * dt), adot_of(t + 0.25 * dt));
+    parts.drift(dt, a_of(t + 0.5 * dt));
+    parts.kick(0.5 * dt, g, a_of(t + 0.75 * dt), adot_of(t + 0.75 * dt));
+  }
+  const double exact = (a_of(t0) * v0 + g0 * (t1 - t0)) / a_of(t1);
+  return std::fabs(parts.velocity(0)[0] - exact);
+}
+}  // namespace
+
+TEST(Kick, GivenPowerLawExpansion_WhenIntegrated_ThenVelocityFollowsTheAnalyticDecayAtSecondOrder) {
+  for (double g0 : {0.0, 0.7}) {
+    const double e1 = power_law_error(40, g0), e2 = power_law_error(80, g0);
+    EXPECT_LT(e1, 1e-4) << "g = " << g0;
+    EXPECT_NEAR(e1 / e2, 4.0, 0.3) << "g = " << g0;
+  }
+}
+
+TEST(ParticleTimestep, GivenParticlesOfTwoLevels_WhenLimited_ThenCourantTimesADxOverMaxSpeedOfThatLevel) {
+  const Comm comm = Comm::world();
+  const Geometry g = periodic_geometry(3, 16);
+  auto h = two_levels(g, comm);
+  Particles p;
+  p.add_attribute("tag");
+  if (comm.root()) {
+    p.add(0, 1.0, {-0.9, 0.1, 0.6}, {0.5, -3.0, 0.1});  // root level only
+    p.add(1, 1.0, {0.0, 0.5, 1.5}, {0.2, 0.1, 1.0});    // inside level 1
+  }
+  p.assign_to_hierarchy(*h);
+  EXPECT_DOUBLE_EQ(p.timestep(h->level(0), 0.5, 2.0), 0.5 * 2.0 * (1.0 / 16.0) / 3.0);
+  EXPECT_DOUBLE_EQ(p.timestep(h->level(1), 0.5, 2.0), 0.5 * 2.0 * (2.0 / 32.0) / 1.0);
+  Particles none;
+  EXPECT_EQ(none.timestep(h->level(0), 0.5, 1.0), std::numeric_limits<double>::infinity());
+}
+
+class Migration : public ::testing::TestWithParam<int> {};
+
+TEST_P(Migration, GivenParticlesAnywhere_WhenAssignedAndDriftedAcrossPatchesAndRanks_ThenEachEndsOnceOnItsFinestOwner) {
+  const int dim = GetParam();
+  const Comm comm = Comm::world();
+  const Geometry g = periodic_geometry(dim, 16);
+  auto h = two_levels(g, comm);
+  constexpr std::int64_t kTotal = 1500;
+  Particles p;
+  p.add_attribute("tag");
+  // Each rank starts with an arbitrary share, positions up to half a domain outside it.
+  for (std::int64_t id = comm.rank(); id < kTotal; id += comm.size()) {
+    std::array<double, 3> x{}, v{};
+    for (std::size_t d = 0; d < 3; ++d) {
+      const double length = g.hi[d] - g.lo[d];
+      x[d] = g.lo[d] + length * (2.0 * uniform01(std::uint64_t(id), d) - 0.5);
+      v[d] = length * (uniform01(std::uint64_t(id), d + 3) - 0.5);
+    }
+    // Some exactly on patch faces and on the periodic faces.
+    if (id % 7 == 0) x[0] = id % 2 ? g.lo[0] : 0.0;
+    if (id % 11 == 0) x[0] = g.hi[0];
+    p.attribute("tag")[p.add(id, 1.0, x, v)] = 0.5 * double(id);
+  }
+  p.assign_to_hierarchy(*h);
+  expect_assigned(*h, p, kTotal);
+  // Drift far enough to cross patches, ranks and periodic faces, then migrate again.
+  for (int round = 0; round < 2; ++round) {
+    p.drift(0.37, 1.0);
+    const MigrationStats s = p.assign_to_hierarchy(*h);
+    EXPECT_EQ(s.removed, 0);
+    EXPECT_EQ(comm.sum(s.sent), comm.sum(s.received));
+    expect_assigned(*h, p, kTotal);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Dimensions, Migration, ::testing::Values(1, 2, 3),
+                         [](const auto& info) { return std::to_string(info.param) + "d"; });
+
+TEST(MigrationFaces, GivenReflectingAndOutflowFaces_WhenParticlesCrossThem_ThenTheyAreMirroredOrRemoved) {
+  const Comm comm = Comm::world();
+  Geometry g = periodic_geometry(2, 16);
+  g.boundary[0] = {Boundary::Reflecting, Boundary::Reflecting};
+  g.boundary[1] = {Boundary::Outflow, Boundary::Outflow};
+  auto h = two_levels(g, comm);
+  Particles p;
+  p.add_attribute("tag");
+  if (comm.root()) {
+    p.add(0, 1.0, {1.25, 0.5, 1.0}, {2.0, 0.0, 0.0});   // beyond x_hi = 1: back to 0.75, v flips
+    p.add(1, 1.0, {-1.5, 0.5, 1.0}, {-1.0, 1.0, 0.0});  // beyond x_lo = −1: back to −0.5
+    p.add(2, 1.0, {0.0, -0.01, 1.0}, {0.0, 0.0, 0.0});  // beyond y_lo: removed
+    p.add(3, 1.0, {0.0, 1.0, 1.0}, {0.0, 0.0, 0.0});    // on y_hi: outside, removed
+    p.add(4, 1.0, {1.0, 0.5, 1.0}, {1.0, 0.0, 0.0});    // on x_hi: mirrored just inside
+  }
+  const MigrationStats s = p.assign_to_hierarchy(*h);
+  EXPECT_EQ(comm.sum(s.removed), 2);
+  EXPECT_EQ(comm.sum(std::int64_t(p.size())), 3);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const auto x = p.position_of(i);
+    EXPECT_EQ(finest_by_search(*h, x).first, p.level(i));
+    if (p.ids()[i] == 0) {
+      EXPECT_DOUBLE_EQ(x[0], 0.75);
+      EXPECT_EQ(p.velocity(0)[i], -2.0);
+    }
+    if (p.ids()[i] == 1) {
+      EXPECT_DOUBLE_EQ(x[0], -0.5);
+      EXPECT_EQ(p.velocity(0)[i], 1.0);
+      EXPECT_EQ(p.velocity(1)[i], 1.0);
+    }
+    if (p.ids()[i] == 4) {
+      EXPECT_LT(x[0], 1.0);
+      EXPECT_GT(x[0], 1.0 - 1e-15);
+    }
+  }
+}
+
+TEST(Wrap, GivenPositionsOutsideAPeriodicDomain_WhenWrapped_ThenTheyLieInLoHi) {
+  const Geometry g = periodic_geometry(3, 16);
+  const auto x = wrap_periodic(g, {3.5, -0.25, 2.5});
+  EXPECT_DOUBLE_EQ(x[0], -0.5);
+  EXPECT_DOUBLE_EQ(x[1], 0.75);
+  EXPECT_DOUBLE_EQ(x[2], 0.5);
+  const auto y = wrap_periodic(g, {-1.0 - 1e-18, 0.5, 1.0});
+  EXPECT_GE(y[0], -1.0);
+  EXPECT_LT(y[0], 1.0);
+}
