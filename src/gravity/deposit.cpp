@@ -25,35 +25,6 @@ DepositKernel deposit_kernel_from_string(const std::string& name) {
 
 const char* to_string(DepositKernel k) { return k == DepositKernel::TSC ? "tsc" : "cic"; }
 
-KernelWeights1D kernel_weights(DepositKernel kernel, double s, Index cell) {
-  KernelWeights1D k;
-  // Offset of the particle from the centre of its own cell, in cells: within [−½, ½) but for a
-  // position rounded onto the high face (cell_of puts it in the last cell), hence the clamps.
-  const double u = s - (double(cell) + 0.5);
-  if (kernel == DepositKernel::TSC) {
-    const double t = std::clamp(u, -0.5, 0.5);
-    const double left = 0.5 - t, right = 0.5 + t;
-    k.first = cell - 1;
-    k.count = 3;
-    k.w[0] = 0.5 * left * left;
-    k.w[1] = 0.75 - t * t;
-    k.w[2] = 0.5 * right * right;
-  } else {
-    // The two cells whose centres bracket the particle: f is the offset from the left centre.
-    double f = u;
-    k.first = cell;
-    if (f < 0.0) {
-      k.first = cell - 1;
-      f += 1.0;
-    }
-    f = std::clamp(f, 0.0, 1.0);
-    k.count = 2;
-    k.w[0] = 1.0 - f;
-    k.w[1] = f;
-  }
-  return k;
-}
-
 namespace {
 
 // Per-dimension weights of a particle at wrapped position x whose cell is `cell`; unused
@@ -74,6 +45,67 @@ Weights3D weights_at(const Level& level, DepositKernel kernel, const std::array<
     w.d[d] = kernel_weights(kernel, s, cell[d]);
   }
   return w;
+}
+
+// The cells of one particle's cloud in a patch's flat array: up to 3 x 3 rows along x, each
+// with the product of its y and z weights, and the x weights shared by all rows. Deposit and
+// interpolation both walk this one structure, so one is the transpose of the other.
+struct Stencil {
+  int rows = 0;
+  int nx = 1;
+  Index offset[9] = {};
+  double row_weight[9] = {};
+  double wx[3] = {1.0, 0.0, 0.0};
+};
+
+Stencil make_stencil(const Weights3D& w, const ArrayLayout& layout) {
+  Stencil st;
+  st.nx = w.d[0].count;
+  for (int c = 0; c < 3; ++c) st.wx[c] = w.d[0].w[c];
+  for (int c2 = 0; c2 < w.d[2].count; ++c2)
+    for (int c1 = 0; c1 < w.d[1].count; ++c1) {
+      st.offset[st.rows] = layout.index(w.d[0].first, w.d[1].first + c1, w.d[2].first + c2);
+      st.row_weight[st.rows] = w.d[2].w[c2] * w.d[1].w[c1];
+      ++st.rows;
+    }
+  return st;
+}
+
+// rho[cell] += q W(cell) over the cloud (NX: the x extent, fixed for the compiler).
+template <int NX>
+void scatter(const Stencil& st, double q, double* rho) {
+  for (int r = 0; r < st.rows; ++r) {
+    double* row = rho + st.offset[r];
+    const double qr = q * st.row_weight[r];
+    for (int i = 0; i < NX; ++i) row[i] += qr * st.wx[i];
+  }
+}
+void scatter(const Stencil& st, double q, double* rho) {
+  switch (st.nx) {
+    case 3: scatter<3>(st, q, rho); break;
+    case 2: scatter<2>(st, q, rho); break;
+    default: scatter<1>(st, q, rho); break;
+  }
+}
+
+// Σ W(cell) f[cell] over the cloud.
+template <int NX>
+double gather(const Stencil& st, const double* f) {
+  double sum = 0.0;
+  for (int r = 0; r < st.rows; ++r) {
+    const double* row = f + st.offset[r];
+    double line = 0.0;
+    for (int i = 0; i < NX; ++i) line += st.wx[i] * row[i];
+    sum += st.row_weight[r] * line;
+  }
+  return sum;
+}
+double gather(const Stencil& st, const double* f) {
+  switch (st.nx) {
+    case 3: return gather<3>(st, f);
+    case 2: return gather<2>(st, f);
+    default: return gather<1>(st, f);
+  }
 }
 
 // A particle to deposit: the id orders the sum, the position is already wrapped.
@@ -133,24 +165,28 @@ void deposit(Level& level, int field, const Particles& particles, DepositKernel 
   // 1a. Which patch of this level each particle lies in; particles of patches held elsewhere are
   //     packed for their owner (patch, id, mass, x).
   const PatchLocator locator(level);
-  std::vector<std::vector<Item>> items(local.size());
+  std::vector<std::vector<std::size_t>> mine(local.size());  // particles held here, per patch
+  std::vector<std::vector<Item>> items(local.size());         // particles sent here, per patch
   std::vector<std::vector<double>> outgoing(static_cast<std::size_t>(nranks));
   for (std::size_t i = 0; i < particles.size(); ++i) {
     // A particle owned by a coarser level is not inside any patch of this one.
     if (particles.level(i) >= 0 && particles.level(i) < level.index()) continue;
     const std::array<double, 3> x = wrap_periodic(g, particles.position_of(i));
-    const int p = locator.find(cell_of(level, x));
+    const IntVect cell = cell_of(level, x);
+    // The patch of the last assignment when it still holds the cell (boxes are disjoint, so it
+    // is then the only one), else a look-up.
+    int p = particles.level(i) == level.index() ? particles.patch(i) : -1;
+    if (p < 0 || p >= level.num_patches() || !level.box(p).contains(cell)) p = locator.find(cell);
     if (p < 0) continue;
-    const Item item{particles.ids()[i], particles.masses()[i], x};
     const int s = slot[static_cast<std::size_t>(p)];
     if (s >= 0) {
-      items[static_cast<std::size_t>(s)].push_back(item);
+      mine[static_cast<std::size_t>(s)].push_back(i);
       continue;
     }
     std::vector<double>& out = outgoing[static_cast<std::size_t>(level.owner()[static_cast<std::size_t>(p)])];
     double id_bits;
-    std::memcpy(&id_bits, &item.id, sizeof id_bits);
-    out.insert(out.end(), {double(p), id_bits, item.mass, x[0], x[1], x[2]});
+    std::memcpy(&id_bits, &particles.ids()[i], sizeof id_bits);
+    out.insert(out.end(), {double(p), id_bits, particles.masses()[i], x[0], x[1], x[2]});
   }
 
   // 1b. One all-to-all of those (empty but for finer-level particles over remote coarse patches).
@@ -188,24 +224,31 @@ void deposit(Level& level, int field, const Particles& particles, DepositKernel 
   const double inv_volume = 1.0 / volume;
   std::vector<FieldSet> scratch;
   scratch.reserve(local.size());
+  auto before = [&](std::size_t a, std::size_t b) {  // the order of item_less, on the arrays
+    const auto& id = particles.ids();
+    const auto &x = particles.position(0), &y = particles.position(1), &z = particles.position(2);
+    const auto& m = particles.masses();
+    return std::tie(id[a], x[a], y[a], z[a], m[a]) < std::tie(id[b], x[b], y[b], z[b], m[b]);
+  };
   for (std::size_t s = 0; s < local.size(); ++s) {
     scratch.emplace_back(level.box(local[s]), reach, 1);
-    std::vector<Item>& list = items[s];
-    if (!std::is_sorted(list.begin(), list.end(), item_less)) std::sort(list.begin(), list.end(), item_less);
-    FieldSet& u = scratch.back();
-    double* rho = u.field(0);
-    const ArrayLayout& L = u.layout();
-    for (const Item& item : list) {
-      const Weights3D w = weights_at(level, kernel, item.x, cell_of(level, item.x));
-      const double q = item.mass * inv_volume;
-      for (int c2 = 0; c2 < w.d[2].count; ++c2) {
-        const double wz = q * w.d[2].w[c2];
-        for (int c1 = 0; c1 < w.d[1].count; ++c1) {
-          const double wzy = wz * w.d[1].w[c1];
-          double* row = rho + L.index(w.d[0].first, w.d[1].first + c1, w.d[2].first + c2);
-          for (int c0 = 0; c0 < w.d[0].count; ++c0) row[c0] += wzy * w.d[0].w[c0];
-        }
-      }
+    double* rho = scratch.back().field(0);
+    const ArrayLayout& L = scratch.back().layout();
+    auto add = [&](const std::array<double, 3>& x, double mass) {
+      scatter(make_stencil(weights_at(level, kernel, x, cell_of(level, x)), L), mass * inv_volume, rho);
+    };
+    std::vector<std::size_t>& held = mine[s];
+    std::vector<Item>& arrived = items[s];
+    if (arrived.empty()) {
+      // The usual case: straight from the arrays (sorted by id after assign_to_hierarchy).
+      if (!std::is_sorted(held.begin(), held.end(), before)) std::sort(held.begin(), held.end(), before);
+      for (std::size_t i : held) add(wrap_periodic(g, particles.position_of(i)), particles.masses()[i]);
+    } else {
+      // Some came from other ranks: one list of all, in id order.
+      for (std::size_t i : held)
+        arrived.push_back({particles.ids()[i], particles.masses()[i], wrap_periodic(g, particles.position_of(i))});
+      std::sort(arrived.begin(), arrived.end(), item_less);
+      for (const Item& item : arrived) add(item.x, item.mass);
     }
   }
 
@@ -253,23 +296,8 @@ void interpolate_to_particles(const Level& level, int first_field, int n, const 
       throw std::logic_error("gravity::interpolate_to_particles: particle " + std::to_string(particles.ids()[i]) +
                              " has left its patch; call assign_to_hierarchy after drifting");
     const FieldSet& u = level.data(p);
-    const ArrayLayout& L = u.layout();
-    const Weights3D w = weights_at(level, kernel, x, cell);
-    for (int c = 0; c < n; ++c) {
-      const double* f = u.field(first_field + c);
-      double sum = 0.0;
-      for (int c2 = 0; c2 < w.d[2].count; ++c2) {
-        double plane = 0.0;
-        for (int c1 = 0; c1 < w.d[1].count; ++c1) {
-          const double* row = f + L.index(w.d[0].first, w.d[1].first + c1, w.d[2].first + c2);
-          double line = 0.0;
-          for (int c0 = 0; c0 < w.d[0].count; ++c0) line += w.d[0].w[c0] * row[c0];
-          plane += w.d[1].w[c1] * line;
-        }
-        sum += w.d[2].w[c2] * plane;
-      }
-      out[static_cast<std::size_t>(c)][i] = sum;
-    }
+    const Stencil st = make_stencil(weights_at(level, kernel, x, cell), u.layout());
+    for (int c = 0; c < n; ++c) out[static_cast<std::size_t>(c)][i] = gather(st, u.field(first_field + c));
   }
 }
 

@@ -33,19 +33,6 @@ std::array<double, 3> wrap_periodic(const Geometry& geometry, std::array<double,
   return x;
 }
 
-IntVect cell_of(const Level& level, const std::array<double, 3>& x) {
-  IntVect c{0, 0, 0};
-  const Geometry& g = level.geometry();
-  for (int d = 0; d < 3; ++d) {
-    if (!g.active(d)) continue;
-    const auto s = static_cast<std::size_t>(d);
-    c[d] = static_cast<Index>(std::floor((x[s] - g.lo[s]) / level.dx(d)));
-    // Inside the domain but rounded onto the high face: the last cell.
-    if (x[s] < g.hi[s] && c[d] > level.domain().hi[d]) c[d] = level.domain().hi[d];
-  }
-  return c;
-}
-
 // ---- patch look-up ---------------------------------------------------------------------------
 
 PatchLocator::PatchLocator(const Level& level) : boxes_(&level.boxes()), domain_(level.domain()) {
@@ -306,6 +293,10 @@ MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy) {
     patch_[i] = static_cast<int>(w[9]);
     for (std::size_t a = 0; a < attr_.size(); ++a) attr_[a][i] = w[kFixedWords + a];
   }
+  // Usually nothing moved rank and the order already holds (arrivals come after every local id).
+  bool ordered = true;
+  for (std::size_t i = 1; i < size() && ordered; ++i) ordered = id_[i - 1] < id_[i];
+  if (ordered) return stats;
   std::vector<std::size_t> order(size());
   std::iota(order.begin(), order.end(), std::size_t{0});
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {

@@ -4,3 +4,6 @@ target_link_libraries(perf_hydro PRIVATE strata_all benchmark::benchmark)
 
 add_executable(perf_sedov_front sedov_front.cpp)
 target_link_libraries(perf_sedov_front PRIVATE strata_all)
+
+add_executable(perf_particles perf_particles.cpp)
+target_link_libraries(perf_particles PRIVATE strata_all benchmark::benchmark)

@@ -14,6 +14,7 @@
 // extents being the domain's), so Σ ρ ΔV over a level equals the deposited mass.
 #pragma once
 
+#include <algorithm>
 #include <array>
 #include <string>
 #include <vector>
@@ -42,7 +43,35 @@ struct KernelWeights1D {
   int count = 1;
   double w[3] = {1.0, 0.0, 0.0};
 };
-KernelWeights1D kernel_weights(DepositKernel kernel, double s, Index cell);
+inline KernelWeights1D kernel_weights(DepositKernel kernel, double s, Index cell) {
+  KernelWeights1D k;
+  // Offset of the particle from the centre of its own cell, in cells: within [−½, ½) but for a
+  // position rounded onto the high face (cell_of puts it in the last cell), hence the clamps.
+  const double u = s - (double(cell) + 0.5);
+  if (kernel == DepositKernel::TSC) {
+    const double t = std::clamp(u, -0.5, 0.5);
+    const double left = 0.5 - t, right = 0.5 + t;
+    k.first = cell - 1;
+    k.count = 3;
+    k.w[0] = 0.5 * left * left;
+    k.w[1] = 0.75 - t * t;
+    k.w[2] = 0.5 * right * right;
+  } else {
+    // The two cells whose centres bracket the particle: f is the offset from the left centre.
+    double f = u;
+    k.first = cell;
+    if (f < 0.0) {
+      k.first = cell - 1;
+      f += 1.0;
+    }
+    f = std::clamp(f, 0.0, 1.0);
+    k.count = 2;
+    k.w[0] = 1.0 - f;
+    k.w[1] = f;
+  }
+  return k;
+}
+
 
 // Whether to overwrite the target field's interior or add the particle density to it (gas density
 // already there: the total density of the Poisson source).

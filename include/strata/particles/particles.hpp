@@ -12,6 +12,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <string>
@@ -32,7 +33,17 @@ std::array<double, 3> wrap_periodic(const Geometry& geometry, std::array<double,
 // The cell of `level` holding position x (already wrapped): floor((x − lo)/Δx) in active
 // dimensions, 0 in unused ones. A position inside the domain whose quotient rounds up onto the
 // high face is put in the last cell, so every x in [lo, hi) has a cell of the domain.
-IntVect cell_of(const Level& level, const std::array<double, 3>& x);
+inline IntVect cell_of(const Level& level, const std::array<double, 3>& x) {
+  IntVect c{0, 0, 0};
+  const Geometry& g = level.geometry();
+  for (int d = 0; d < 3; ++d) {
+    if (!g.active(d)) continue;
+    const auto s = static_cast<std::size_t>(d);
+    c[d] = static_cast<Index>(std::floor((x[s] - g.lo[s]) / level.dx(d)));
+    if (x[s] < g.hi[s] && c[d] > level.domain().hi[d]) c[d] = level.domain().hi[d];
+  }
+  return c;
+}
 
 // Finds the patch of one level holding a cell: a uniform grid of bins over the level's domain,
 // each listing the patches that intersect it, so a look-up checks a handful of boxes.
