@@ -150,8 +150,24 @@ std::vector<CopyOp> fold_plan(const Level& level, const IntVect& reach) {
 
 }  // namespace
 
+DepositPlan::DepositPlan(const Level& level, DepositKernel kernel)
+    : kernel_(kernel), boxes_(level.boxes()), owner_(level.owner()), locator_(level),
+      fold_(fold_plan(level, level.geometry().ghosts(static_cast<int>(kernel_reach(kernel))))) {}
+
+bool DepositPlan::matches(const Level& level) const {
+  return level.num_patches() == static_cast<int>(boxes_.size()) && level.owner() == owner_ &&
+         std::equal(boxes_.begin(), boxes_.end(), level.boxes().begin());
+}
+
 void deposit(Level& level, int field, const Particles& particles, DepositKernel kernel, DepositMode mode) {
+  DepositPlan(level, kernel).deposit(level, field, particles, mode);
+}
+
+void DepositPlan::deposit(Level& level, int field, const Particles& particles, DepositMode mode) const {
   if (field < 0 || field >= level.num_fields()) throw std::invalid_argument("gravity::deposit: no such field");
+  if (!matches(level)) throw std::invalid_argument("gravity::DepositPlan: the level's patches have changed");
+  const DepositKernel kernel = kernel_;
+  const PatchLocator& locator = locator_;
   const Geometry& g = level.geometry();
   const Comm& comm = level.comm();
   const int nranks = comm.size();
@@ -164,7 +180,6 @@ void deposit(Level& level, int field, const Particles& particles, DepositKernel 
 
   // 1a. Which patch of this level each particle lies in; particles of patches held elsewhere are
   //     packed for their owner (patch, id, mass, x).
-  const PatchLocator locator(level);
   std::vector<std::vector<std::size_t>> mine(local.size());  // particles held here, per patch
   std::vector<std::vector<Item>> items(local.size());         // particles sent here, per patch
   std::vector<std::vector<double>> outgoing(static_cast<std::size_t>(nranks));
@@ -253,9 +268,8 @@ void deposit(Level& level, int field, const Particles& particles, DepositKernel 
   }
 
   // 2. Fold the scratch ghosts onto the interiors they cover.
-  const std::vector<CopyOp> plan = fold_plan(level, reach);
   exchange_add(
-      plan, level.owner(),
+      fold_, level.owner(),
       [&](int p) { return slot[static_cast<std::size_t>(p)] >= 0 ? &scratch[static_cast<std::size_t>(slot[static_cast<std::size_t>(p)])] : nullptr; },
       0, 1, comm);
 

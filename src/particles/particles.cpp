@@ -35,11 +35,11 @@ std::array<double, 3> wrap_periodic(const Geometry& geometry, std::array<double,
 
 // ---- patch look-up ---------------------------------------------------------------------------
 
-PatchLocator::PatchLocator(const Level& level) : boxes_(&level.boxes()), domain_(level.domain()) {
+PatchLocator::PatchLocator(const Level& level) : boxes_(level.boxes()), domain_(level.domain()) {
   // Bins about as wide as the narrowest patch, so a bin meets few patches; at most ~2^18 bins.
   for (int d = 0; d < 3; ++d) {
     Index narrowest = domain_.length(d);
-    for (const Box& b : *boxes_) narrowest = std::min(narrowest, b.length(d));
+    for (const Box& b : boxes_) narrowest = std::min(narrowest, b.length(d));
     width_[d] = std::max<Index>(1, narrowest);
   }
   auto count_bins = [&] {
@@ -63,13 +63,13 @@ PatchLocator::PatchLocator(const Level& level) : boxes_(&level.boxes()), domain_
       for (Index j = y0; j <= y1; ++j)
         for (Index i = x0; i <= x1; ++i) f(static_cast<std::size_t>(i + bins_[0] * (j + bins_[1] * k)));
   };
-  for (const Box& b : *boxes_) for_bins(b, [&](std::size_t bin) { ++count[bin + 1]; });
+  for (const Box& b : boxes_) for_bins(b, [&](std::size_t bin) { ++count[bin + 1]; });
   start_.assign(nbins + 1, 0);
   std::partial_sum(count.begin(), count.end(), start_.begin());
   list_.assign(static_cast<std::size_t>(start_.back()), 0);
   std::vector<std::int32_t> fill(start_.begin(), start_.end() - 1);
-  for (std::size_t p = 0; p < boxes_->size(); ++p)
-    for_bins((*boxes_)[p], [&](std::size_t bin) { list_[static_cast<std::size_t>(fill[bin]++)] = std::int32_t(p); });
+  for (std::size_t p = 0; p < boxes_.size(); ++p)
+    for_bins(boxes_[p], [&](std::size_t bin) { list_[static_cast<std::size_t>(fill[bin]++)] = std::int32_t(p); });
 }
 
 int PatchLocator::find(const IntVect& cell) const {
@@ -80,7 +80,7 @@ int PatchLocator::find(const IntVect& cell) const {
   const auto bin = static_cast<std::size_t>(i + bins_[0] * (j + bins_[1] * k));
   for (std::int32_t at = start_[bin]; at < start_[bin + 1]; ++at) {
     const std::int32_t p = list_[static_cast<std::size_t>(at)];
-    if ((*boxes_)[static_cast<std::size_t>(p)].contains(cell)) return p;
+    if (boxes_[static_cast<std::size_t>(p)].contains(cell)) return p;
   }
   return -1;
 }

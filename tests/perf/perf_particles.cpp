@@ -73,8 +73,9 @@ Setup make_setup(Index tile, bool ordered) {
 void deposit_bench(benchmark::State& state) {
   Setup s = make_setup(state.range(0), state.range(2) != 0);
   const DepositKernel kernel = state.range(1) ? DepositKernel::TSC : DepositKernel::CIC;
+  const DepositPlan plan(s.hierarchy->level(0), kernel);  // built once per regrid in a run
   for (auto _ : state) {
-    deposit(s.hierarchy->level(0), 0, s.particles, kernel);
+    plan.deposit(s.hierarchy->level(0), 0, s.particles);
     benchmark::ClobberMemory();
   }
   state.SetItemsProcessed(state.iterations() * kParticles);

@@ -394,6 +394,32 @@ TEST(Deposit, GivenParticlesOfTwoLevels_WhenEachLevelIsDeposited_ThenTheRootHold
   EXPECT_LT(owned, m);
 }
 
+TEST(DepositPlan, GivenAPlanBuiltOnce_WhenReused_ThenItDepositsTheSameBitsAndRefusesAChangedLevel) {
+  const Comm comm = Comm::world();
+  const Geometry g = periodic_geometry(3, 16);
+  auto h = two_levels(g, comm);
+  Particles p = make_particles(g, 500, comm);
+  p.assign_to_hierarchy(*h);
+  const DepositPlan plan0(h->level(0), DepositKernel::CIC);
+  const DepositPlan plan1(h->level(1));
+  EXPECT_EQ(plan0.kernel(), DepositKernel::CIC);
+  for (int l = 0; l < 2; ++l) {
+    Level& level = h->level(l);
+    const DepositKernel kernel = l == 0 ? DepositKernel::CIC : DepositKernel::TSC;
+    deposit(level, kRho, p, kernel);
+    (l == 0 ? plan0 : plan1).deposit(level, kPhi, p);
+    for (int q : level.local_patches())
+      for_each_cell(level.box(q), [&](Index i, Index j, Index k) {
+        ASSERT_EQ(level.data(q)(kRho, i, j, k), level.data(q)(kPhi, i, j, k));
+      });
+  }
+  EXPECT_FALSE(plan0.matches(h->level(1)));
+  EXPECT_THROW(plan0.deposit(h->level(1), kRho, p), std::invalid_argument);
+  h->set_level(1, h->make_level(1, {Box{{8, 8, 8}, {15, 15, 15}}}));
+  EXPECT_FALSE(plan1.matches(h->level(1)));
+  EXPECT_TRUE(plan0.matches(h->level(0)));
+}
+
 // ---- bit-identity with the one-rank result ---------------------------------------------------
 
 namespace {

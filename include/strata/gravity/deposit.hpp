@@ -21,6 +21,7 @@
 
 #include "strata/core/box.hpp"
 #include "strata/mesh/level.hpp"
+#include "strata/parallel/exchange.hpp"
 #include "strata/particles/particles.hpp"
 
 namespace strata::gravity {
@@ -95,6 +96,26 @@ enum class DepositMode { Replace, Add };
 // is bit-identical on any number of ranks for the same patches.
 void deposit(Level& level, int field, const Particles& particles, DepositKernel kernel = DepositKernel::TSC,
              DepositMode mode = DepositMode::Replace);
+
+// What a deposit needs of a level's layout alone — the patch look-up and the fold's copy plan —
+// built once (per level, after each regrid) and reused for every deposit onto that layout;
+// deposit() above builds one per call. The results are the same bits either way.
+class DepositPlan {
+ public:
+  DepositPlan(const Level& level, DepositKernel kernel = DepositKernel::TSC);
+  DepositKernel kernel() const { return kernel_; }
+  // True when `level` has the patches and owners this plan was built for.
+  bool matches(const Level& level) const;
+  // As deposit(); throws std::invalid_argument unless matches(level).
+  void deposit(Level& level, int field, const Particles& particles, DepositMode mode = DepositMode::Replace) const;
+
+ private:
+  DepositKernel kernel_;
+  std::vector<Box> boxes_;
+  std::vector<int> owner_;
+  PatchLocator locator_;
+  std::vector<CopyOp> fold_;  // scratch ghosts → interiors, in summation order
+};
 
 // Interpolates fields [first_field, first_field + n) of `level` (cell-centred, ghost cells
 // filled at least kernel_reach deep, e.g. by the level's ghost fill) to the positions of the

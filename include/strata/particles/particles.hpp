@@ -54,7 +54,7 @@ class PatchLocator {
   int find(const IntVect& cell) const;
 
  private:
-  const std::vector<Box>* boxes_ = nullptr;
+  std::vector<Box> boxes_;  // a copy: the locator may outlive the level
   Box domain_;
   IntVect bins_{1, 1, 1};   // bins per dimension
   IntVect width_{1, 1, 1};  // cells per bin per dimension
