@@ -11,6 +11,7 @@
 #include <numeric>
 #include <stdexcept>
 #include <tuple>
+#include <utility>
 
 #include "strata/mesh/geometry.hpp"
 #include "strata/parallel/exchange.hpp"
@@ -33,18 +34,30 @@ struct Weights3D {
   KernelWeights1D d[3];
 };
 
-Weights3D weights_at(const Level& level, DepositKernel kernel, const std::array<double, 3>& x, const IntVect& cell) {
-  Weights3D w;
+// Position in cell units of the level: s_d = (x_d − lo_d)/Δx_d in active dimensions, 0 elsewhere.
+std::array<double, 3> cell_units(const Level& level, const std::array<double, 3>& x) {
+  std::array<double, 3> s{0.0, 0.0, 0.0};
   const Geometry& g = level.geometry();
+  for (int d = 0; d < 3; ++d)
+    if (g.active(d))
+      s[static_cast<std::size_t>(d)] = (x[static_cast<std::size_t>(d)] - g.lo[static_cast<std::size_t>(d)]) / level.dx(d);
+  return s;
+}
+
+Weights3D weights_of(const Geometry& g, DepositKernel kernel, const std::array<double, 3>& s, const IntVect& cell) {
+  Weights3D w;
   for (int d = 0; d < 3; ++d) {
     if (!g.active(d)) {
       w.d[d].first = cell[d];
       continue;
     }
-    const double s = (x[static_cast<std::size_t>(d)] - g.lo[static_cast<std::size_t>(d)]) / level.dx(d);
-    w.d[d] = kernel_weights(kernel, s, cell[d]);
+    w.d[d] = kernel_weights(kernel, s[static_cast<std::size_t>(d)], cell[d]);
   }
   return w;
+}
+
+Weights3D weights_at(const Level& level, DepositKernel kernel, const std::array<double, 3>& x, const IntVect& cell) {
+  return weights_of(level.geometry(), kernel, cell_units(level, x), cell);
 }
 
 // The cells of one particle's cloud in a patch's flat array: up to 3 x 3 rows along x, each
@@ -108,16 +121,19 @@ double gather(const Stencil& st, const double* f) {
   }
 }
 
-// A particle to deposit: the id orders the sum, the position is already wrapped.
+// A particle to deposit through the slow path (sent from another rank, or reaching the patch from
+// outside it): position in cell units and cell, both in the frame of the patch it is deposited
+// into (a periodic image of the particle when it reaches the patch across a periodic face).
 struct Item {
   std::int64_t id;
   double mass;
-  std::array<double, 3> x;
+  std::array<double, 3> s;
+  IntVect cell;
 };
-constexpr int kItemWords = 6;  // patch, id bits, mass, x[3] in a message
+constexpr int kItemWords = 9;  // patch, id bits, mass, s[3], cell[3] in a message
 
 bool item_less(const Item& a, const Item& b) {
-  return std::tie(a.id, a.x[0], a.x[1], a.x[2], a.mass) < std::tie(b.id, b.x[0], b.x[1], b.x[2], b.mass);
+  return std::tie(a.id, a.s[0], a.s[1], a.s[2], a.mass) < std::tie(b.id, b.s[0], b.s[1], b.s[2], b.mass);
 }
 
 void check_ghosts(const Level& level, const ArrayLayout& layout, Index reach, const char* who) {
@@ -150,9 +166,39 @@ std::vector<CopyOp> fold_plan(const Level& level, const IntVect& reach) {
 
 }  // namespace
 
+namespace {
+// The boxes of a level grown by `reach` and their periodic images that meet the domain, patch by
+// patch (so the lowest-numbered box containing a cell belongs to the lowest-numbered patch), with
+// the patch and image shift of each.
+struct Halo {
+  std::vector<Box> boxes;
+  std::vector<int> patch;
+  std::vector<IntVect> shift;
+};
+Halo halo_boxes(const Level& level, const IntVect& reach) {
+  Halo h;
+  const std::vector<IntVect> shifts = periodic_shifts(level.geometry(), level.domain());
+  for (int q = 0; q < level.num_patches(); ++q)
+    for (const IntVect& s : shifts) {
+      const Box b = level.box(q).grown(reach).shifted(s);
+      if (!b.intersects(level.domain())) continue;
+      h.boxes.push_back(b);
+      h.patch.push_back(q);
+      h.shift.push_back(s);
+    }
+  return h;
+}
+}  // namespace
+
 DepositPlan::DepositPlan(const Level& level, DepositKernel kernel)
     : kernel_(kernel), boxes_(level.boxes()), owner_(level.owner()), locator_(level),
-      fold_(fold_plan(level, level.geometry().ghosts(static_cast<int>(kernel_reach(kernel))))) {}
+      halo_({}, level.domain()),
+      fold_(fold_plan(level, level.geometry().ghosts(2 * static_cast<int>(kernel_reach(kernel))))) {
+  Halo h = halo_boxes(level, level.geometry().ghosts(static_cast<int>(kernel_reach(kernel))));
+  halo_ = PatchLocator(std::move(h.boxes), level.domain());
+  halo_patch_ = std::move(h.patch);
+  halo_shift_ = std::move(h.shift);
+}
 
 bool DepositPlan::matches(const Level& level) const {
   return level.num_patches() == static_cast<int>(boxes_.size()) && level.owner() == owner_ &&
@@ -171,69 +217,90 @@ void DepositPlan::deposit(Level& level, int field, const Particles& particles, D
   const Geometry& g = level.geometry();
   const Comm& comm = level.comm();
   const int nranks = comm.size();
-  const IntVect reach = g.ghosts(static_cast<int>(kernel_reach(kernel)));
+  // The scratch ghosts: the reach of a cloud centred up to one reach outside the patch.
+  const IntVect reach = g.ghosts(2 * static_cast<int>(kernel_reach(kernel)));
 
   // Local slot of each patch held here.
   std::vector<int> slot(static_cast<std::size_t>(level.num_patches()), -1);
   const std::vector<int>& local = level.local_patches();
   for (std::size_t s = 0; s < local.size(); ++s) slot[static_cast<std::size_t>(local[s])] = static_cast<int>(s);
 
-  // 1a. Which patch of this level each particle lies in; particles of patches held elsewhere are
-  //     packed for their owner (patch, id, mass, x).
-  std::vector<std::vector<std::size_t>> mine(local.size());  // particles held here, per patch
-  std::vector<std::vector<Item>> items(local.size());         // particles sent here, per patch
+  // 1a. Which patch of this level each particle's cloud goes to: the patch holding its cell, else
+  //     (outside the level) the lowest-numbered patch whose grown box or image holds it. Particles
+  //     for patches held here are listed; the others are packed for the patch's owner.
+  std::vector<std::vector<std::size_t>> mine(local.size());  // held here, inside the patch
+  std::vector<std::vector<Item>> items(local.size());         // sent here, or reaching in from outside
   std::vector<std::vector<double>> outgoing(static_cast<std::size_t>(nranks));
   for (std::size_t i = 0; i < particles.size(); ++i) {
-    // A particle owned by a coarser level is not inside any patch of this one.
-    if (particles.level(i) >= 0 && particles.level(i) < level.index()) continue;
     const std::array<double, 3> x = wrap_periodic(g, particles.position_of(i));
-    const IntVect cell = cell_of(level, x);
+    IntVect cell = cell_of(level, x);
     // The patch of the last assignment when it still holds the cell (boxes are disjoint, so it
     // is then the only one), else a look-up.
     int p = particles.level(i) == level.index() ? particles.patch(i) : -1;
     if (p < 0 || p >= level.num_patches() || !level.box(p).contains(cell)) p = locator.find(cell);
-    if (p < 0) continue;
+    bool inside = p >= 0;
+    std::array<double, 3> su{};
+    if (!inside) {
+      // Outside the level: its cloud may still reach a patch across the coarse-fine boundary.
+      const int h = halo_.find(cell);
+      if (h < 0) continue;
+      p = halo_patch_[static_cast<std::size_t>(h)];
+      // Into the patch's frame: the image of the particle next to the patch itself.
+      const IntVect& shift = halo_shift_[static_cast<std::size_t>(h)];
+      su = cell_units(level, x);
+      for (int d = 0; d < 3; ++d) {
+        su[static_cast<std::size_t>(d)] -= double(shift[d]);
+        cell[d] -= shift[d];
+      }
+    }
     const int s = slot[static_cast<std::size_t>(p)];
-    if (s >= 0) {
+    if (s >= 0 && inside) {
       mine[static_cast<std::size_t>(s)].push_back(i);
+      continue;
+    }
+    if (inside) su = cell_units(level, x);
+    const Item item{particles.ids()[i], particles.masses()[i], su, cell};
+    if (s >= 0) {
+      items[static_cast<std::size_t>(s)].push_back(item);
       continue;
     }
     std::vector<double>& out = outgoing[static_cast<std::size_t>(level.owner()[static_cast<std::size_t>(p)])];
     double id_bits;
-    std::memcpy(&id_bits, &particles.ids()[i], sizeof id_bits);
-    out.insert(out.end(), {double(p), id_bits, particles.masses()[i], x[0], x[1], x[2]});
+    std::memcpy(&id_bits, &item.id, sizeof id_bits);
+    out.insert(out.end(), {double(p), id_bits, item.mass, su[0], su[1], su[2], double(cell[0]), double(cell[1]),
+                           double(cell[2])});
   }
 
-  // 1b. One all-to-all of those (empty but for finer-level particles over remote coarse patches).
+  // 1b. One all-to-all of those (empty but for particles over patches owned by another rank).
   if (nranks > 1) {
     std::vector<int> send_count(static_cast<std::size_t>(nranks)), recv_count(static_cast<std::size_t>(nranks));
-    for (int r = 0; r < nranks; ++r) send_count[static_cast<std::size_t>(r)] = static_cast<int>(outgoing[static_cast<std::size_t>(r)].size());
+    for (int r = 0; r < nranks; ++r)
+      send_count[static_cast<std::size_t>(r)] = static_cast<int>(outgoing[static_cast<std::size_t>(r)].size());
     MPI_Alltoall(send_count.data(), 1, MPI_INT, recv_count.data(), 1, MPI_INT, comm.raw());
     std::vector<int> send_offset(static_cast<std::size_t>(nranks) + 1, 0), recv_offset(static_cast<std::size_t>(nranks) + 1, 0);
     std::partial_sum(send_count.begin(), send_count.end(), send_offset.begin() + 1);
     std::partial_sum(recv_count.begin(), recv_count.end(), recv_offset.begin() + 1);
-    {
-      std::vector<double> send(static_cast<std::size_t>(send_offset.back())), recv(static_cast<std::size_t>(recv_offset.back()));
-      for (int r = 0; r < nranks; ++r)
-        std::copy(outgoing[static_cast<std::size_t>(r)].begin(), outgoing[static_cast<std::size_t>(r)].end(),
-                  send.begin() + send_offset[static_cast<std::size_t>(r)]);
-      MPI_Alltoallv(send.data(), send_count.data(), send_offset.data(), MPI_DOUBLE, recv.data(), recv_count.data(),
-                    recv_offset.data(), MPI_DOUBLE, comm.raw());
-      for (std::size_t at = 0; at + kItemWords <= recv.size(); at += kItemWords) {
-        Item item;
-        const int p = static_cast<int>(recv[at]);
-        std::memcpy(&item.id, &recv[at + 1], sizeof item.id);
-        item.mass = recv[at + 2];
-        item.x = {recv[at + 3], recv[at + 4], recv[at + 5]};
-        const int s = slot[static_cast<std::size_t>(p)];
-        if (s < 0) throw std::logic_error("gravity::deposit: received a particle for a patch not held here");
-        items[static_cast<std::size_t>(s)].push_back(item);
-      }
+    std::vector<double> send(static_cast<std::size_t>(send_offset.back())), recv(static_cast<std::size_t>(recv_offset.back()));
+    for (int r = 0; r < nranks; ++r)
+      std::copy(outgoing[static_cast<std::size_t>(r)].begin(), outgoing[static_cast<std::size_t>(r)].end(),
+                send.begin() + send_offset[static_cast<std::size_t>(r)]);
+    MPI_Alltoallv(send.data(), send_count.data(), send_offset.data(), MPI_DOUBLE, recv.data(), recv_count.data(),
+                  recv_offset.data(), MPI_DOUBLE, comm.raw());
+    for (std::size_t at = 0; at + kItemWords <= recv.size(); at += kItemWords) {
+      Item item;
+      const int p = static_cast<int>(recv[at]);
+      std::memcpy(&item.id, &recv[at + 1], sizeof item.id);
+      item.mass = recv[at + 2];
+      item.s = {recv[at + 3], recv[at + 4], recv[at + 5]};
+      item.cell = {Index(recv[at + 6]), Index(recv[at + 7]), Index(recv[at + 8])};
+      const int s = slot[static_cast<std::size_t>(p)];
+      if (s < 0) throw std::logic_error("gravity::deposit: received a particle for a patch not held here");
+      items[static_cast<std::size_t>(s)].push_back(item);
     }
   }
 
   // 1c. Per patch, in id order (already so after assign_to_hierarchy unless particles arrived),
-  //     into the scratch grown by the kernel's reach.
+  //     into the scratch grown by twice the kernel's reach.
   double volume = 1.0;
   for (int d = 0; d < 3; ++d) volume *= level.dx(d);
   const double inv_volume = 1.0 / volume;
@@ -249,21 +316,24 @@ void DepositPlan::deposit(Level& level, int field, const Particles& particles, D
     scratch.emplace_back(level.box(local[s]), reach, 1);
     double* rho = scratch.back().field(0);
     const ArrayLayout& L = scratch.back().layout();
-    auto add = [&](const std::array<double, 3>& x, double mass) {
-      scatter(make_stencil(weights_at(level, kernel, x, cell_of(level, x)), L), mass * inv_volume, rho);
-    };
     std::vector<std::size_t>& held = mine[s];
-    std::vector<Item>& arrived = items[s];
-    if (arrived.empty()) {
+    std::vector<Item>& other = items[s];
+    if (other.empty()) {
       // The usual case: straight from the arrays (sorted by id after assign_to_hierarchy).
       if (!std::is_sorted(held.begin(), held.end(), before)) std::sort(held.begin(), held.end(), before);
-      for (std::size_t i : held) add(wrap_periodic(g, particles.position_of(i)), particles.masses()[i]);
+      for (std::size_t i : held) {
+        const std::array<double, 3> x = wrap_periodic(g, particles.position_of(i));
+        scatter(make_stencil(weights_at(level, kernel, x, cell_of(level, x)), L), particles.masses()[i] * inv_volume, rho);
+      }
     } else {
-      // Some came from other ranks: one list of all, in id order.
-      for (std::size_t i : held)
-        arrived.push_back({particles.ids()[i], particles.masses()[i], wrap_periodic(g, particles.position_of(i))});
-      std::sort(arrived.begin(), arrived.end(), item_less);
-      for (const Item& item : arrived) add(item.x, item.mass);
+      // Some came from other ranks or from outside: one list of all, in id order.
+      for (std::size_t i : held) {
+        const std::array<double, 3> x = wrap_periodic(g, particles.position_of(i));
+        other.push_back({particles.ids()[i], particles.masses()[i], cell_units(level, x), cell_of(level, x)});
+      }
+      std::sort(other.begin(), other.end(), item_less);
+      for (const Item& item : other)
+        scatter(make_stencil(weights_of(g, kernel, item.s, item.cell), L), item.mass * inv_volume, rho);
     }
   }
 

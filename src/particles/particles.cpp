@@ -11,6 +11,7 @@
 #include <numeric>
 #include <stdexcept>
 #include <tuple>
+#include <utility>
 
 namespace strata {
 
@@ -35,11 +36,16 @@ std::array<double, 3> wrap_periodic(const Geometry& geometry, std::array<double,
 
 // ---- patch look-up ---------------------------------------------------------------------------
 
-PatchLocator::PatchLocator(const Level& level) : boxes_(level.boxes()), domain_(level.domain()) {
+PatchLocator::PatchLocator(const Level& level) : PatchLocator(level.boxes(), level.domain()) {}
+
+PatchLocator::PatchLocator(std::vector<Box> boxes, const Box& domain) : boxes_(std::move(boxes)), domain_(domain) {
   // Bins about as wide as the narrowest patch, so a bin meets few patches; at most ~2^18 bins.
   for (int d = 0; d < 3; ++d) {
     Index narrowest = domain_.length(d);
-    for (const Box& b : boxes_) narrowest = std::min(narrowest, b.length(d));
+    for (const Box& b : boxes_) {
+      const Box in = intersect(b, domain_);
+      if (!in.empty()) narrowest = std::min(narrowest, in.length(d));
+    }
     width_[d] = std::max<Index>(1, narrowest);
   }
   auto count_bins = [&] {
@@ -50,12 +56,16 @@ PatchLocator::PatchLocator(const Level& level) : boxes_(level.boxes()), domain_(
     for (int d = 0; d < 3; ++d)
       if (bins_[d] > 1) width_[d] *= 2;
 
+  // Boxes are binned by their part inside the domain; bins list them in increasing number, so
+  // the first match of a look-up is the lowest-numbered box.
   auto bin_range = [&](const Box& b, int d) {
     return std::pair<Index, Index>{(b.lo[d] - domain_.lo[d]) / width_[d], (b.hi[d] - domain_.lo[d]) / width_[d]};
   };
   const std::size_t nbins = static_cast<std::size_t>(bins_[0] * bins_[1] * bins_[2]);
   std::vector<std::int32_t> count(nbins + 1, 0);
-  auto for_bins = [&](const Box& b, auto&& f) {
+  auto for_bins = [&](const Box& whole, auto&& f) {
+    const Box b = intersect(whole, domain_);
+    if (b.empty()) return;
     const auto [x0, x1] = bin_range(b, 0);
     const auto [y0, y1] = bin_range(b, 1);
     const auto [z0, z1] = bin_range(b, 2);

@@ -374,15 +374,18 @@ TEST(Deposit, GivenParticlesOfTwoLevels_WhenEachLevelIsDeposited_ThenTheRootHold
   const Level& fine = h->level(1);
   // Level 1 is [8..23]x[8..23]x[8..19] (two boxes): the clouds of its particles more than one
   // cell inside lie wholly in it; the others may spill over its coarse-fine boundary.
-  const Box inside{{9, 9, 9}, {22, 22, 18}};
-  double inner = 0, owned = 0;
+  // Coarse particles within one fine cell of it reach in.
+  const Box inside{{9, 9, 9}, {22, 22, 18}}, near{{7, 7, 7}, {24, 24, 20}};
+  double inner = 0, owned = 0, reaching = 0;
   for (std::size_t i = 0; i < p.size(); ++i) {
-    if (p.level(i) != 1) continue;
-    owned += p.masses()[i];
-    if (inside.contains(cell_of(fine, p.position_of(i)))) inner += p.masses()[i];
+    const IntVect c = cell_of(fine, p.position_of(i));
+    if (p.level(i) == 1) owned += p.masses()[i];
+    if (p.level(i) == 1 && inside.contains(c)) inner += p.masses()[i];
+    if (p.level(i) == 0 && near.contains(c)) reaching += p.masses()[i];
   }
   inner = comm.sum(inner);
   owned = comm.sum(owned);
+  reaching = comm.sum(reaching);
   deposit(h->level(0), kRho, p);
   deposit(h->level(1), kRho, p);
   const double m = total_mass(p, comm);
@@ -390,9 +393,41 @@ TEST(Deposit, GivenParticlesOfTwoLevels_WhenEachLevelIsDeposited_ThenTheRootHold
   const double m1 = level_mass(h->level(1));
   EXPECT_GT(inner, 0.0);
   EXPECT_GE(m1, inner * (1 - 1e-13));
-  EXPECT_LE(m1, owned * (1 + 1e-13));
+  EXPECT_GT(reaching, 0.0);
+  EXPECT_LE(m1, (owned + reaching) * (1 + 1e-13));
   EXPECT_LT(owned, m);
 }
+
+class CoarseFine : public ::testing::TestWithParam<DepositKernel> {};
+
+// A root-level particle at the centre of the fine cell just outside level 1 (next to its face in
+// x, or next to the image of its face across the periodic boundary): TSC puts 1/8 of its mass
+// into level 1's first cell layer, CIC nothing.
+TEST_P(CoarseFine, GivenACoarseParticleNextToTheFineLevel_WhenLevelOneIsDeposited_ThenItsCloudReachesIn) {
+  const DepositKernel kernel = GetParam();
+  const Comm comm = Comm::world();
+  const Geometry g = periodic_geometry(3, 16);
+  for (int across_periodic = 0; across_periodic < 2; ++across_periodic) {
+    auto h = root_only(g, 8, comm);
+    const Index x0 = across_periodic ? 24 : 8, x1 = across_periodic ? 31 : 15;
+    h->set_level(1, h->make_level(1, {Box{{x0, 8, 8}, {x1, 23, 19}}}));
+    const Level& fine = h->level(1);
+    const Index outside = across_periodic ? 0 : 7;
+    const double m = 3.0 * cell_volume(fine);
+    Particles p;
+    if (comm.root()) p.add(0, m, {fine.centre(0, outside), fine.centre(1, 12), fine.centre(2, 12)}, {});
+    p.assign_to_hierarchy(*h);
+    EXPECT_EQ(comm.sum(std::int64_t(p.size() == 1 && p.level(0) == 0)), 1);
+    deposit(h->level(1), kRho, p, kernel);
+    deposit(h->level(0), kRho, p, kernel);
+    const double expected = kernel == DepositKernel::TSC ? m / 8.0 : 0.0;
+    EXPECT_NEAR(level_mass(h->level(1)), expected, 1e-15 * m) << (across_periodic ? "periodic image" : "face");
+    EXPECT_NEAR(level_mass(h->level(0)), m, 1e-15 * m);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Kernels, CoarseFine, ::testing::Values(DepositKernel::CIC, DepositKernel::TSC),
+                         [](const auto& info) { return std::string(to_string(info.param)); });
 
 TEST(DepositPlan, GivenAPlanBuiltOnce_WhenReused_ThenItDepositsTheSameBitsAndRefusesAChangedLevel) {
   const Comm comm = Comm::world();

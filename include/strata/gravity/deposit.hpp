@@ -78,19 +78,23 @@ inline KernelWeights1D kernel_weights(DepositKernel kernel, double s, Index cell
 // already there: the total density of the Poisson source).
 enum class DepositMode { Replace, Add };
 
-// Collective over level.comm(). Deposits the mass of every particle lying in a patch of `level`
-// — its own level's particles and those of finer levels (they are inside coarser patches too) —
-// as density into field `field` of every local patch's interior:
-//  1. each particle whose (periodically wrapped) cell lies in patch p of this level is deposited
-//     into a scratch copy of p grown by kernel_reach ghost cells; particles held by another rank
-//     than p's owner (finer-level particles over a coarse patch owned elsewhere) are sent there
-//     first; particles outside every patch of the level are not deposited on it;
+// Collective over level.comm(). Deposits the mass of every particle whose cloud reaches a patch
+// of `level` as density into field `field` of every local patch's interior:
+//  1. each particle whose (periodically wrapped) cell lies in patch p of this level — its own
+//     level's particles and those of finer levels, which lie inside coarser patches too — is
+//     deposited into a scratch copy of p grown by 2 × kernel_reach ghost cells; a particle in no
+//     patch but within kernel_reach cells of one (a coarser level's particle next to this level's
+//     coarse–fine boundary, or such a boundary's periodic image) goes into the scratch of the
+//     lowest-numbered such patch. Particles held by another rank than that patch's owner (finer
+//     or coarser particles over a patch owned elsewhere) are sent there first;
 //  2. the scratch ghost cells are added, once each, onto the interior cells they cover: of a
 //     neighbour patch, of the patch itself or of a periodic image (exchange_add). Contributions
-//     falling outside the level's patches (beyond a non-periodic face, or beyond the level's
-//     coarse–fine boundary) are dropped: they belong to no cell of this level;
+//     falling outside the level's patches (beyond a non-periodic face of the domain, or on the
+//     coarse side of the level's coarse–fine boundary) belong to no cell of this level: dropped;
 //  3. the scratch interior is written (Replace) or added (Add) into `field`. The target's ghost
 //     cells are not touched; fill them with the level's ghost fill if they are needed.
+// So the level's cells hold the contribution of every particle, whichever level owns it, and on
+// a level covering the domain (the root) Σ ρ ΔV is the total particle mass (periodic domain).
 // Determinism: within a patch particles are deposited in id order, and ghost contributions are
 // added in a fixed (destination, source patch, periodic image) order, so the deposit of a level
 // is bit-identical on any number of ranks for the same patches.
@@ -114,6 +118,9 @@ class DepositPlan {
   std::vector<Box> boxes_;
   std::vector<int> owner_;
   PatchLocator locator_;
+  PatchLocator halo_;              // patches grown by the reach, with periodic images
+  std::vector<int> halo_patch_;    // the patch of each of halo_'s boxes
+  std::vector<IntVect> halo_shift_;  // and its periodic image
   std::vector<CopyOp> fold_;  // scratch ghosts → interiors, in summation order
 };
 

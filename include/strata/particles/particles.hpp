@@ -50,7 +50,10 @@ inline IntVect cell_of(const Level& level, const std::array<double, 3>& x) {
 class PatchLocator {
  public:
   explicit PatchLocator(const Level& level);
-  // The patch whose box contains `cell`, or −1 (outside every patch of the level).
+  // Any boxes over the cells of `domain` (they may overlap and reach beyond it; only cells of the
+  // domain are looked up).
+  PatchLocator(std::vector<Box> boxes, const Box& domain);
+  // The lowest-numbered box containing `cell` (for a level: the patch), or −1 (in none).
   int find(const IntVect& cell) const;
 
  private:
