@@ -224,11 +224,16 @@ MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy) {
         keep = false;
         break;
       }
-      // Mirror image in the wall; a position exactly on the high wall moves just inside.
-      x[s] = side == 0 ? 2.0 * g.lo[s] - x[s] : 2.0 * g.hi[s] - x[s];
-      if (!(x[s] < g.hi[s])) x[s] = std::nextafter(g.hi[s], g.lo[s]);
+      // Mirror image in the wall; a position exactly on the high wall moves just inside. One
+      // that is still outside moved more than a domain length in one step: removed.
+      double mirrored = side == 0 ? 2.0 * g.lo[s] - x[s] : 2.0 * g.hi[s] - x[s];
+      if (mirrored == g.hi[s]) mirrored = std::nextafter(g.hi[s], g.lo[s]);
+      if (mirrored < g.lo[s] || mirrored >= g.hi[s]) {
+        keep = false;
+        break;
+      }
+      x[s] = mirrored;
       v_[s][i] = -v_[s][i];
-      if (x[s] < g.lo[s]) keep = false;  // moved more than a domain length in one step
     }
     if (!keep) {
       ++stats.removed;

@@ -32,7 +32,7 @@ DepositKernel deposit_kernel_from_string(const std::string& name);  // "cic" | "
 const char* to_string(DepositKernel k);
 
 // The cells one kernel reaches beyond a particle's cell (1 for CIC and TSC): the ghost width the
-// interpolated field needs, and the width of the deposit's internal ghost layer.
+// interpolated field needs; the deposit's internal ghost layer is twice as wide (see deposit).
 constexpr Index kernel_reach(DepositKernel) { return 1; }
 
 // One dimension of the kernel at cell coordinate s (position in cell units from the level's lo),
