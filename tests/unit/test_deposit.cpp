@@ -398,6 +398,22 @@ TEST(Deposit, GivenParticlesOfTwoLevels_WhenEachLevelIsDeposited_ThenTheRootHold
   EXPECT_LT(owned, m);
 }
 
+TEST(Deposit, GivenAParticleAtTheCentreOfAnEdgeCellOfAnOutflowDomain_WhenDeposited_ThenTheEighthBeyondTheFaceIsDropped) {
+  const Comm comm = Comm::world();
+  Geometry g = periodic_geometry(1, 16);
+  g.boundary[0] = {Boundary::Outflow, Boundary::Outflow};
+  auto h = root_only(g, 8, comm);
+  Level& level = h->level(0);
+  Particles p;
+  if (comm.root()) {
+    p.add(0, 1.0, {level.centre(0, 0), 0.5, 1.5}, {});
+    p.add(1, 2.0, {level.centre(0, 9), 0.5, 1.5}, {});  // inside, at a patch face: all kept
+  }
+  p.assign_to_hierarchy(*h);
+  deposit(level, kRho, p);
+  EXPECT_NEAR(level_mass(level), 1.0 * 7.0 / 8.0 + 2.0, 1e-14);
+}
+
 class CoarseFine : public ::testing::TestWithParam<DepositKernel> {};
 
 // A root-level particle at the centre of the fine cell just outside level 1 (next to its face in
@@ -505,8 +521,8 @@ std::vector<std::int64_t> gather_particles(const Particles& p, const std::array<
 
 // Migration, deposit on two levels, a gradient, interpolation, a kick and a drift far enough to
 // cross patches and ranks, migration again and a second deposit; everything gathered bitwise.
-std::vector<std::vector<std::int64_t>> pipeline(const Comm& comm) {
-  const Geometry g = periodic_geometry(3, 16);
+std::vector<std::vector<std::int64_t>> pipeline(const Comm& comm, int dim) {
+  const Geometry g = periodic_geometry(dim, 16);
   auto h = two_levels(g, comm);
   constexpr std::int64_t kTotal = 3000;
   Particles p = make_particles(g, kTotal, comm);
@@ -531,14 +547,17 @@ std::vector<std::vector<std::int64_t>> pipeline(const Comm& comm) {
 
 }  // namespace
 
-TEST(AcrossRanks, GivenTheSameParticles_WhenMigratedDepositedAndInterpolatedOnAnyRankCount_ThenResultsAreBitIdentical) {
+class AcrossRanks : public ::testing::TestWithParam<int> {};
+
+TEST_P(AcrossRanks, GivenTheSameParticles_WhenMigratedDepositedAndInterpolatedOnAnyRankCount_ThenResultsAreBitIdentical) {
+  const int dim = GetParam();
   const Comm world = Comm::world();
-  const auto parallel = pipeline(world);
+  const auto parallel = pipeline(world, dim);
   if (!world.root()) return;
-  const auto serial = pipeline(Comm(MPI_COMM_SELF));
+  const auto serial = pipeline(Comm(MPI_COMM_SELF), dim);
   ASSERT_EQ(parallel.size(), serial.size());
   // Not vacuous: the deposits and the particle data are there.
-  EXPECT_GT(std::count_if(serial[0].begin(), serial[0].end(), [](std::int64_t b) { return b != 0; }), 1000);
+  EXPECT_GT(std::count_if(serial[0].begin(), serial[0].end(), [](std::int64_t b) { return b != 0; }), 10);
   EXPECT_GT(std::count_if(serial[4].begin(), serial[4].end(), [](std::int64_t b) { return b != 0; }), 20000);
   for (std::size_t r = 0; r < serial.size(); ++r) {
     ASSERT_EQ(parallel[r].size(), serial[r].size());
@@ -547,3 +566,6 @@ TEST(AcrossRanks, GivenTheSameParticles_WhenMigratedDepositedAndInterpolatedOnAn
     EXPECT_EQ(differ, 0u) << "result " << r << " on " << world.size() << " ranks";
   }
 }
+
+INSTANTIATE_TEST_SUITE_P(Dimensions, AcrossRanks, ::testing::Values(1, 2, 3),
+                         [](const auto& info) { return std::to_string(info.param) + "d"; });
