@@ -17,7 +17,8 @@ namespace strata {
 
 // ---- positions and cells -------------------------------------------------------------------
 
-std::array<double, 3> wrap_periodic(const Geometry& geometry, std::array<double, 3> x) {
+// The out-of-line part of wrap_periodic, for a position outside the domain in some dimension.
+std::array<double, 3> wrap_periodic_slow(const Geometry& geometry, std::array<double, 3> x) {
   for (int d = 0; d < 3; ++d) {
     const auto s = static_cast<std::size_t>(d);
     if (!geometry.active(d) || !geometry.periodic(d)) continue;

@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
+#include <string>
 #include <memory>
 #include <numbers>
 #include <vector>
@@ -153,6 +155,9 @@ TEST(Leapfrog, GivenAHarmonicOscillator_WhenRunFor100Periods_ThenEnergyErrorIsSe
   const auto [first64, last64] = osc.run(64, 100);
   const auto [first128, last128] = osc.run(128, 100);
   const double wdt = osc.omega / 64.0;
+  RecordProperty("max_rel_energy_error_64_first10", std::to_string(first64));
+  RecordProperty("max_rel_energy_error_64_last10", std::to_string(last64));
+  RecordProperty("max_rel_energy_error_128_first10", std::to_string(first128));
   EXPECT_LT(first64, 0.25 * wdt * wdt);
   // Bounded, not growing: the last periods are no worse than the first.
   EXPECT_LT(last64, 1.001 * first64);
@@ -172,10 +177,18 @@ TEST(Leapfrog, GivenAnOscillatorRunForward_WhenRunBackWithMinusDt_ThenItReturnsT
   for (int n = 0; n < 64 * 100; ++n) osc.step(p, dt, g);
   EXPECT_GT(std::fabs(p.velocity(0)[1] - start.velocity(0)[1]), 1e-6);  // it did move
   for (int n = 0; n < 64 * 100; ++n) osc.step(p, -dt, g);
+  double worst = 0;
+  for (std::size_t i = 0; i < 2; ++i)
+    for (int d = 0; d < 3; ++d)
+      worst = std::max({worst, std::fabs(p.position(d)[i] - start.position(d)[i]),
+                        std::fabs(p.velocity(d)[i] - start.velocity(d)[i])});
+  char text[32];
+  std::snprintf(text, sizeof text, "%.3e", worst);
+  RecordProperty("max_abs_return_error", text);
   for (std::size_t i = 0; i < 2; ++i)
     for (int d = 0; d < 3; ++d) {
-      EXPECT_NEAR(p.position(d)[i], start.position(d)[i], 1e-11);
-      EXPECT_NEAR(p.velocity(d)[i], start.velocity(d)[i], 1e-10);
+      EXPECT_NEAR(p.position(d)[i], start.position(d)[i], 1e-12);
+      EXPECT_NEAR(p.velocity(d)[i], start.velocity(d)[i], 1e-12);
     }
 }
 
@@ -238,6 +251,9 @@ double power_law_error(int n, double g0) {
 TEST(Kick, GivenPowerLawExpansion_WhenIntegrated_ThenVelocityFollowsTheAnalyticDecayAtSecondOrder) {
   for (double g0 : {0.0, 0.7}) {
     const double e1 = power_law_error(40, g0), e2 = power_law_error(80, g0);
+    char text[64];
+    std::snprintf(text, sizeof text, "%.3e %.3e", e1, e2);
+    RecordProperty(g0 == 0.0 ? "error_40_80_steps_g0" : "error_40_80_steps_g07", text);
     EXPECT_LT(e1, 1e-4) << "g = " << g0;
     EXPECT_NEAR(e1 / e2, 4.0, 0.3) << "g = " << g0;
   }

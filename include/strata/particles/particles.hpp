@@ -28,7 +28,13 @@ namespace strata {
 // Position mapped into the domain across periodic faces (active, periodic dimensions only): the
 // result lies in [lo, hi). Other dimensions are returned unchanged. A pure function of the input,
 // so every rank wraps a particle the same way.
-std::array<double, 3> wrap_periodic(const Geometry& geometry, std::array<double, 3> x);
+std::array<double, 3> wrap_periodic_slow(const Geometry& geometry, std::array<double, 3> x);
+inline std::array<double, 3> wrap_periodic(const Geometry& geometry, const std::array<double, 3>& x) {
+  for (std::size_t d = 0; d < 3; ++d)
+    if (!(x[d] >= geometry.lo[d] && x[d] < geometry.hi[d]) && geometry.active(int(d)) && geometry.periodic(int(d)))
+      return wrap_periodic_slow(geometry, x);
+  return x;
+}
 
 // The cell of `level` holding position x (already wrapped): floor((x − lo)/Δx) in active
 // dimensions, 0 in unused ones. A position inside the domain whose quotient rounds up onto the
