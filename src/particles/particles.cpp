@@ -151,12 +151,12 @@ int Particles::attribute_index(const std::string& name) const {
   return -1;
 }
 
-std::vector<double>& Particles::attribute(const std::string& name) {
+std::span<double> Particles::attribute(const std::string& name) {
   const int a = attribute_index(name);
   if (a < 0) throw std::out_of_range("Particles: no attribute \"" + name + "\"");
   return attribute(a);
 }
-const std::vector<double>& Particles::attribute(const std::string& name) const {
+std::span<const double> Particles::attribute(const std::string& name) const {
   const int a = attribute_index(name);
   if (a < 0) throw std::out_of_range("Particles: no attribute \"" + name + "\"");
   return attribute(a);

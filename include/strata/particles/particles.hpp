@@ -15,6 +15,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -25,10 +26,12 @@
 
 namespace strata {
 
+// The out-of-line part of wrap_periodic (some coordinate outside the domain).
+std::array<double, 3> wrap_periodic_slow(const Geometry& geometry, std::array<double, 3> x);
+
 // Position mapped into the domain across periodic faces (active, periodic dimensions only): the
 // result lies in [lo, hi). Other dimensions are returned unchanged. A pure function of the input,
 // so every rank wraps a particle the same way.
-std::array<double, 3> wrap_periodic_slow(const Geometry& geometry, std::array<double, 3> x);
 inline std::array<double, 3> wrap_periodic(const Geometry& geometry, const std::array<double, 3>& x) {
   for (std::size_t d = 0; d < 3; ++d)
     if (!(x[d] >= geometry.lo[d] && x[d] < geometry.hi[d]) && geometry.active(int(d)) && geometry.periodic(int(d)))
@@ -89,16 +92,17 @@ class Particles {
   // Appends one particle (extra attributes zero, not assigned to any patch); returns its index.
   std::size_t add(std::int64_t id, double mass, const std::array<double, 3>& x, const std::array<double, 3>& v);
 
-  // The arrays, one value per particle. Ids should be unique: they fix the order of every sum
-  // over particles (the deposit) and of the storage after migration.
-  std::vector<std::int64_t>& ids() { return id_; }
-  const std::vector<std::int64_t>& ids() const { return id_; }
-  std::vector<double>& masses() { return mass_; }
-  const std::vector<double>& masses() const { return mass_; }
-  std::vector<double>& position(int d) { return x_[static_cast<std::size_t>(d)]; }
-  const std::vector<double>& position(int d) const { return x_[static_cast<std::size_t>(d)]; }
-  std::vector<double>& velocity(int d) { return v_[static_cast<std::size_t>(d)]; }
-  const std::vector<double>& velocity(int d) const { return v_[static_cast<std::size_t>(d)]; }
+  // The arrays, one value per particle (spans: values may change, sizes only through add/clear,
+  // so the arrays stay parallel). Ids should be unique: they fix the order of every sum over
+  // particles (the deposit) and of the storage after migration.
+  std::span<std::int64_t> ids() { return id_; }
+  std::span<const std::int64_t> ids() const { return id_; }
+  std::span<double> masses() { return mass_; }
+  std::span<const double> masses() const { return mass_; }
+  std::span<double> position(int d) { return x_[static_cast<std::size_t>(d)]; }
+  std::span<const double> position(int d) const { return x_[static_cast<std::size_t>(d)]; }
+  std::span<double> velocity(int d) { return v_[static_cast<std::size_t>(d)]; }
+  std::span<const double> velocity(int d) const { return v_[static_cast<std::size_t>(d)]; }
   std::array<double, 3> position_of(std::size_t i) const { return {x_[0][i], x_[1][i], x_[2][i]}; }
 
   // Extra named per-particle attributes (doubles), carried through migration. add_attribute
@@ -107,10 +111,10 @@ class Particles {
   int attribute_index(const std::string& name) const;  // −1 when absent
   int num_attributes() const { return static_cast<int>(attr_names_.size()); }
   const std::vector<std::string>& attribute_names() const { return attr_names_; }
-  std::vector<double>& attribute(int a) { return attr_[static_cast<std::size_t>(a)]; }
-  const std::vector<double>& attribute(int a) const { return attr_[static_cast<std::size_t>(a)]; }
-  std::vector<double>& attribute(const std::string& name);  // throws std::out_of_range when absent
-  const std::vector<double>& attribute(const std::string& name) const;
+  std::span<double> attribute(int a) { return attr_[static_cast<std::size_t>(a)]; }
+  std::span<const double> attribute(int a) const { return attr_[static_cast<std::size_t>(a)]; }
+  std::span<double> attribute(const std::string& name);  // throws std::out_of_range when absent
+  std::span<const double> attribute(const std::string& name) const;
 
   // Owner of particle i from the last assign_to_hierarchy: its level and patch there (−1 before
   // the first assignment and for particles added since).
@@ -125,6 +129,7 @@ class Particles {
   // and each rank's particles are then sorted by id (ties, which unique ids never have, by
   // position), so the storage and every later id-ordered sum are the same on any rank count.
   // Particles outside every patch cannot happen for a hierarchy whose root tiles the domain.
+  // Message sizes are MPI ints: at most 2^31 doubles (about 2·10^8 particles) per rank pair.
   MigrationStats assign_to_hierarchy(const Hierarchy& hierarchy);
 
   // Kick: v ← solution of dv/dt = −(ȧ/a)v + g/a over dt with a, ȧ and g held fixed, i.e.
