@@ -297,7 +297,8 @@ TEST_P(Migration, GivenParticlesAnywhere_WhenAssignedAndDriftedAcrossPatchesAndR
     // Some exactly on patch faces and on the periodic faces.
     if (id % 7 == 0) x[0] = id % 2 ? g.lo[0] : 0.0;
     if (id % 11 == 0) x[0] = g.hi[0];
-    p.attribute("tag")[p.add(id, 1.0, x, v)] = 0.5 * double(id);
+    const std::size_t i = p.add(id, 1.0, x, v);
+    p.attribute("tag")[i] = 0.5 * double(id);
   }
   p.assign_to_hierarchy(*h);
   expect_assigned(*h, p, kTotal);

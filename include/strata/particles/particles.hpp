@@ -93,8 +93,9 @@ class Particles {
   std::size_t add(std::int64_t id, double mass, const std::array<double, 3>& x, const std::array<double, 3>& v);
 
   // The arrays, one value per particle (spans: values may change, sizes only through add/clear,
-  // so the arrays stay parallel). Ids should be unique: they fix the order of every sum over
-  // particles (the deposit) and of the storage after migration.
+  // so the arrays stay parallel; a span is invalidated by add, reserve, clear, add_attribute and
+  // assign_to_hierarchy). Ids should be unique: they fix the order of every sum over particles
+  // (the deposit) and of the storage after migration.
   std::span<std::int64_t> ids() { return id_; }
   std::span<const std::int64_t> ids() const { return id_; }
   std::span<double> masses() { return mass_; }
