@@ -34,16 +34,6 @@ struct Weights3D {
   KernelWeights1D d[3];
 };
 
-// Position in cell units of the level: s_d = (x_d − lo_d)/Δx_d in active dimensions, 0 elsewhere.
-std::array<double, 3> cell_units(const Level& level, const std::array<double, 3>& x) {
-  std::array<double, 3> s{0.0, 0.0, 0.0};
-  const Geometry& g = level.geometry();
-  for (int d = 0; d < 3; ++d)
-    if (g.active(d))
-      s[static_cast<std::size_t>(d)] = (x[static_cast<std::size_t>(d)] - g.lo[static_cast<std::size_t>(d)]) / level.dx(d);
-  return s;
-}
-
 Weights3D weights_of(const Geometry& g, DepositKernel kernel, const std::array<double, 3>& s, const IntVect& cell) {
   Weights3D w;
   for (int d = 0; d < 3; ++d) {
@@ -54,10 +44,6 @@ Weights3D weights_of(const Geometry& g, DepositKernel kernel, const std::array<d
     w.d[d] = kernel_weights(kernel, s[static_cast<std::size_t>(d)], cell[d]);
   }
   return w;
-}
-
-Weights3D weights_at(const Level& level, DepositKernel kernel, const std::array<double, 3>& x, const IntVect& cell) {
-  return weights_of(level.geometry(), kernel, cell_units(level, x), cell);
 }
 
 // The cells of one particle's cloud in a patch's flat array: up to 3 x 3 rows along x, each
@@ -215,6 +201,7 @@ void DepositPlan::deposit(Level& level, int field, const Particles& particles, D
   const DepositKernel kernel = kernel_;
   const PatchLocator& locator = locator_;
   const Geometry& g = level.geometry();
+  const CellMap map(level);
   const Comm& comm = level.comm();
   const int nranks = comm.size();
   // The scratch ghosts: the reach of a cloud centred up to one reach outside the patch.
@@ -233,13 +220,13 @@ void DepositPlan::deposit(Level& level, int field, const Particles& particles, D
   std::vector<std::vector<double>> outgoing(static_cast<std::size_t>(nranks));
   for (std::size_t i = 0; i < particles.size(); ++i) {
     const std::array<double, 3> x = wrap_periodic(g, particles.position_of(i));
-    IntVect cell = cell_of(level, x);
+    std::array<double, 3> su = map.units(x);
+    IntVect cell = map.cell(x, su);
     // The patch of the last assignment when it still holds the cell (boxes are disjoint, so it
     // is then the only one), else a look-up.
     int p = particles.level(i) == level.index() ? particles.patch(i) : -1;
     if (p < 0 || p >= level.num_patches() || !level.box(p).contains(cell)) p = locator.find(cell);
-    bool inside = p >= 0;
-    std::array<double, 3> su{};
+    const bool inside = p >= 0;
     if (!inside) {
       // Outside the level: its cloud may still reach a patch across the coarse-fine boundary.
       const int h = halo_.find(cell);
@@ -247,7 +234,6 @@ void DepositPlan::deposit(Level& level, int field, const Particles& particles, D
       p = halo_patch_[static_cast<std::size_t>(h)];
       // Into the patch's frame: the image of the particle next to the patch itself.
       const IntVect& shift = halo_shift_[static_cast<std::size_t>(h)];
-      su = cell_units(level, x);
       for (int d = 0; d < 3; ++d) {
         su[static_cast<std::size_t>(d)] -= double(shift[d]);
         cell[d] -= shift[d];
@@ -258,7 +244,6 @@ void DepositPlan::deposit(Level& level, int field, const Particles& particles, D
       mine[static_cast<std::size_t>(s)].push_back(i);
       continue;
     }
-    if (inside) su = cell_units(level, x);
     const Item item{particles.ids()[i], particles.masses()[i], su, cell};
     if (s >= 0) {
       items[static_cast<std::size_t>(s)].push_back(item);
@@ -323,13 +308,15 @@ void DepositPlan::deposit(Level& level, int field, const Particles& particles, D
       if (!std::is_sorted(held.begin(), held.end(), before)) std::sort(held.begin(), held.end(), before);
       for (std::size_t i : held) {
         const std::array<double, 3> x = wrap_periodic(g, particles.position_of(i));
-        scatter(make_stencil(weights_at(level, kernel, x, cell_of(level, x)), L), particles.masses()[i] * inv_volume, rho);
+        const std::array<double, 3> su = map.units(x);
+        scatter(make_stencil(weights_of(g, kernel, su, map.cell(x, su)), L), particles.masses()[i] * inv_volume, rho);
       }
     } else {
       // Some came from other ranks or from outside: one list of all, in id order.
       for (std::size_t i : held) {
         const std::array<double, 3> x = wrap_periodic(g, particles.position_of(i));
-        other.push_back({particles.ids()[i], particles.masses()[i], cell_units(level, x), cell_of(level, x)});
+        const std::array<double, 3> su = map.units(x);
+        other.push_back({particles.ids()[i], particles.masses()[i], su, map.cell(x, su)});
       }
       std::sort(other.begin(), other.end(), item_less);
       for (const Item& item : other)
@@ -371,16 +358,18 @@ void interpolate_to_particles(const Level& level, int first_field, int n, const 
   out.resize(static_cast<std::size_t>(n));
   for (auto& o : out) o.resize(particles.size(), 0.0);
   const Geometry& g = level.geometry();
+  const CellMap map(level);
   for (std::size_t i = 0; i < particles.size(); ++i) {
     if (particles.level(i) != level.index()) continue;
     const int p = particles.patch(i);
     const std::array<double, 3> x = wrap_periodic(g, particles.position_of(i));
-    const IntVect cell = cell_of(level, x);
+    const std::array<double, 3> su = map.units(x);
+    const IntVect cell = map.cell(x, su);
     if (!level.is_local(p) || !level.box(p).contains(cell))
       throw std::logic_error("gravity::interpolate_to_particles: particle " + std::to_string(particles.ids()[i]) +
                              " has left its patch; call assign_to_hierarchy after drifting");
     const FieldSet& u = level.data(p);
-    const Stencil st = make_stencil(weights_at(level, kernel, x, cell), u.layout());
+    const Stencil st = make_stencil(weights_of(g, kernel, su, cell), u.layout());
     for (int c = 0; c < n; ++c) out[static_cast<std::size_t>(c)][i] = gather(st, u.field(first_field + c));
   }
 }

@@ -205,8 +205,12 @@ MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy) {
   MigrationStats stats;
 
   std::vector<PatchLocator> locators;
+  std::vector<CellMap> maps;
   locators.reserve(static_cast<std::size_t>(hierarchy.num_levels()));
-  for (int l = 0; l < hierarchy.num_levels(); ++l) locators.emplace_back(hierarchy.level(l));
+  for (int l = 0; l < hierarchy.num_levels(); ++l) {
+    locators.emplace_back(hierarchy.level(l));
+    maps.emplace_back(hierarchy.level(l));
+  }
 
   // 1-2: boundaries and the owner of every local particle (−1: removed).
   const std::size_t n = size();
@@ -244,7 +248,7 @@ MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy) {
     for (std::size_t d = 0; d < 3; ++d) x_[d][i] = x[d];
     level_[i] = patch_[i] = -1;
     for (int l = hierarchy.num_levels() - 1; l >= 0; --l) {
-      const int p = locators[static_cast<std::size_t>(l)].find(cell_of(hierarchy.level(l), x));
+      const int p = locators[static_cast<std::size_t>(l)].find(maps[static_cast<std::size_t>(l)].cell(x));
       if (p < 0) continue;
       level_[i] = l;
       patch_[i] = p;

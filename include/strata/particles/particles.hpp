@@ -39,20 +39,51 @@ inline std::array<double, 3> wrap_periodic(const Geometry& geometry, const std::
   return x;
 }
 
-// The cell of `level` holding position x (already wrapped): floor((x − lo)/Δx) in active
-// dimensions, 0 in unused ones. A position inside the domain whose quotient rounds up onto the
-// high face is put in the last cell, so every x in [lo, hi) has a cell of the domain.
-inline IntVect cell_of(const Level& level, const std::array<double, 3>& x) {
-  IntVect c{0, 0, 0};
-  const Geometry& g = level.geometry();
-  for (int d = 0; d < 3; ++d) {
-    if (!g.active(d)) continue;
-    const auto s = static_cast<std::size_t>(d);
-    c[d] = static_cast<Index>(std::floor((x[s] - g.lo[s]) / level.dx(d)));
-    if (x[s] < g.hi[s] && c[d] > level.domain().hi[d]) c[d] = level.domain().hi[d];
+// The map from positions to the cells of one level, with its constants computed once:
+// cell units s_d = (x_d − lo_d) · (1/Δx_d) in active dimensions (0 in unused ones), and the cell
+// floor(s). A position inside the domain whose units round up onto the high face is put in the
+// last cell, so every x in [lo, hi) has a cell of the domain. Every piece of the particle code
+// (migration, deposit, interpolation) maps through this one rule, so they agree on every cell.
+class CellMap {
+ public:
+  explicit CellMap(const Level& level) {
+    const Geometry& g = level.geometry();
+    for (int d = 0; d < 3; ++d) {
+      const auto s = static_cast<std::size_t>(d);
+      active_[s] = g.active(d);
+      lo_[s] = g.lo[s];
+      hi_[s] = g.hi[s];
+      inv_dx_[s] = 1.0 / level.dx(d);
+      last_[d] = level.domain().hi[d];
+    }
   }
-  return c;
-}
+  std::array<double, 3> units(const std::array<double, 3>& x) const {
+    std::array<double, 3> s{0.0, 0.0, 0.0};
+    for (std::size_t d = 0; d < 3; ++d)
+      if (active_[d]) s[d] = (x[d] - lo_[d]) * inv_dx_[d];
+    return s;
+  }
+  // The cell of position x (already wrapped), given its units s = units(x).
+  IntVect cell(const std::array<double, 3>& x, const std::array<double, 3>& s) const {
+    IntVect c{0, 0, 0};
+    for (int d = 0; d < 3; ++d) {
+      const auto k = static_cast<std::size_t>(d);
+      if (!active_[k]) continue;
+      c[d] = static_cast<Index>(std::floor(s[k]));
+      if (x[k] < hi_[k] && c[d] > last_[d]) c[d] = last_[d];
+    }
+    return c;
+  }
+  IntVect cell(const std::array<double, 3>& x) const { return cell(x, units(x)); }
+
+ private:
+  std::array<bool, 3> active_{};
+  std::array<double, 3> lo_{}, hi_{}, inv_dx_{};
+  IntVect last_;
+};
+
+// The cell of `level` holding position x (already wrapped); see CellMap (build one for loops).
+inline IntVect cell_of(const Level& level, const std::array<double, 3>& x) { return CellMap(level).cell(x); }
 
 // Finds the patch of one level holding a cell: a uniform grid of bins over the level's domain,
 // each listing the patches that intersect it, so a look-up checks a handful of boxes.
