@@ -345,12 +345,44 @@ void Simulation::level_step(int l, double dt, double t_new) {
     }
     {
       ScopedTimer t(timers_, "reflux");
-      registers_[ul + 1]->reflux(level);
+      reflux(l);
     }
   }
   level_time_[ul] = t_new;
   step_start_[ul] = t_new;  // synchronised with the finer levels again
   if (l < max_level_ && level_steps_[ul] % regrid_interval_ == 0) regrid(l);
+}
+
+void Simulation::reflux(int l) {
+  FluxRegister& reg = *registers_[static_cast<std::size_t>(l + 1)];
+  Level& level = hierarchy_->level(l);
+  const int ie = hydro_config_.fields.internal_energy();
+  if (ie < 0) {
+    reg.reflux(level);
+    return;
+  }
+  // ρe is not conserved (its p dV source is no flux), and in cold hypersonic flow the difference of
+  // its coarse and fine fluxes can exceed the small ρe itself. Where the correction would leave ρe
+  // non-positive it is not applied to ρe (counted and reported); every conserved field is refluxed.
+  std::vector<std::pair<int, Index>> cells;
+  std::vector<double> before;
+  for (const FluxRegister::Interface& face : reg.interfaces()) {
+    if (!level.is_local(face.coarse_patch)) continue;
+    const FieldSet& u = level.data(face.coarse_patch);
+    for_each_cell(face.cells, [&](Index i, Index j, Index k) {
+      const Index n = u.layout().index(i, j, k);
+      cells.emplace_back(face.coarse_patch, n);
+      before.push_back(u.field(ie)[n]);
+    });
+  }
+  reg.reflux(level);
+  for (std::size_t c = 0; c < cells.size(); ++c) {
+    double& value = level.data(cells[c].first).field(ie)[cells[c].second];
+    if (!(value > 0.0)) {
+      value = before[c];
+      ++reflux_skips_;
+    }
+  }
 }
 
 void Simulation::evolve_level(int l, double t_end) {
@@ -836,6 +868,10 @@ void Simulation::run() {
   log::info(buf);
   if (floor_cells_ > 0) log::warning(log::format("floors acted on ", floor_cells_, " cell updates in this run"));
   const long long fallbacks = comm_.sum(static_cast<std::int64_t>(scratch_.fallback_faces));
+  const long long skipped = comm_.sum(static_cast<std::int64_t>(reflux_skips_));
+  if (skipped > 0)
+    log::warning(log::format("refluxing left the internal energy density of ", skipped,
+                             " coarse cell updates unchanged (the correction would have made it non-positive)"));
   const long long flat = comm_.sum(static_cast<std::int64_t>(prolong_fallbacks_));
   if (flat > 0)
     log::warning(log::format("interpolation from the parent fell back to the coarse value in ", flat,

@@ -46,6 +46,8 @@ set_tests_properties(slow.stress_hydro PROPERTIES LABELS slow ENVIRONMENT "${STR
 
 add_test(NAME slow.sedov128 COMMAND regression_sedov --gtest_filter=*Slow*)
 set_tests_properties(slow.sedov128 PROPERTIES LABELS slow ENVIRONMENT "${STRATA_MPI_ENV}" TIMEOUT 3600)
+add_test(NAME slow.amr_sedov COMMAND regression_amr --gtest_filter=*Slow*)
+set_tests_properties(slow.amr_sedov PROPERTIES LABELS slow ENVIRONMENT "${STRATA_MPI_ENV}" TIMEOUT 3600)
 
 # The Python tools (reader, plot.py, yt loader) on small snapshots written by the test itself.
 add_test(NAME unit.python_tools COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/test_tools.py)

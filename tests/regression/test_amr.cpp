@@ -122,14 +122,10 @@ double peak_radius(const std::vector<double>& sum, const std::vector<double>& we
 }
 }  // namespace
 
-TEST(AmrSedov, GivenA32CubedRootAndTwoLevels_ThenTheShockRadiusIsWithin1PercentAndRoundToAFinestCell) {
-  // 32³ root + 2 levels (finest 128³), the deposit as large as sedov3d.toml's at 64³.
-  const std::vector<std::string> sets = {"domain.root_dims=[32, 32, 32]", "problem.sedov.radius_cells=1.5",
-                                         "mesh.max_patch_size=16", "amr.criteria.slope.fields=[\"pressure\"]", "amr.criteria.slope.threshold=[0.5]",
-                                         "amr.criteria.shock.threshold=[1.0]", "amr.regrid_interval=2"};
-  std::vector<std::string> run_sets = sets;
-  if (const char* extra = std::getenv("STRATA_TEST_SETS")) run_sets.push_back(extra);
-  auto sim = test::run_problem("problems/hydro/sedov3d_amr.toml", run_sets, "amr_sedov");
+namespace {
+void check_amr_sedov(const std::vector<std::string>& sets, int levels) {
+  auto sim = test::run_problem("problems/hydro/sedov3d_amr.toml", sets, "amr_sedov");
+  ASSERT_EQ(sim->num_levels(), levels);
   const double finest = sim->hierarchy().level(sim->num_levels() - 1).dx(0);
   const double width = 0.5 * finest;
   const std::size_t nbins = static_cast<std::size_t>(0.6 / width);
@@ -168,9 +164,25 @@ TEST(AmrSedov, GivenA32CubedRootAndTwoLevels_ThenTheShockRadiusIsWithin1PercentA
   spread = std::sqrt(spread / ndir);
   const sedov_taylor::Blast blast(1.4, 3);
   const double exact = blast.shock_radius(1.0, 1.0, sim->time());
-  std::printf("AMR Sedov 3D (32^3 + 2 levels): shock radius %.5f, exact %.5f (%+.2f%%); rms spread over %d directions "
+  std::printf("AMR Sedov 3D (%lld^3 root, %d levels): shock radius %.5f, exact %.5f (%+.2f%%); rms spread over %d directions "
               "%.3f finest cells\n",
-              radius, exact, 100 * (radius / exact - 1), ndir, spread / finest);
+              (long long)sim->root().domain().length(0), levels, radius, exact, 100 * (radius / exact - 1), ndir,
+              spread / finest);
   EXPECT_NEAR(radius / exact, 1.0, 0.01);
   EXPECT_LE(spread, finest);
+}
+
+}  // namespace
+
+// 32³ root + 1 level (finest 64³), the deposit as large as sedov3d.toml's at 64³; regrids every
+// second step; the shock flagged by its pressure jump.
+TEST(AmrSedov, GivenA32CubedRootAndOneLevel_ThenTheShockRadiusIsWithin1PercentAndRoundToAFinestCell) {
+  check_amr_sedov({"domain.root_dims=[32, 32, 32]", "problem.sedov.radius_cells=1.5", "mesh.max_patch_size=16",
+                   "amr.max_level=1", "amr.regrid_interval=2"},
+                  2);
+}
+
+// The configuration: sedov3d_amr.toml as it stands (64³ root + 2 levels, finest 256³).
+TEST(AmrSedovSlow, GivenA64CubedRootAndTwoLevels_ThenTheShockRadiusIsWithin1PercentAndRoundToAFinestCell) {
+  check_amr_sedov({"amr.regrid_interval=2"}, 3);
 }

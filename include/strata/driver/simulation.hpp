@@ -85,6 +85,7 @@ class Simulation {
   void regrid(int base);                   // rebuild levels base+1 ... from the flags
   std::vector<Box> refined_boxes(int k);   // the new level-(k+1) boxes from level k's flags
   void rebuild_registers(int from);
+  void reflux(int l);  // level l from the register of level l+1 (ρe guarded, see the definition)
   // Hierarchy::ProlongFix: coarse values where prolongation left a fine cell unphysical; returns
   // how many fine cells were replaced.
   long long keep_positive(const FieldSet& coarse, FieldSet& fine, const Box& region, const IntVect& ratio) const;  // the flux registers of levels from, from+1, ...
@@ -115,6 +116,7 @@ class Simulation {
   double mean_density_ = 1.0;
   long long regrids_ = 0;
   long long prolong_fallbacks_ = 0;
+  long long reflux_skips_ = 0;
   Timers timers_;
 
   double time_ = 0.0;
