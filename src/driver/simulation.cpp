@@ -356,14 +356,14 @@ void Simulation::level_step(int l, double dt, double t_new) {
 void Simulation::reflux(int l) {
   FluxRegister& reg = *registers_[static_cast<std::size_t>(l + 1)];
   Level& level = hierarchy_->level(l);
+  // The correction replaces coarse fluxes by fine ones next to the fine level, which conserves
+  // everything but can, where a strong shock crosses the coarse-fine boundary, leave a coarse cell
+  // with non-positive density or pressure. As in ENZO, such a cell keeps its uncorrected state
+  // (conservation is then broken by that cell's correction; counted and reported, never silent).
+  // With dual energy, ρe — not conserved: its p dV source is no flux — is left uncorrected where
+  // the correction alone would make it non-positive.
+  const int nf = hierarchy_->num_fields();
   const int ie = hydro_config_.fields.internal_energy();
-  if (ie < 0) {
-    reg.reflux(level);
-    return;
-  }
-  // ρe is not conserved (its p dV source is no flux), and in cold hypersonic flow the difference of
-  // its coarse and fine fluxes can exceed the small ρe itself. Where the correction would leave ρe
-  // non-positive it is not applied to ρe (counted and reported); every conserved field is refluxed.
   std::vector<std::pair<int, Index>> cells;
   std::vector<double> before;
   for (const FluxRegister::Interface& face : reg.interfaces()) {
@@ -372,15 +372,21 @@ void Simulation::reflux(int l) {
     for_each_cell(face.cells, [&](Index i, Index j, Index k) {
       const Index n = u.layout().index(i, j, k);
       cells.emplace_back(face.coarse_patch, n);
-      before.push_back(u.field(ie)[n]);
+      for (int f = 0; f < nf; ++f) before.push_back(u.field(f)[n]);
     });
   }
   reg.reflux(level);
   for (std::size_t c = 0; c < cells.size(); ++c) {
-    double& value = level.data(cells[c].first).field(ie)[cells[c].second];
-    if (!(value > 0.0)) {
-      value = before[c];
+    FieldSet& u = level.data(cells[c].first);
+    const Index n = cells[c].second;
+    const double* old = before.data() + c * static_cast<std::size_t>(nf);
+    if (ie >= 0 && !(u.field(ie)[n] > 0.0)) {
+      u.field(ie)[n] = old[ie];
       ++reflux_skips_;
+    }
+    if (!(u.field(kDensity)[n] > 0.0) || !(pressure_of(u, hydro_config_, n) > 0.0)) {
+      for (int f = 0; f < nf; ++f) u.field(f)[n] = old[f];
+      ++reflux_reverts_;
     }
   }
 }
@@ -868,6 +874,11 @@ void Simulation::run() {
   log::info(buf);
   if (floor_cells_ > 0) log::warning(log::format("floors acted on ", floor_cells_, " cell updates in this run"));
   const long long fallbacks = comm_.sum(static_cast<std::int64_t>(scratch_.fallback_faces));
+  const long long reverted = comm_.sum(static_cast<std::int64_t>(reflux_reverts_));
+  if (reverted > 0)
+    log::warning(log::format("refluxing was not applied to ", reverted,
+                             " coarse cell updates (it would have left a non-positive density or pressure); "
+                             "conservation is broken by their corrections"));
   const long long skipped = comm_.sum(static_cast<std::int64_t>(reflux_skips_));
   if (skipped > 0)
     log::warning(log::format("refluxing left the internal energy density of ", skipped,

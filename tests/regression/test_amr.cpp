@@ -60,11 +60,12 @@ TEST(AmrSod, GivenA64CellRootAndThreeLevels_ThenL1IsWithin1Point3TimesTheUniform
   const double l1_amr = test::shock_tube_l1_density(*amr, kLeft, kRight, 1.4, 0.5);
   auto uniform = test::run_problem("problems/hydro/sod.toml", {"domain.root_dims=[512, 1, 1]"}, "amr_sod_uniform");
   const double l1_uniform = test::shock_tube_l1_density(*uniform, kLeft, kRight, 1.4, 0.5);
-  const double cost_amr = amr->timers().calls("hydro_sweeps"), cost_uniform = uniform->timers().calls("hydro_sweeps");
-  std::printf("Sod L1(density): AMR 64 + 3 levels %.4e, uniform 512 %.4e (ratio %.3f)\n", l1_amr, l1_uniform,
-              l1_amr / l1_uniform);
-  (void)cost_amr;
-  (void)cost_uniform;
+  std::printf("Sod L1(density): AMR 64 + 3 levels %.4e, uniform 512 %.4e (ratio %.3f); cell updates %.3g against "
+              "%.3g (%.1f%%), hydro time %.4f s against %.4f s\n",
+              l1_amr, l1_uniform, l1_amr / l1_uniform, amr->cell_updates(), uniform->cell_updates(),
+              100 * amr->cell_updates() / uniform->cell_updates(), amr->timers().seconds("hydro_sweeps"),
+              uniform->timers().seconds("hydro_sweeps"));
+  EXPECT_LT(amr->cell_updates(), 0.5 * uniform->cell_updates());
   EXPECT_LE(l1_amr, 1.3 * l1_uniform);
 }
 
@@ -99,8 +100,9 @@ TEST(AmrPulse, GivenAPulseAdvectedThroughCoarseFineBoundaries_ThenL1IsWithin1Poi
                                    "amr_pulse_uniform");
   const PulseError a = pulse_error(*amr), u = pulse_error(*uniform);
   std::printf("pulse after one crossing: L1(density) AMR %.4e, uniform 128^2 %.4e (ratio %.3f); largest error beyond "
-              "r = 0.3: AMR %.3e, uniform %.3e\n",
-              a.l1, u.l1, a.l1 / u.l1, a.far_max, u.far_max);
+              "r = 0.3: AMR %.3e, uniform %.3e; cell updates %.3g against %.3g (%.1f%%)\n",
+              a.l1, u.l1, a.l1 / u.l1, a.far_max, u.far_max, amr->cell_updates(), uniform->cell_updates(),
+              100 * amr->cell_updates() / uniform->cell_updates());
   EXPECT_LE(a.l1, 1.2 * u.l1);
   // No spurious waves from the coarse-fine boundaries: far from the pulse the gas stays at rest
   // in its background state to within a small fraction of the pulse amplitude (1).

@@ -57,6 +57,7 @@ class Simulation {
 
   double time() const { return time_; }
   long long cycle() const { return cycle_; }
+  double cell_updates() const { return cell_updates_; }  // cells advanced, summed over every level step
   const Level& root() const { return hierarchy_->level(0); }
   Level& root() { return hierarchy_->level(0); }
   const Hierarchy& hierarchy() const { return *hierarchy_; }
@@ -117,6 +118,7 @@ class Simulation {
   long long regrids_ = 0;
   long long prolong_fallbacks_ = 0;
   long long reflux_skips_ = 0;
+  long long reflux_reverts_ = 0;
   Timers timers_;
 
   double time_ = 0.0;
