@@ -5,6 +5,8 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <string>
@@ -12,6 +14,7 @@
 
 #include "strata/core/error.hpp"
 #include "strata/core/log.hpp"
+#include "strata/driver/pipeline.hpp"
 #include "strata/driver/simulation.hpp"
 #include "strata/io/snapshot.hpp"
 #include "strata/parallel/comm.hpp"
@@ -22,7 +25,7 @@ namespace {
 
 const char* kUsage =
     "usage: strata run PROBLEM.toml [--set section.key=value ...] [--output DIR] [--restart CHECKPOINT]\n"
-    "                  [--walltime HH:MM:SS] [--quiet]\n"
+    "                  [--walltime HH:MM:SS] [--quiet] [--profile]\n"
     "       strata check PROBLEM.toml [--set section.key=value ...]\n"
     "       strata problems\n"
     "       strata info SNAPSHOT.h5\n"
@@ -36,6 +39,7 @@ struct Args {
   std::string output;
   double tolerance = 0.0;
   bool quiet = false;
+  bool profile = false;
   std::string restart;
   double walltime = 0.0;
 };
@@ -64,6 +68,7 @@ Args parse_args(int argc, char** argv) {
     else if (s == "--output") a.output = next("a directory");
     else if (s == "--tolerance") a.tolerance = std::stod(next("a number"));
     else if (s == "--quiet") a.quiet = true;
+    else if (s == "--profile") a.profile = true;
     else if (s == "--restart") a.restart = next("a checkpoint file");
     else if (s == "--walltime") a.walltime = parse_walltime(next("HH:MM:SS"));
     else if (s.rfind("--", 0) == 0) throw InputError(s + ": unknown option\n" + kUsage);
@@ -93,13 +98,29 @@ int cmd_run(const Args& a, const Comm& comm) {
   if (!a.restart.empty()) sim.restart(a.restart);
   if (a.walltime > 0) sim.set_walltime(a.walltime);
   sim.run();
+  if (a.profile) {
+    // Every operator's calls and times, next to the snapshots.
+    const std::string json = profile_json(sim);
+    if (comm.root()) {
+      const std::string path = (std::filesystem::path(params.get_string("output.dir")) / "profile.json").string();
+      std::ofstream out(path);
+      out << json;
+      if (!out) throw InputError(path + ": cannot write the profile");
+      log::info("wrote " + path);
+    }
+  }
   return 0;
 }
 
 int cmd_check(const Args& a) {
   need(a, 1, "one parameter file");
   Params params = load_parameters(a.positional[0], overrides(a));
-  std::cout << "# " << a.positional[0] << ": valid; resolved parameters:\n" << params.resolved_toml();
+  const Pipeline pipeline = describe_pipeline(params);
+  std::cout << "# " << a.positional[0] << ": valid\n# pipeline, runs:\n";
+  for (const std::string& r : pipeline.runs) std::cout << "#   " << r << "\n";
+  std::cout << "# skips:\n";
+  for (const std::string& r : pipeline.skips) std::cout << "#   " << r << "\n";
+  std::cout << "# resolved parameters:\n" << params.resolved_toml();
   return 0;
 }
 

@@ -1,0 +1,93 @@
+// The operator pipeline of a run, from its parameters, and the profile of a finished run.
+#include "strata/driver/pipeline.hpp"
+
+#include <cstdio>
+
+#include "strata/driver/simulation.hpp"
+
+namespace strata {
+
+const std::vector<std::string>& known_operators() {
+  static const std::vector<std::string> ops = {"initialise", "timestep",  "ghost_fill", "hydro_sweeps", "floors",
+                                               "restriction", "reflux",   "regrid",     "state_check",  "output",
+                                               "checkpoint",  "restart"};
+  return ops;
+}
+
+Pipeline describe_pipeline(const Params& params) {
+  Pipeline p;
+  const auto dims = params.get_int_list("domain.root_dims");
+  std::string axes, flat;
+  const char* names[3] = {"x", "y", "z"};
+  int dimensionality = 0;
+  for (std::size_t d = 0; d < 3; ++d) {
+    if (dims[d] > 1) {
+      axes += std::string(axes.empty() ? "" : ", ") + names[d];
+      ++dimensionality;
+    } else {
+      flat += std::string(flat.empty() ? "" : "/") + names[d];
+    }
+  }
+  p.runs.push_back("hydro: " + params.get_string("hydro.reconstruction") + "+" + params.get_string("hydro.riemann") +
+                   " sweeps along " + axes + ", one ghost fill per step");
+  if (!flat.empty())
+    p.skips.push_back("dimensionality " + std::to_string(dimensionality) + ": no " + flat +
+                      " sweeps, no ghost zones or loops along " + flat);
+  if (params.get_bool("hydro.dual_energy")) p.runs.push_back("dual energy: ρe evolved beside E (one more field)");
+  else p.skips.push_back("dual energy: off — no ρe field");
+  if (params.get_real("hydro.density_floor") > 0 || params.get_real("hydro.pressure_floor") > 0)
+    p.runs.push_back("floors: density/pressure floors after each step (counted)");
+  else p.skips.push_back("floors: off — no floor pass");
+  const long long max_level = params.get_int("amr.max_level");
+  if (max_level > 0) {
+    std::string criteria;
+    auto add = [&](const char* name, bool on) {
+      if (on) criteria += std::string(criteria.empty() ? "" : ", ") + name;
+    };
+    add("slope", !params.get_real_list("amr.criteria.slope.threshold").empty());
+    add("shock", !params.get_real_list("amr.criteria.shock.threshold").empty());
+    add("overdensity", !params.get_real_list("amr.criteria.overdensity.gas").empty());
+    add("Jeans length", !params.get_real_list("amr.criteria.jeans.cells").empty());
+    add("static regions", !params.get_real_list("amr.criteria.region.boxes").empty());
+    p.runs.push_back("AMR: up to " + std::to_string(max_level) + " levels above the root, ratio " +
+                     std::to_string(params.get_int("amr.refinement_ratio")) + ", sub-cycled; flags (" + criteria +
+                     "), regrid every " + std::to_string(params.get_int("amr.regrid_interval")) +
+                     " steps of a level, coarse-fine interpolation, restriction, refluxing");
+  } else {
+    p.skips.push_back("AMR: off — no flagging, clustering or regridding, no inter-level interpolation, restriction "
+                      "or refluxing, no flux capture");
+    p.idle.insert(p.idle.end(), {"restriction", "reflux", "regrid"});
+  }
+  p.skips.push_back("gravity: off — no deposit, no Poisson solve, no potential or acceleration arrays");
+  p.skips.push_back("particles: none — no particle arrays, push or migration");
+  p.skips.push_back("cosmology: off — no expansion terms (a = 1)");
+  if (params.get_int("output.checkpoint_interval") > 0 || params.get_real("output.checkpoint_minutes") > 0)
+    p.runs.push_back("checkpoints: every " + std::to_string(params.get_int("output.checkpoint_interval")) +
+                     " cycles / " + std::to_string(params.get_real("output.checkpoint_minutes")) + " minutes");
+  if (!(params.get_real("hydro.density_floor") > 0 || params.get_real("hydro.pressure_floor") > 0))
+    p.idle.push_back("floors");
+  return p;
+}
+
+std::string profile_json(const Simulation& sim) {
+  const Comm& comm = Comm::world();
+  std::string s = "{\n  \"problem\": \"" + sim.params().get_string("problem.name") + "\",\n";
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "  \"ranks\": %d,\n  \"cycles\": %lld,\n  \"levels\": %d,\n  \"cell_updates\": %.17g,\n",
+                comm.size(), sim.cycle(), sim.num_levels(), sim.cell_updates());
+  s += buf;
+  s += "  \"operators\": {\n";
+  const auto& ops = known_operators();
+  for (std::size_t n = 0; n < ops.size(); ++n) {
+    const double mine = sim.timers().seconds(ops[n]);
+    const double worst = comm.max(mine), mean = comm.sum(mine) / comm.size();
+    const long long calls = static_cast<long long>(comm.max(static_cast<std::int64_t>(sim.timers().calls(ops[n]))));
+    std::snprintf(buf, sizeof buf, "    \"%s\": {\"calls\": %lld, \"max_seconds\": %.6g, \"mean_seconds\": %.6g}%s\n",
+                  ops[n].c_str(), calls, worst, mean, n + 1 < ops.size() ? "," : "");
+    s += buf;
+  }
+  s += "  }\n}\n";
+  return s;
+}
+
+}  // namespace strata
