@@ -188,3 +188,4 @@ TEST(AmrSedov, GivenA32CubedRootAndOneLevel_ThenTheShockRadiusIsWithin1PercentAn
 TEST(AmrSedovSlow, GivenA64CubedRootAndTwoLevels_ThenTheShockRadiusIsWithin1PercentAndRoundToAFinestCell) {
   check_amr_sedov({"amr.regrid_interval=2"}, 3);
 }
+
