@@ -255,7 +255,8 @@ const FieldSet& Hierarchy::old_data(int l, int patch) const {
 
 // ---- coarse-fine ghost fill ---------------------------------------------------------------------
 
-Hierarchy::CoarseFinePlan Hierarchy::build_plan(const Level& fine, const Level& coarse, bool interior) const {
+Hierarchy::CoarseFinePlan Hierarchy::build_plan(const Level& fine, const Level& coarse, bool interior,
+                                                const std::vector<Box>& keep) const {
   const int l = fine.index();
   const IntVect g = fine.ghosts();
   const IntVect stencil = slope_stencil(ratio_);
@@ -271,7 +272,7 @@ Hierarchy::CoarseFinePlan Hierarchy::build_plan(const Level& fine, const Level& 
   for (int p = 0; p < fine.num_patches(); ++p) {
     std::vector<Box> regions;
     if (interior) {
-      regions.push_back(fine.box(p));
+      regions = subtract_boxes(fine.box(p), keep);  // the cells no old patch of the level holds
     } else {
       // The ghost cells no sibling (nor an image of one, nor of the patch itself) covers, inside the
       // domain or across a periodic face. Every rank computes them for every patch, since the owners
@@ -330,7 +331,7 @@ void Hierarchy::fill_ghosts(int l, double alpha, const InflowFill& inflow, const
     level(0).fill_ghosts(inflow);
     return;
   }
-  if (!plans_[at(l)]) plans_[at(l)] = std::make_unique<CoarseFinePlan>(build_plan(level(l), level(l - 1), false));
+  if (!plans_[at(l)]) plans_[at(l)] = std::make_unique<CoarseFinePlan>(build_plan(level(l), level(l - 1), false, {}));
   Level& fine = level(l);
   interpolate_from_parent(*plans_[at(l)], fine, alpha, coarse_inflow, [&](int p) -> FieldSet& { return fine.data(p); });
   // (a) sibling copies, then (c) physical faces.
@@ -416,8 +417,10 @@ void Hierarchy::regrid(int l, std::vector<Box> boxes, const InflowFill& coarse_i
   if (l < 1 || l > num_levels())
     throw std::invalid_argument("Hierarchy::regrid: " + level_name(l) + " has no parent in the hierarchy");
   std::unique_ptr<Level> fresh = make_level(l, std::move(boxes));
-  // Everything from the parent first (its current state), then the old level's cells on top.
-  const CoarseFinePlan plan = build_plan(*fresh, level(l - 1), true);
+  // From the parent (its current state) only the cells the old level does not hold; then the old
+  // level's cells.
+  const std::vector<Box> none;
+  const CoarseFinePlan plan = build_plan(*fresh, level(l - 1), true, l < num_levels() ? level(l).boxes() : none);
   Level& target = *fresh;
   interpolate_from_parent(plan, target, 1.0, coarse_inflow, [&](int p) -> FieldSet& { return target.data(p); });
   if (l < num_levels()) {

@@ -140,8 +140,8 @@ class Hierarchy {
   void check_level(int l, const char* who) const;
   void check_boxes(int l, const std::vector<Box>& boxes) const;
   // The gather plan of `fine` (level l, installed or about to be) from `coarse` (level l-1): for its
-  // uncovered ghost cells, or (interior) for all its interior cells.
-  CoarseFinePlan build_plan(const Level& fine, const Level& coarse, bool interior) const;
+  // uncovered ghost cells, or (interior) for its interior cells outside the boxes `keep`.
+  CoarseFinePlan build_plan(const Level& fine, const Level& coarse, bool interior, const std::vector<Box>& keep) const;
   // Gather level l-1 at time fraction alpha along `plan` and prolong into target_of(patch) for each
   // local patch of `fine` (a level-l level).
   void interpolate_from_parent(const CoarseFinePlan& plan, const Level& fine, double alpha,
