@@ -424,12 +424,21 @@ void Hierarchy::regrid(int l, std::vector<Box> boxes, const InflowFill& coarse_i
   Level& target = *fresh;
   interpolate_from_parent(plan, target, 1.0, coarse_inflow, [&](int p) -> FieldSet& { return target.data(p); });
   if (l < num_levels()) {
-    const Level& old = level(l);
+    Level& old = level(l);
+    // A patch that keeps its box and its rank takes the old arrays as they are (no copy).
+    std::vector<bool> reused(at(target.num_patches()), false);
+    for (int p : target.local_patches())
+      for (int q : old.local_patches())
+        if (old.box(q) == target.box(p)) {
+          std::swap(target.data(p), old.data(q));
+          reused[at(p)] = true;
+        }
     std::vector<CopyOp> ops;
     const int me = comm_.rank();
     for (int p = 0; p < target.num_patches(); ++p)
       for (int q = 0; q < old.num_patches(); ++q) {
         if (target.owner()[at(p)] != me && old.owner()[at(q)] != me) continue;
+        if (reused[at(p)]) continue;  // local on both ends, so only this rank drops the copy
         const Box overlap = intersect(target.box(p), old.box(q));
         if (!overlap.empty()) ops.push_back({q, p, overlap, IntVect{0, 0, 0}});
       }
