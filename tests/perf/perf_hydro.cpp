@@ -65,6 +65,28 @@ void advance_patch(benchmark::State& state, int ndirs) {
 }
 
 void sweep_x(benchmark::State& state) { advance_patch(state, 1); }
+
+// One x sweep of a 1D patch of n cells (ghost zones along x only): the bar for the cost per cell
+// update of a whole 1D run (regression_skip_cost).
+void sweep_1d(benchmark::State& state) {
+  HydroConfig c;
+  if (!make_config(static_cast<int>(state.range(1)), static_cast<int>(state.range(2)), c)) {
+    state.SkipWithError("combination not available");
+    return;
+  }
+  const Index n = state.range(0);
+  const HydroSolver solver(c);
+  FieldSet u(Box{{0, 0, 0}, {n - 1, 0, 0}}, IntVect{solver.ghosts(), 0, 0}, c.fields.num_fields());
+  fill(u, c.gamma);
+  SweepScratch scratch;
+  const std::array<int, 3> order{0, 1, 2};
+  for (auto _ : state) {
+    solver.advance(u, order, 1, 1e-9, {1.0, 1.0, 1.0}, scratch);
+    benchmark::ClobberMemory();
+  }
+  state.SetItemsProcessed(state.iterations() * n);
+  state.SetLabel(std::string(kRecon[state.range(1)]) + "+" + kRiemann[state.range(2)]);
+}
 void step_3d(benchmark::State& state) { advance_patch(state, 3); }
 
 void combinations(benchmark::internal::Benchmark* b) {
@@ -77,6 +99,7 @@ void combinations(benchmark::internal::Benchmark* b) {
 }  // namespace
 
 BENCHMARK(sweep_x)->Apply(combinations);
+BENCHMARK(sweep_1d)->Args({4096, 2, 1})->Args({65536, 2, 1})->Unit(benchmark::kMicrosecond);
 BENCHMARK(step_3d)->Apply(combinations);
 
 int main(int argc, char** argv) {
