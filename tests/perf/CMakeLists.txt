@@ -7,6 +7,7 @@ target_link_libraries(perf_sedov_front PRIVATE strata_all)
 
 add_executable(perf_particles perf_particles.cpp)
 target_link_libraries(perf_particles PRIVATE strata_all benchmark::benchmark)
+target_include_directories(perf_particles PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
 
 add_executable(perf_gravity perf_gravity.cpp)
 target_link_libraries(perf_gravity PRIVATE strata_all FFTW::fftw3_mpi)

@@ -42,9 +42,10 @@ void fill(FieldSet& u, double gamma) {
   });
 }
 
-// `ndirs` sweeps per iteration on one n³ patch: 1 for a single x sweep, 3 for a full split step
-// (dt tiny, so the state barely changes between iterations).
-void advance_patch(benchmark::State& state, int ndirs) {
+// `ndirs` sweeps per iteration on one patch of n cells per used dimension (`dims` of them): 1 for
+// a single x sweep, 3 for a full split 3D step (dt tiny, so the state barely changes between
+// iterations). In 1D the patch has ghost zones along x only, as a 1D run's patches.
+void advance_patch(benchmark::State& state, int ndirs, int dims) {
   HydroConfig c;
   if (!make_config(static_cast<int>(state.range(1)), static_cast<int>(state.range(2)), c)) {
     state.SkipWithError("combination not available");
@@ -52,7 +53,10 @@ void advance_patch(benchmark::State& state, int ndirs) {
   }
   const Index n = state.range(0);
   const HydroSolver solver(c);
-  FieldSet u(Box{{0, 0, 0}, {n - 1, n - 1, n - 1}}, IntVect::uniform(solver.ghosts()), c.fields.num_fields());
+  const Index m = dims == 3 ? n : 1;
+  const Index g = solver.ghosts();
+  FieldSet u(Box{{0, 0, 0}, {n - 1, m - 1, m - 1}}, dims == 3 ? IntVect::uniform(g) : IntVect{g, 0, 0},
+             c.fields.num_fields());
   fill(u, c.gamma);
   SweepScratch scratch;
   const std::array<int, 3> order{0, 1, 2};
@@ -60,34 +64,15 @@ void advance_patch(benchmark::State& state, int ndirs) {
     solver.advance(u, order, ndirs, 1e-9, {1.0, 1.0, 1.0}, scratch);
     benchmark::ClobberMemory();
   }
-  state.SetItemsProcessed(state.iterations() * n * n * n);
+  state.SetItemsProcessed(state.iterations() * n * m * m);
   state.SetLabel(std::string(kRecon[state.range(1)]) + "+" + kRiemann[state.range(2)]);
 }
 
-void sweep_x(benchmark::State& state) { advance_patch(state, 1); }
-
-// One x sweep of a 1D patch of n cells (ghost zones along x only): the bar for the cost per cell
-// update of a whole 1D run (regression_skip_cost).
-void sweep_1d(benchmark::State& state) {
-  HydroConfig c;
-  if (!make_config(static_cast<int>(state.range(1)), static_cast<int>(state.range(2)), c)) {
-    state.SkipWithError("combination not available");
-    return;
-  }
-  const Index n = state.range(0);
-  const HydroSolver solver(c);
-  FieldSet u(Box{{0, 0, 0}, {n - 1, 0, 0}}, IntVect{solver.ghosts(), 0, 0}, c.fields.num_fields());
-  fill(u, c.gamma);
-  SweepScratch scratch;
-  const std::array<int, 3> order{0, 1, 2};
-  for (auto _ : state) {
-    solver.advance(u, order, 1, 1e-9, {1.0, 1.0, 1.0}, scratch);
-    benchmark::ClobberMemory();
-  }
-  state.SetItemsProcessed(state.iterations() * n);
-  state.SetLabel(std::string(kRecon[state.range(1)]) + "+" + kRiemann[state.range(2)]);
-}
-void step_3d(benchmark::State& state) { advance_patch(state, 3); }
+void sweep_x(benchmark::State& state) { advance_patch(state, 1, 3); }
+void step_3d(benchmark::State& state) { advance_patch(state, 3, 3); }
+// One x sweep of a 1D patch: the bar for the cost per cell update of a whole 1D run
+// (regression_skip_cost).
+void sweep_1d(benchmark::State& state) { advance_patch(state, 1, 1); }
 
 void combinations(benchmark::internal::Benchmark* b) {
   for (int n : {32, 64, 128})

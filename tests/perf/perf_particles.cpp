@@ -12,6 +12,7 @@
 #include <vector>
 #include <memory>
 
+#include "particle_fixtures.hpp"
 #include "strata/gravity/deposit.hpp"
 #include "strata/mesh/hierarchy.hpp"
 #include "strata/particles/particles.hpp"
@@ -19,18 +20,14 @@
 using namespace strata;
 using namespace strata::gravity;
 
+using test::uniform01;
+using test::periodic_geometry;
+
 namespace {
 
 constexpr Index kCells = 64;
 constexpr std::int64_t kParticles = 1000000;
 
-double uniform01(std::uint64_t id, std::uint64_t stream) {
-  std::uint64_t z = id * 0x9E3779B97F4A7C15ull + stream * 0xD1B54A32D192ED03ull + 0x632BE59BD9B4E019ull;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  z ^= z >> 31;
-  return double(z >> 11) * 0x1.0p-53;
-}
 
 struct Setup {
   std::unique_ptr<Hierarchy> hierarchy;

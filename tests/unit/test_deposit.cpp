@@ -12,6 +12,7 @@
 #include <memory>
 #include <vector>
 
+#include "particle_fixtures.hpp"
 #include "strata/gravity/deposit.hpp"
 #include "strata/mesh/hierarchy.hpp"
 #include "strata/particles/particles.hpp"
@@ -19,26 +20,14 @@
 using namespace strata;
 using namespace strata::gravity;
 
+using test::uniform01;
+using test::periodic_geometry;
+
 namespace {
 
 enum Field { kRho = 0, kPhi = 1, kGx = 2 };  // gx, gy, gz are fields 2, 3, 4
 
-double uniform01(std::uint64_t id, std::uint64_t stream) {
-  std::uint64_t z = id * 0x9E3779B97F4A7C15ull + stream * 0xD1B54A32D192ED03ull + 0x632BE59BD9B4E019ull;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  z ^= z >> 31;
-  return double(z >> 11) * 0x1.0p-53;
-}
 
-Geometry periodic_geometry(int dim, Index n) {
-  Geometry g;
-  g.root_dims = {n, dim >= 2 ? n : 1, dim >= 3 ? n : 1};
-  g.lo = {-1.0, 0.0, 0.5};
-  g.hi = {1.0, 1.0, 2.5};
-  for (auto& f : g.boundary) f = {Boundary::Periodic, Boundary::Periodic};
-  return g;
-}
 
 std::vector<FieldInfo> fields() { return {{"rho", -1}, {"phi", -1}, {"gx", 0}, {"gy", 1}, {"gz", 2}}; }
 
