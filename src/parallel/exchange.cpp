@@ -38,6 +38,22 @@ std::size_t unpack(FieldSet& dst, const Box& region, int f0, int f1, const doubl
   return used;
 }
 
+// Non-blocking receives into `recv` and sends of `send`, one message per peer; wait on the result.
+std::vector<MPI_Request> post_messages(std::map<int, std::vector<double>>& send, std::map<int, std::vector<double>>& recv,
+                                       int tag, const Comm& comm) {
+  std::vector<MPI_Request> requests;
+  requests.reserve(send.size() + recv.size());
+  for (auto& [peer, buffer] : recv) {
+    requests.emplace_back();
+    MPI_Irecv(buffer.data(), static_cast<int>(buffer.size()), MPI_DOUBLE, peer, tag, comm.raw(), &requests.back());
+  }
+  for (auto& [peer, buffer] : send) {
+    requests.emplace_back();
+    MPI_Isend(buffer.data(), static_cast<int>(buffer.size()), MPI_DOUBLE, peer, tag, comm.raw(), &requests.back());
+  }
+  return requests;
+}
+
 void copy_local(const FieldSet& src, FieldSet& dst, const CopyOp& op, int f0, int f1) {
   const Box src_region = op.region.shifted(IntVect{0, 0, 0} - op.shift);
   const Index n = op.region.length(0);
@@ -78,17 +94,7 @@ void exchange(const std::vector<CopyOp>& ops, const std::vector<int>& src_owner,
     }
   }
 
-  std::vector<MPI_Request> requests;
-  requests.reserve(send.size() + recv.size());
-  constexpr int tag = 7301;
-  for (auto& [peer, buffer] : recv) {
-    requests.emplace_back();
-    MPI_Irecv(buffer.data(), static_cast<int>(buffer.size()), MPI_DOUBLE, peer, tag, comm.raw(), &requests.back());
-  }
-  for (auto& [peer, buffer] : send) {
-    requests.emplace_back();
-    MPI_Isend(buffer.data(), static_cast<int>(buffer.size()), MPI_DOUBLE, peer, tag, comm.raw(), &requests.back());
-  }
+  std::vector<MPI_Request> requests = post_messages(send, recv, 7301, comm);
 
   for (const CopyOp& op : ops)
     if (src_owner[static_cast<std::size_t>(op.src)] == me && dst_owner[static_cast<std::size_t>(op.dst)] == me)
@@ -120,17 +126,7 @@ void exchange_add(const std::vector<CopyOp>& ops, const std::vector<int>& owner,
       recv[so].resize(recv[so].size() + static_cast<std::size_t>(op.region.cells() * nf));
     }
   }
-  std::vector<MPI_Request> requests;
-  requests.reserve(send.size() + recv.size());
-  constexpr int tag = 7302;
-  for (auto& [peer, buffer] : recv) {
-    requests.emplace_back();
-    MPI_Irecv(buffer.data(), static_cast<int>(buffer.size()), MPI_DOUBLE, peer, tag, comm.raw(), &requests.back());
-  }
-  for (auto& [peer, buffer] : send) {
-    requests.emplace_back();
-    MPI_Isend(buffer.data(), static_cast<int>(buffer.size()), MPI_DOUBLE, peer, tag, comm.raw(), &requests.back());
-  }
+  std::vector<MPI_Request> requests = post_messages(send, recv, 7302, comm);
   if (!requests.empty()) MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
 
   std::map<int, std::size_t> cursor;
