@@ -350,7 +350,10 @@ void Simulation::level_step(int l, double dt, double t_new) {
   }
   level_time_[ul] = t_new;
   step_start_[ul] = t_new;  // synchronised with the finer levels again
-  if (l < max_level_ && level_steps_[ul] % regrid_interval_ == 0) regrid(l);
+  // Regrid the finer levels when due, unless this was the last sub-step of a parent step after
+  // which the parent rebuilds them anyway (one rebuild instead of two at the same time).
+  const bool parent_rebuilds = l > 0 && t_new == step_end_[ul - 1] && level_steps_[ul - 1] % regrid_interval_ == 0;
+  if (l < max_level_ && level_steps_[ul] % regrid_interval_ == 0 && !parent_rebuilds) regrid(l);
 }
 
 void Simulation::reflux(int l) {
