@@ -11,8 +11,8 @@ strata_module(core DEPS PkgConfig::TOMLPP MPI::MPI_CXX)
 strata_module(parallel DEPS strata_core MPI::MPI_CXX)
 strata_module(mesh DEPS strata_parallel)
 strata_module(hydro DEPS strata_core)
-strata_module(io DEPS strata_mesh PkgConfig::HDF5)
 strata_module(particles DEPS strata_mesh)
+strata_module(io DEPS strata_mesh strata_particles PkgConfig::HDF5)
 strata_module(gravity DEPS strata_mesh strata_particles FFTW::fftw3_mpi HYPRE::HYPRE)
 
 # Problem generators register themselves by name from static initialisers: an object library

@@ -138,6 +138,11 @@ int cmd_info(const Args& a) {
       std::printf("    %-18s min %-14.6g max %-14.6g mean %.6g\n", name.c_str(), lo, hi, v.empty() ? 0.0 : sum / double(v.size()));
     }
   }
+  if (s.has_particles) {
+    double mass = 0;
+    for (double m : s.particle_mass) mass += m;
+    std::printf("  particles: %zu, total mass %.9g\n", s.particle_id.size(), mass);
+  }
   return 0;
 }
 
@@ -192,6 +197,25 @@ int cmd_compare(const Args& a) {
   if (structure_differs) {
     std::printf("different: the levels cover different cells\n");
     return 1;
+  }
+  // Particles, by id (both files store them sorted by id).
+  if (x.has_particles != y.has_particles || x.particle_id != y.particle_id) {
+    std::printf("different: the particles (presence, count or ids) differ\n");
+    return 1;
+  }
+  for (std::size_t i = 0; i < x.particle_id.size(); ++i) {
+    auto check = [&](const char* what, double u, double v) {
+      const double d = std::fabs(u - v);
+      if (d > worst || (std::isnan(d) && worst == worst)) {
+        worst = std::isnan(d) ? NAN : d;
+        worst_where = std::string("particle ") + std::to_string(x.particle_id[i]) + " " + what;
+      }
+    };
+    check("mass", x.particle_mass[i], y.particle_mass[i]);
+    for (std::size_t d = 0; d < 3; ++d) {
+      check("position", x.particle_position[3 * i + d], y.particle_position[3 * i + d]);
+      check("velocity", x.particle_velocity[3 * i + d], y.particle_velocity[3 * i + d]);
+    }
   }
   if (!(worst <= a.tolerance)) {
     std::printf("different: max |difference| %.17g at %s\n", worst, worst_where.c_str());

@@ -100,6 +100,29 @@ ParamSchema build_schema() {
                  -1, {}, {}));
   s.declare(spec("gravity.gravitational_constant", T::Real, V{1.0}, "Newton's constant in code units", -1, {},
                  check_greater(0.0)));
+  s.declare(spec("gravity.enabled", T::Bool, V{false},
+                 "self-gravity: solve Poisson's equation for gas + particles every root step (FFT on the root grid)"));
+  s.declare(spec("gravity.boundary", T::String, V{std::string("periodic")},
+                 "potential boundary: periodic (mean density removed; needs periodic domain faces) or isolated "
+                 "(zero padding, Hockney & Eastwood 1988; needs non-periodic faces and cubic cells)", -1,
+                 {"periodic", "isolated"}));
+  s.declare(spec("gravity.gradient_order", T::Int, V{std::int64_t{2}},
+                 "order of the finite-difference acceleration g = -grad(phi) (2 or 4)", -1, {},
+                 [](const ParamValue& v) -> std::string {
+                   const std::int64_t r = std::get<std::int64_t>(v);
+                   return (r == 2 || r == 4) ? "" : "must be 2 or 4";
+                 }));
+  s.declare(spec("gravity.courant", T::Real, V{0.3}, "gravity time step: dt <= courant * sqrt(dx / max|g|)", -1, {},
+                 check_range(1e-6, 10.0)));
+  s.declare(spec("gravity.gas", T::Bool, V{true},
+                 "the gas gravitates and feels gravity (false: only particles do; the gas is a passive background)"));
+  s.declare(spec("particles.enabled", T::Bool, V{false},
+                 "collisionless particles (kick-drift-kick leapfrog in the gravitational field; needs gravity.enabled)"));
+  s.declare(spec("particles.deposit", T::String, V{std::string("tsc")},
+                 "mass assignment and force interpolation kernel (one kernel both ways: no self-force)", -1,
+                 {"tsc", "cic"}));
+  s.declare(spec("particles.courant", T::Real, V{0.5}, "particle time step: dt <= courant * dx / max|v_d|", -1, {},
+                 check_range(1e-6, 1.0)));
 
   s.declare(spec("output.dir", T::String, V{std::string("output")}, "directory for snapshots"));
   s.declare(spec("output.times", T::RealList, V{std::vector<double>{}}, "write a snapshot at each of these times", -1,
@@ -171,6 +194,38 @@ Params load_parameters(const std::string& path, const std::vector<std::string>& 
   }
   if (params.get_int("mesh.max_patch_size") < blocking)
     params.fail("mesh.max_patch_size", "must be at least mesh.blocking_factor");
+
+  // Gravity and particles: the potential's boundary must match the domain's faces.
+  if (params.get_bool("particles.enabled") && !params.get_bool("gravity.enabled"))
+    params.fail("particles.enabled", "particles move only in a gravitational field: set gravity.enabled = true");
+  if (params.get_bool("gravity.enabled")) {
+    const std::string gb = params.get_string("gravity.boundary");
+    for (std::size_t d = 0; d < 3; ++d) {
+      if (dims[d] <= 1) continue;
+      const std::string bkey = std::string("domain.boundary.") + axis[d];
+      const bool periodic = params.get_string_list(bkey)[0] == "periodic";
+      if (gb == "periodic" && !periodic)
+        params.fail("gravity.boundary", std::string("periodic gravity needs periodic domain faces; ") + bkey +
+                                            " is not periodic (use gravity.boundary = \"isolated\")");
+      if (gb == "isolated" && periodic)
+        params.fail("gravity.boundary", std::string("isolated gravity needs non-periodic domain faces; ") + bkey +
+                                            " is periodic (use gravity.boundary = \"periodic\")");
+    }
+    if (gb == "isolated") {
+      double h = 0.0;
+      for (std::size_t d = 0; d < 3; ++d) {
+        if (dims[d] <= 1) continue;
+        const double dx = (hi[d] - lo[d]) / double(dims[d]);
+        if (h > 0.0 && std::fabs(dx - h) > 1e-12 * h)
+          params.fail("domain.root_dims", "isolated gravity needs cubic cells (equal dx along the active dimensions)");
+        h = dx;
+      }
+    }
+    if (params.get_int("amr.max_level") > 0)
+      params.fail("gravity.enabled", "gravity on refined levels is not implemented yet: use amr.max_level = 0");
+    if (!params.get_bool("gravity.gas") && !params.get_bool("particles.enabled"))
+      params.fail("gravity.gas", "with gravity.gas = false only particles gravitate: set particles.enabled = true");
+  }
   return params;
 }
 

@@ -125,6 +125,7 @@ void Simulation::initialise() {
   step_start_.assign(1, time_);
   step_end_.assign(1, time_);
   level_steps_.assign(1, 0);
+  if (params_.get_bool("gravity.enabled")) setup_gravity();  // nothing of gravity exists otherwise
 
   if (max_level_ > 0) {
     // The mean density of the box (the overdensity criterion) from the root level's cells.
@@ -221,6 +222,7 @@ double Simulation::level_rate(int l) {
 double Simulation::compute_dt() {
   ScopedTimer t(timers_, "timestep");
   double dt = cfl_ / level_rate(0);
+  if (gravity_) dt = std::min(dt, gravity_timestep());
   if (time_ + dt > stop_time_) dt = stop_time_ - time_;
   if (next_output_time_ < output_times_.size() && time_ + dt > output_times_[next_output_time_])
     dt = output_times_[next_output_time_] - time_;
@@ -293,6 +295,7 @@ void Simulation::level_step(int l, double dt, double t_new) {
   const std::size_t ul = static_cast<std::size_t>(l);
   Level& level = hierarchy_->level(l);
   const bool has_child = l + 1 < num_levels();
+  if (gravity_ && l == 0) gravity_kick(0.5 * dt);  // opening half-kick with g^n (src/driver/gravity.cpp)
   fill_level_ghosts(l);
   if (has_child) {
     hierarchy_->save_old_state(l);
@@ -332,6 +335,11 @@ void Simulation::level_step(int l, double dt, double t_new) {
       floor_cells_ += raised;
       log::warning(log::format("cycle ", cycle_ + 1, ", level ", l, ": floors raised ", raised, " cell(s)"));
     }
+  }
+  if (gravity_ && l == 0) {  // drift, g^{n+1}, closing half-kick
+    drift_particles(dt);
+    update_gravity();
+    gravity_kick(0.5 * dt);
   }
   cell_updates_ += double(level.cells());
   ++level_steps_[ul];
@@ -562,7 +570,7 @@ void Simulation::check_state() {
     // Keep what there is for the post-mortem, under a name that cannot be mistaken for a result.
     const std::string path = (std::filesystem::path(output_dir_) / "snapshot_failure.h5").string();
     const io::SnapshotInfo info = snapshot_info();
-    io::write_snapshot(path, info, levels(), output_variables(), comm_);
+    io::write_snapshot(path, info, levels(), output_variables(), comm_, particles_.get());
     throw RuntimeFailure(message.empty() ? "bad state on another rank (see its message); wrote " + path
                                          : message + "; wrote " + path);
   }
@@ -610,6 +618,17 @@ std::vector<io::OutputVariable> Simulation::output_variables() const {
                       each(u, out, [&](Index n) { return u.field(f)[n] / u.field(kDensity)[n]; });
                     }});
   }
+  if (gravity_) {
+    const Level* g = gravity_.get();
+    vars.push_back({"potential", {}, [g, each](const Level& level, int p, double* out) {
+                      if (level.index() != 0) {  // gravity lives on the root grid only (for now)
+                        std::fill(out, out + level.box(p).cells(), 0.0);
+                        return;
+                      }
+                      const FieldSet& w = g->data(p);
+                      each(w, out, [&](Index n) { return w.field(kPotential)[n]; });
+                    }});
+  }
   return vars;
 }
 
@@ -619,7 +638,7 @@ void Simulation::write_output() {
   std::snprintf(name, sizeof name, "snapshot_%04d.h5", output_count_++);
   const std::string path = (std::filesystem::path(output_dir_) / name).string();
   io::SnapshotInfo info = snapshot_info();
-  io::write_snapshot(path, info, levels(), output_variables(), comm_);
+  io::write_snapshot(path, info, levels(), output_variables(), comm_, particles_.get());
   if (comm_.root()) io::write_xdmf(path, info, levels(), output_variables());
   last_output_ = path;
   log::info("wrote " + path);
@@ -650,7 +669,7 @@ void Simulation::write_checkpoint() {
                       Index at = 0;
                       for_each_cell(u.interior(), [&](Index i, Index j, Index k) { out[at++] = u(f, i, j, k); });
                     }});
-  io::write_snapshot(path, info, levels(), vars, comm_);
+  io::write_snapshot(path, info, levels(), vars, comm_, particles_.get());
   io::prune_checkpoints(output_dir_, static_cast<int>(params_.get_int("output.keep_checkpoints")), comm_);
   last_checkpoint_ = path;
   last_checkpoint_wall_ = wall_seconds();
@@ -727,6 +746,8 @@ void Simulation::restart(const std::string& checkpoint) {
   level_steps_.assign(n, 0);
   for (std::size_t l = 0; l < n; ++l) level_steps_[l] = static_cast<long long>(get(("level_steps_" + std::to_string(l)).c_str()));
   rebuild_registers(1);
+  restore_particles(data, checkpoint);
+  if (gravity_) update_gravity();  // g of the restored state: the same bits as the stopped run's
   log::info(log::format("restarted from ", checkpoint, " at t = ", time_, ", cycle ", cycle_));
 }
 

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <algorithm>
+#include <bit>
 
 #include "strata/core/error.hpp"
 
@@ -169,8 +170,41 @@ void ensure_output_dir(const std::string& dir, const Comm& comm) {
   if (!problem.empty()) throw InputError(problem);
 }
 
+namespace {
+// Every rank's particles on rank 0, sorted by id: id, mass, x[3], v[3] per particle (the doubles
+// carried bit for bit through the integer gather).
+struct GatheredParticles {
+  std::vector<std::int64_t> id;
+  std::vector<double> mass, position, velocity;
+};
+GatheredParticles gather_particles(const Particles& particles, const Comm& comm) {
+  std::vector<std::int64_t> mine;
+  mine.reserve(particles.size() * 8);
+  for (std::size_t i = 0; i < particles.size(); ++i) {
+    mine.push_back(particles.ids()[i]);
+    mine.push_back(std::bit_cast<std::int64_t>(particles.masses()[i]));
+    for (int d = 0; d < 3; ++d) mine.push_back(std::bit_cast<std::int64_t>(particles.position(d)[i]));
+    for (int d = 0; d < 3; ++d) mine.push_back(std::bit_cast<std::int64_t>(particles.velocity(d)[i]));
+  }
+  const std::vector<std::int64_t> all = comm.all_gather(mine);
+  const std::size_t n = all.size() / 8;
+  std::vector<std::size_t> order(n);
+  for (std::size_t i = 0; i < n; ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return all[8 * a] < all[8 * b]; });
+  GatheredParticles g;
+  for (std::size_t q : order) {
+    const std::int64_t* r = all.data() + 8 * q;
+    g.id.push_back(r[0]);
+    g.mass.push_back(std::bit_cast<double>(r[1]));
+    for (int d = 0; d < 3; ++d) g.position.push_back(std::bit_cast<double>(r[2 + d]));
+    for (int d = 0; d < 3; ++d) g.velocity.push_back(std::bit_cast<double>(r[5 + d]));
+  }
+  return g;
+}
+}  // namespace
+
 void write_snapshot(const std::string& path, const SnapshotInfo& info, const std::vector<const Level*>& levels,
-                    const std::vector<OutputVariable>& variables, const Comm& comm) {
+                    const std::vector<OutputVariable>& variables, const Comm& comm, const Particles* particles) {
   const std::string tmp = path + ".tmp";
   const bool root = comm.root();
   H5Id fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
@@ -254,7 +288,8 @@ void write_snapshot(const std::string& path, const SnapshotInfo& info, const std
       for (const OutputVariable& var : variables) {
         std::size_t at = 0;
         for (int p : level.local_patches()) {
-          var.fill(level.data(p), buffer.data() + at);
+          if (var.fill_at) var.fill_at(level, p, buffer.data() + at);
+          else var.fill(level.data(p), buffer.data() + at);
           at += static_cast<std::size_t>(level.box(p).cells());
         }
         H5Id space(H5Screate_simple(1, &ncells, nullptr), H5Sclose);
@@ -263,6 +298,16 @@ void write_snapshot(const std::string& path, const SnapshotInfo& info, const std
         check(H5Dwrite(set, H5T_NATIVE_DOUBLE, memspace, filespace, xfer, nlocal ? buffer.data() : nullptr), tmp,
               "writing a field");
       }
+    }
+    if (particles) {
+      const GatheredParticles g = gather_particles(*particles, comm);
+      const hsize_t n = static_cast<hsize_t>(g.id.size());
+      H5Id pg(H5Gcreate2(file, "particles", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+      attr_scalar_int(pg, "count", static_cast<std::int64_t>(n));
+      write_small(pg, "id", H5T_NATIVE_INT64, {n}, g.id.data(), root, xfer);
+      write_small(pg, "mass", H5T_NATIVE_DOUBLE, {n}, g.mass.data(), root, xfer);
+      write_small(pg, "position", H5T_NATIVE_DOUBLE, {n, 3}, g.position.data(), root, xfer);
+      write_small(pg, "velocity", H5T_NATIVE_DOUBLE, {n, 3}, g.velocity.data(), root, xfer);
     }
     H5Fflush(file, H5F_SCOPE_GLOBAL);
   }
@@ -470,6 +515,17 @@ SnapshotData read_snapshot(const std::string& path) {
       level.fields[field] = std::move(values);
     }
     out.levels.push_back(std::move(level));
+  }
+  if (H5Lexists(file, "particles", H5P_DEFAULT) > 0) {
+    H5Id pg(H5Gopen2(file, "particles", H5P_DEFAULT), H5Gclose);
+    out.has_particles = true;
+    out.particle_id = read_dataset<std::int64_t>(pg, "id", H5T_NATIVE_INT64, path);
+    out.particle_mass = read_dataset<double>(pg, "mass", H5T_NATIVE_DOUBLE, path);
+    out.particle_position = read_dataset<double>(pg, "position", H5T_NATIVE_DOUBLE, path);
+    out.particle_velocity = read_dataset<double>(pg, "velocity", H5T_NATIVE_DOUBLE, path);
+    const std::size_t n = out.particle_id.size();
+    if (out.particle_mass.size() != n || out.particle_position.size() != 3 * n || out.particle_velocity.size() != 3 * n)
+      throw InputError(path + ": /particles: id, mass, position and velocity disagree in length");
   }
   return out;
 }

@@ -10,12 +10,16 @@
 #include "strata/core/params.hpp"
 #include "strata/core/timer.hpp"
 #include "strata/driver/refine.hpp"
+#include "strata/gravity/accel.hpp"
+#include "strata/gravity/deposit.hpp"
+#include "strata/gravity/poisson_fft.hpp"
 #include "strata/hydro/hydro.hpp"
 #include "strata/io/snapshot.hpp"
 #include "strata/mesh/hierarchy.hpp"
 #include "strata/mesh/interlevel.hpp"
 #include "strata/mesh/level.hpp"
 #include "strata/parallel/comm.hpp"
+#include "strata/particles/particles.hpp"
 #include "strata/problems/problem.hpp"
 
 namespace strata {
@@ -70,6 +74,14 @@ class Simulation {
   std::string timing_table() const;
   std::vector<const Level*> levels() const;  // every level, root first
 
+  // Self-gravity (gravity.enabled): the driver's own fields on the root patches, never part of the
+  // hydro state: the potential φ, the Poisson source 4πG(ρ_gas + ρ_particles − ρ_background) and
+  // the acceleration g = −∇φ (three fields), all for the current state. Null without gravity
+  // (nothing of gravity is allocated or called then); likewise particles() without particles.
+  static constexpr int kPotential = 0, kPoissonSource = 1, kAcceleration = 2;
+  const Level* gravity_level() const { return gravity_.get(); }
+  const Particles* particles() const { return particles_.get(); }
+
  private:
   double compute_dt();
   double level_rate(int l);  // max signal rate of level l (checks the state when it is not finite)
@@ -92,6 +104,13 @@ class Simulation {
   void fill_inflow(const Level& level, double t, FieldSet& u, int dim, int side, const Box& region) const;
   void set_conserved(FieldSet& u, Index n, const GasState& s) const;  // primitive state -> conserved cell
   std::vector<io::OutputVariable> output_variables() const;
+  // Gravity and particles (src/driver/gravity.cpp).
+  void setup_gravity();              // the fields, solver and particles, then update_gravity
+  void update_gravity();             // deposit, Poisson solve, accelerations at the current state
+  void gravity_kick(double dt);      // gas momentum and energy, then particle velocities, by g·dt
+  void drift_particles(double dt);   // particle positions by v·dt, then migration
+  double gravity_timestep() const;   // gravity and particle limits of the root step
+  void restore_particles(const io::SnapshotData& data, const std::string& checkpoint);
   io::SnapshotInfo snapshot_info() const;  // the attributes of a snapshot of the current state
 
   Params params_;
@@ -116,6 +135,15 @@ class Simulation {
   long long regrids_ = 0;
   long long prolong_fallbacks_ = 0;
   Timers timers_;
+  std::unique_ptr<Level> gravity_;  // null without gravity
+  std::unique_ptr<PoissonFFT> poisson_;
+  std::unique_ptr<gravity::DepositPlan> deposit_plan_;
+  std::unique_ptr<Particles> particles_;  // null without particles
+  std::array<std::vector<double>, 3> particle_accel_;
+  gravity::DepositKernel deposit_kernel_ = gravity::DepositKernel::TSC;
+  GradientOrder gradient_order_ = GradientOrder::Second;
+  double gravitational_constant_ = 1.0, gravity_courant_ = 0.3, particle_courant_ = 0.5;
+  bool gas_gravity_ = true;
 
   double time_ = 0.0;
   long long cycle_ = 0;

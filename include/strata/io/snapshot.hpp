@@ -14,6 +14,7 @@
 #include "strata/mesh/geometry.hpp"
 #include "strata/mesh/level.hpp"
 #include "strata/parallel/comm.hpp"
+#include "strata/particles/particles.hpp"
 
 namespace strata::io {
 
@@ -36,14 +37,20 @@ struct SnapshotInfo {
 };
 
 // A named output dataset: fills the interior cells of one patch, C order (x fastest), into out.
+// `fill_at`, when set, is used instead of `fill`: for variables held outside the level's own
+// fields (the potential, kept by the driver in a field set of its own per patch).
 struct OutputVariable {
   std::string name;
   std::function<void(const FieldSet& data, double* out)> fill;
+  std::function<void(const Level& level, int patch, double* out)> fill_at = {};
 };
 
 // Collective over comm. Throws InputError naming the path if it cannot be written.
+// With `particles` (every rank's own), /particles holds id, mass, position [n,3] and velocity
+// [n,3] of all of them, sorted by id (the same file on any number of ranks).
 void write_snapshot(const std::string& path, const SnapshotInfo& info, const std::vector<const Level*>& levels,
-                    const std::vector<OutputVariable>& variables, const Comm& comm);
+                    const std::vector<OutputVariable>& variables, const Comm& comm,
+                    const Particles* particles = nullptr);
 
 // A whole snapshot in memory (for `strata info`, tools and tests).
 struct SnapshotLevel {
@@ -57,6 +64,10 @@ struct SnapshotData {
   int format_version = 0;
   int dimensionality = 0;
   std::vector<SnapshotLevel> levels;
+  // /particles, when the file has it: n ids and masses, positions and velocities as [n][3].
+  bool has_particles = false;
+  std::vector<std::int64_t> particle_id;
+  std::vector<double> particle_mass, particle_position, particle_velocity;
 };
 
 // Serial read. Throws InputError "PATH: reason" for a missing, truncated, foreign or

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
@@ -20,6 +21,14 @@ struct GasState {
   std::array<double, 3> velocity{0, 0, 0};
   double pressure = 1.0;
   std::array<double, 4> scalars{0, 0, 0, 0};  // specific values (per unit mass) of the problem's scalars
+};
+
+// One initial particle (particles.enabled): a unique id, its mass, position and velocity.
+struct ParticleInit {
+  std::int64_t id = 0;
+  double mass = 0.0;
+  std::array<double, 3> position{0, 0, 0};
+  std::array<double, 3> velocity{0, 0, 0};
 };
 
 struct ProblemContext {
@@ -44,6 +53,13 @@ class Problem {
                       GasState& /*out*/) const {
     return false;
   }
+  // Initial particles (read only when particles.enabled): appended to `out`, ids unique. The same
+  // list on every rank (the driver adds them once and distributes them). Default none.
+  virtual void particles(std::vector<ParticleInit>& /*out*/) const {}
+  // Isolated gravity: a uniform density that does not gravitate (subtracted from the gas density
+  // before the solve), e.g. the tenuous medium around an isolated object. Default 0. Periodic
+  // gravity ignores it: the mean of the total density is always removed (the Jeans swindle).
+  virtual double background_density() const { return 0.0; }
 };
 
 struct ProblemInfo {
