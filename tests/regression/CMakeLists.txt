@@ -74,3 +74,9 @@ endif()
 add_test(NAME mpi.poisson
          COMMAND bash -c "mpirun --oversubscribe -n 2 $<TARGET_FILE:unit_poisson_mpi> && mpirun --oversubscribe -n 4 $<TARGET_FILE:unit_poisson_mpi> && mpirun --oversubscribe -n 3 $<TARGET_FILE:unit_poisson>")
 set_tests_properties(mpi.poisson PROPERTIES LABELS mpi ENVIRONMENT "${STRATA_MPI_ENV}" PROCESSORS 2)
+
+# Gravity + particles: checkpoint/restart bit for bit, 1 against 2 ranks to FFT round-off.
+add_test(NAME mpi.gravity_restart
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gravity_restart.sh $<TARGET_FILE:strata> ${PROJECT_SOURCE_DIR}/problems/gravity/two_body.toml
+                 ${CMAKE_CURRENT_BINARY_DIR}/gravity_restart)
+set_tests_properties(mpi.gravity_restart PROPERTIES LABELS "mpi;regression" ENVIRONMENT "${STRATA_MPI_ENV}" PROCESSORS 2)

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Gravity and particles: a run stopped midway and restarted from its checkpoint (particles, gas
+# and the counters; the potential is recomputed from them) ends bit-identical to the
+# uninterrupted run; on 2 ranks (other patches, other FFT slabs) it agrees to round-off.
+set -euo pipefail
+strata="$1"; problem="$2"; work="$3"
+rm -rf "$work"; mkdir -p "$work"
+# The gas gravitates too, so every coupling (gas deposit, gas kicks, particle kicks) is exercised.
+common=(--quiet --set gravity.gas=true --set problem.two_body.gas_density=1e-2 --set problem.two_body.gas_pressure=1e-3)
+newest() { ls "$1"/checkpoint_[0-9][0-9][0-9][0-9].h5 | sort | tail -n 1; }
+echo "== restart midway on the same rank count: bit for bit"
+"$strata" run "$problem" "${common[@]}" --output "$work/full" --set time.max_cycles=40
+"$strata" run "$problem" "${common[@]}" --output "$work/part" --set time.max_cycles=25 --set output.checkpoint_interval=10
+"$strata" run "$problem" "${common[@]}" --output "$work/part" --set time.max_cycles=40 --restart "$(newest "$work/part")"
+"$strata" compare "$work/full/snapshot_0000.h5" "$work/part/snapshot_0000.h5"
+echo "== 2 ranks against 1 (FFT round-off only)"
+mpirun --oversubscribe -n 2 "$strata" run "$problem" "${common[@]}" --output "$work/two" --set time.max_cycles=40
+"$strata" compare --tolerance 1e-12 "$work/full/snapshot_0000.h5" "$work/two/snapshot_0000.h5"
+echo "== restart of a 1-rank checkpoint on 2 ranks"
+mpirun --oversubscribe -n 2 "$strata" run "$problem" "${common[@]}" --output "$work/part2" --set time.max_cycles=40 \
+  --restart "$(newest "$work/part")"
+"$strata" compare --tolerance 1e-12 "$work/full/snapshot_0000.h5" "$work/part2/snapshot_0000.h5"
+echo "all gravity restart checks passed"

@@ -1,0 +1,249 @@
+// Self-gravity and particles on the root grid against analytic answers: the potential of a sine
+// wave (second order) and of a uniform sphere, a two-body orbit's energy and momentum, the
+// growth rate of the Jeans instability; and a hydro run that allocates nothing of gravity.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <regex>
+
+#include "run_problem.hpp"
+#include "strata/core/error.hpp"
+
+using namespace strata;
+
+namespace {
+constexpr double kPi = std::numbers::pi;
+
+std::unique_ptr<Simulation> make(const std::string& file, std::vector<std::string> sets, const std::string& name) {
+  sets.push_back("output.dir=\"" + test::temp_output(name) + "\"");
+  sets.push_back("output.progress_interval=0");
+  Params params = load_parameters(test::problem_path(file), sets);
+  return std::make_unique<Simulation>(params, Comm::world());
+}
+
+struct Errors {
+  double phi = 0, g = 0;  // max |error| relative to the analytic amplitude
+};
+
+// Sine potential: φ = −4πGρ0A sin(kx)/k², g = 4πGρ0A cos(kx)/k (point values at cell centres).
+Errors sine_errors(Index cells) {
+  auto sim = make("problems/gravity/sine_potential.toml", {"domain.root_dims=[" + std::to_string(cells) + ", 1, 1]"},
+                  "sine" + std::to_string(cells));
+  const Level* g = sim->gravity_level();
+  EXPECT_NE(g, nullptr);
+  const double k = 2 * kPi, amp = 4 * kPi * 1.0 * 0.1;
+  Errors e;
+  for (int p : g->local_patches()) {
+    const FieldSet& w = g->data(p);
+    for_each_cell(g->box(p), [&](Index i, Index j, Index kk) {
+      const double x = g->centre(0, i);
+      e.phi = std::max(e.phi, std::fabs(w(Simulation::kPotential, i, j, kk) + amp * std::sin(k * x) / (k * k)) / (amp / (k * k)));
+      e.g = std::max(e.g, std::fabs(w(Simulation::kAcceleration, i, j, kk) - amp * std::cos(k * x) / k) / (amp / k));
+    });
+  }
+  e.phi = Comm::world().max(e.phi);
+  e.g = Comm::world().max(e.g);
+  return e;
+}
+}  // namespace
+
+TEST(GravitySine, GivenASineDensity_ThenPotentialAndAccelerationConvergeAtSecondOrder) {
+  const Errors a = sine_errors(32), b = sine_errors(64);
+  std::printf("sine potential: max relative error phi %.3e (32 cells) %.3e (64), order %.2f; g %.3e %.3e, order %.2f\n",
+              a.phi, b.phi, std::log2(a.phi / b.phi), a.g, b.g, std::log2(a.g / b.g));
+  EXPECT_LT(b.phi, 2e-3);
+  EXPECT_LT(b.g, 2e-3);
+  EXPECT_GT(std::log2(a.phi / b.phi), 1.8);
+  EXPECT_GT(std::log2(a.g / b.g), 1.8);
+}
+
+TEST(GravitySphere, GivenAUniformSphereWithIsolatedBoundaries_ThenPotentialAndForceMatchTheAnalyticOnes) {
+  auto sim = make("problems/gravity/uniform_sphere.toml", {}, "sphere");
+  const Level* g = sim->gravity_level();
+  ASSERT_NE(g, nullptr);
+  const double R = 0.25, rho = 1.0, dx = g->dx(0);
+  // The mass on the grid (the sampled sphere), so the exterior check sees the solver's error only.
+  double mass = 0;
+  for (int p : g->local_patches())
+    for_each_cell(g->box(p), [&](Index i, Index j, Index k) {
+      mass += (sim->root().data(p)(hydro::kDensity, i, j, k) - 1e-3) * dx * dx * dx;
+    });
+  mass = Comm::world().sum(mass);
+  double phi_err = 0, g_err = 0;
+  for (int p : g->local_patches()) {
+    const FieldSet& w = g->data(p);
+    for_each_cell(g->box(p), [&](Index i, Index j, Index k) {
+      const double x = g->centre(0, i) - 0.5, y = g->centre(1, j) - 0.5, z = g->centre(2, k) - 0.5;
+      const double r = std::sqrt(x * x + y * y + z * z);
+      const double exact = r <= R ? -2 * kPi * rho * (R * R - r * r / 3) : -mass / r;
+      phi_err = std::max(phi_err, std::fabs(w(Simulation::kPotential, i, j, k) - exact) / (2 * kPi * rho * R * R));
+      if (r > R + 2 * dx) {
+        const double gr = -(w(Simulation::kAcceleration, i, j, k) * x + w(Simulation::kAcceleration + 1, i, j, k) * y +
+                            w(Simulation::kAcceleration + 2, i, j, k) * z) / r;
+        g_err = std::max(g_err, std::fabs(gr - mass / (r * r)) / (mass / (r * r)));
+      }
+    });
+  }
+  phi_err = Comm::world().max(phi_err);
+  g_err = Comm::world().max(g_err);
+  std::printf("uniform sphere 32^3: max |phi error| %.3e of the central depth; radial g outside R + 2dx within %.3e\n",
+              phi_err, g_err);
+  EXPECT_LT(phi_err, 0.02);
+  EXPECT_LT(g_err, 0.02);
+}
+
+TEST(GravityTwoBody, GivenACircularOrbit_WhenRunForTenOrbits_ThenEnergyIsKeptTo1e3AndMomentumToRoundOff) {
+  auto sim = make("problems/gravity/two_body.toml", {}, "two_body");
+  const Particles* parts = sim->particles();
+  ASSERT_NE(parts, nullptr);
+  const double m = 0.5;
+  auto gather = [&](std::array<double, 3> x[2], std::array<double, 3> v[2]) {
+    std::vector<double> buf(12, 0.0);
+    for (std::size_t i = 0; i < parts->size(); ++i) {
+      const auto n = static_cast<std::size_t>(parts->ids()[i]);
+      for (int d = 0; d < 3; ++d) {
+        buf[6 * n + static_cast<std::size_t>(d)] = parts->position(d)[i];
+        buf[6 * n + 3 + static_cast<std::size_t>(d)] = parts->velocity(d)[i];
+      }
+    }
+    Comm::world().sum(buf);
+    for (std::size_t n = 0; n < 2; ++n)
+      for (std::size_t d = 0; d < 3; ++d) {
+        x[n][d] = buf[6 * n + d];
+        v[n][d] = buf[6 * n + 3 + d];
+      }
+  };
+  auto energy = [&](double* momentum, double* radius, double* angle) {
+    std::array<double, 3> x[2], v[2];
+    gather(x, v);
+    double ke = 0, r2 = 0;
+    for (std::size_t d = 0; d < 3; ++d) {
+      ke += 0.5 * m * (v[0][d] * v[0][d] + v[1][d] * v[1][d]);
+      r2 += (x[0][d] - x[1][d]) * (x[0][d] - x[1][d]);
+      momentum[d] = m * (v[0][d] + v[1][d]);
+    }
+    *radius = std::sqrt(r2);
+    *angle = std::atan2(x[0][1] - x[1][1], x[0][0] - x[1][0]);
+    return ke - m * m / *radius;
+  };
+  double p[3], r, angle;
+  const double e0 = energy(p, &r, &angle);
+  double worst_e = 0, worst_p = 0, rmin = r, rmax = r, turns = 0, last = angle;
+  while (sim->time() < sim->params().get_real("time.stop_time")) {
+    sim->step();
+    const double e = energy(p, &r, &angle);
+    worst_e = std::max(worst_e, std::fabs(e - e0) / std::fabs(e0));
+    for (double q : p) worst_p = std::max(worst_p, std::fabs(q));
+    rmin = std::min(rmin, r);
+    rmax = std::max(rmax, r);
+    double d = angle - last;
+    if (d < -kPi) d += 2 * kPi;
+    if (d > kPi) d -= 2 * kPi;
+    turns += d / (2 * kPi);
+    last = angle;
+  }
+  std::printf("two-body, %lld steps, %.3f orbits: max |dE/E| %.3e, max |total momentum| %.3e, separation %.5f..%.5f\n",
+              sim->cycle(), turns, worst_e, worst_p, rmin, rmax);
+  EXPECT_GT(turns, 9.5);
+  EXPECT_LE(worst_e, 1e-3);
+  EXPECT_LE(worst_p / (m * std::sqrt(m / (2 * 0.5))), 2e-13);  // relative to one particle's momentum
+  EXPECT_GT(sim->timers().calls("particle_kick"), 2 * sim->cycle() - 1);
+}
+
+namespace {
+// The amplitude of the cos(kx) mode of δ = ρ/ρ0 − 1 (collective).
+double jeans_amplitude(const Simulation& sim) {
+  const Level& level = sim.root();
+  double s = 0;
+  for (int p : level.local_patches())
+    for_each_cell(level.box(p), [&](Index i, Index j, Index k) {
+      s += (level.data(p)(hydro::kDensity, i, j, k) - 1.0) * std::cos(2 * kPi * level.centre(0, i));
+    });
+  return 2.0 * Comm::world().sum(s) / double(level.cells());
+}
+}  // namespace
+
+TEST(GravityJeans, GivenAnUnstableWavelengthAt64CellsPerWavelength_ThenTheGrowthRateIsWithin2PercentOfLinearTheory) {
+  auto sim = make("problems/gravity/jeans.toml", {}, "jeans");
+  const double rate = 2 * kPi * std::sqrt(3.0);  // sqrt(4πGρ0 − c²k²) with 4πGρ0 = 4c²k²
+  const double a0 = jeans_amplitude(*sim), t0 = sim->time();
+  // Least-squares slope of ln(amplitude) against time over the run.
+  double st = 0, sa = 0, stt = 0, sta = 0;
+  int n = 0;
+  while (sim->time() < sim->params().get_real("time.stop_time")) {
+    sim->step();
+    const double t = sim->time() - t0, la = std::log(jeans_amplitude(*sim) / a0);
+    st += t;
+    sa += la;
+    stt += t * t;
+    sta += t * la;
+    ++n;
+  }
+  const double fit = (n * sta - st * sa) / (n * stt - st * st);
+  const double endpoint = std::log(jeans_amplitude(*sim) / a0) / (sim->time() - t0);
+  std::printf("Jeans, 64 cells per wavelength, lambda = 2 lambda_J: growth rate %.5f (fit), %.5f (end point), linear "
+              "theory %.5f: relative error %.3e\n", fit, endpoint, rate, std::fabs(fit - rate) / rate);
+  EXPECT_LT(std::fabs(fit - rate) / rate, 0.02);
+  EXPECT_LT(std::fabs(endpoint - rate) / rate, 0.02);
+}
+
+TEST(GravityJeans, GivenAStableWavelength_ThenTheDensityOscillatesAtTheJeansFrequency) {
+  // λ = λ_J / 2: ω = sqrt(c²k² − 4πGρ0) = c k sqrt(3/4); half a period from rest flips the sign.
+  const double G = kPi / 4;  // 4πGρ0 = c²k² / 4 with c = 1, k = 2π
+  const double omega = 2 * kPi * std::sqrt(0.75);
+  auto sim = make("problems/gravity/jeans.toml",
+                  {"gravity.gravitational_constant=" + std::to_string(G), "problem.jeans.growing_mode=false",
+                   "time.stop_time=" + std::to_string(kPi / omega)},
+                  "jeans_stable");
+  const double a0 = jeans_amplitude(*sim);
+  sim->run();
+  const double ratio = jeans_amplitude(*sim) / a0;
+  std::printf("Jeans, stable lambda = lambda_J/2, after half a period: amplitude ratio %.4f (linear theory -1)\n", ratio);
+  EXPECT_NEAR(ratio, -1.0, 0.03);
+}
+
+TEST(GravityOff, GivenAHydroProblem_ThenNothingOfGravityIsAllocatedOrCalled) {
+  auto sim = test::run_problem("problems/hydro/sod.toml", {"time.max_cycles=5"}, "no_gravity");
+  EXPECT_EQ(sim->gravity_level(), nullptr);
+  EXPECT_EQ(sim->particles(), nullptr);
+  for (const char* t : {"gravity_deposit", "gravity_poisson", "gravity_accel", "gravity_source", "particle_kick"})
+    EXPECT_EQ(sim->timers().calls(t), 0) << t;
+}
+
+TEST(GravityInput, GivenInconsistentGravityKeys_ThenLoadingFailsNamingTheKey) {
+  auto error = [](const std::string& file, const std::vector<std::string>& sets) {
+    try {
+      load_parameters(test::problem_path(file), sets);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error("problems/gravity/jeans.toml", {"domain.boundary.x=[\"outflow\", \"outflow\"]"}).find("gravity.boundary"),
+            std::string::npos);
+  EXPECT_NE(error("problems/gravity/two_body.toml", {"gravity.boundary=\"periodic\""}).find("periodic gravity needs"),
+            std::string::npos);
+  EXPECT_NE(error("problems/gravity/two_body.toml", {"gravity.enabled=false"}).find("particles.enabled"), std::string::npos);
+  EXPECT_NE(error("problems/gravity/jeans.toml", {"gravity.gradient_order=3"}).find("must be 2 or 4"), std::string::npos);
+  EXPECT_NE(error("problems/gravity/two_body.toml", {"domain.hi=[1.0, 2.0, 1.0]"}).find("cubic"), std::string::npos);
+}
+
+TEST(GravityProblems, EveryGravityParameterFileSetsUpAndCitesItsSource) {
+  int files = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(test::problem_path("problems/gravity"))) {
+    if (entry.path().extension() != ".toml") continue;
+    ++files;
+    std::ifstream in(entry.path());
+    std::string header;
+    for (std::string line; std::getline(in, line) && line.rfind("#", 0) == 0;) header += line + "\n";
+    EXPECT_TRUE(std::regex_search(header, std::regex("(19|20)[0-9][0-9]")))
+        << entry.path().filename() << " does not open with a comment citing its source";
+    EXPECT_NO_THROW(make("problems/gravity/" + entry.path().filename().string(), {"time.max_cycles=1"},
+                         "setup_" + entry.path().stem().string()))
+        << entry.path().filename();
+  }
+  EXPECT_GE(files, 4);
+}
