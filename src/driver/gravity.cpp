@@ -17,11 +17,21 @@
 // the source ρ v·g with v the average of the old and new velocities, so the internal energy is
 // untouched by the gravity source (it cannot go negative there) and the momentum and energy
 // updates agree.
+//
+// Refined levels (W-cycle): every level runs the same sequence in each of its own steps, the
+// closing solve of level l using PoissonMG over all its patches with Dirichlet values in its
+// ghost cells interpolated (space and time) from the parent potential, which was solved at the
+// end of the parent's step, before the finer levels sub-cycle towards it. The source of level l
+// is its own gas density (and particles); the parent's density under level l is replaced by the
+// restriction only after its solve (as in ENZO, the coarse potential lags the restriction by one
+// step). Periodic boxes remove the root's mean density on every level. Particles with refined
+// levels are not supported yet (validation refuses them).
 #include <cmath>
 #include <limits>
 
 #include "strata/core/error.hpp"
 #include "strata/core/log.hpp"
+#include "strata/core/sum.hpp"
 #include "strata/driver/simulation.hpp"
 #include "strata/hydro/fields.hpp"
 
@@ -35,9 +45,7 @@ void Simulation::setup_gravity() {
   gravity_courant_ = params_.get_real("gravity.courant");
   gas_gravity_ = params_.get_bool("gravity.gas");
   gradient_order_ = params_.get_int("gravity.gradient_order") == 4 ? GradientOrder::Fourth : GradientOrder::Second;
-  const Level& r = root();
-  // The same patches and owners as the root, so patch p of both is on the same rank; across
-  // inflow faces (whose rule is the problem's gas state) the potential's ghosts are copies.
+  // Across inflow faces (whose rule is the problem's gas state) the potential's ghosts are copies.
   Geometry g = geometry_;
   for (auto& faces : g.boundary)
     for (Boundary& b : faces)
@@ -45,11 +53,12 @@ void Simulation::setup_gravity() {
   const int width = gradient_order_ == GradientOrder::Fourth ? 2 : 1;
   std::vector<FieldInfo> fields = {{"potential", -1}, {"poisson_source", -1}, {"acceleration_x", 0},
                                    {"acceleration_y", 1}, {"acceleration_z", 2}};
-  gravity_ = std::make_unique<Level>(g, 0, r.ratio_to_root(), r.boxes(), r.owner(), g.ghosts(width), std::move(fields),
-                                     r.comm());
+  gravity_ = std::make_unique<Hierarchy>(g, params_.get_int("amr.refinement_ratio"), std::move(fields), width,
+                                         root().boxes(), comm_);
+  if (gravity_->level(0).owner() != root().owner()) throw std::logic_error("gravity: root patches distributed differently");
   try {
-    poisson_ = std::make_unique<PoissonFFT>(*gravity_, bc == "isolated" ? PoissonFFT::Boundaries::Isolated
-                                                                         : PoissonFFT::Boundaries::Periodic);
+    poisson_ = std::make_unique<PoissonFFT>(gravity_->level(0), bc == "isolated" ? PoissonFFT::Boundaries::Isolated
+                                                                                   : PoissonFFT::Boundaries::Periodic);
   } catch (const std::invalid_argument& e) {
     params_.fail("gravity.boundary", e.what());
   }
@@ -62,67 +71,122 @@ void Simulation::setup_gravity() {
     if (comm_.root())
       for (const ParticleInit& p : init) particles_->add(p.id, p.mass, p.position, p.velocity);
     particles_->assign_to_hierarchy(*hierarchy_);
-    deposit_plan_ = std::make_unique<gravity::DepositPlan>(*gravity_, deposit_kernel_);
+    deposit_plan_ = std::make_unique<gravity::DepositPlan>(gravity_->level(0), deposit_kernel_);
     log::info(log::format("particles: ", init.size(), " (", gravity::to_string(deposit_kernel_), " deposit)"));
   }
-  update_gravity();
+  update_gravity(0);
+  sync_gravity_levels(1);
 }
 
-void Simulation::update_gravity() {
-  const std::vector<int>& local = gravity_->local_patches();
+void Simulation::sync_gravity_levels(int from) {
+  // Levels from, from+1, ... take the hydro levels' boxes (and so their owners); each new level's
+  // potential is solved at once, parents first, all at the same time as the parent (alpha = 1).
+  gravity_->truncate(std::min(gravity_->num_levels(), std::max(1, from)));
+  level_poisson_.resize(static_cast<std::size_t>(gravity_->num_levels()));
+  for (int l = std::max(1, from); l < num_levels(); ++l) {
+    const Level& h = hierarchy_->level(l);
+    if (poisson_->boundaries() == PoissonFFT::Boundaries::Isolated)
+      for (const Box& b : h.boxes())
+        for (int d = 0; d < 3; ++d)
+          if (geometry_.active(d) && (b.lo[d] == h.domain().lo[d] || b.hi[d] == h.domain().hi[d]))
+            throw RuntimeFailure("isolated gravity: refined levels must keep away from the domain faces (level " +
+                                 std::to_string(l) + " touches one)");
+    gravity_->set_level(l, gravity_->make_level(l, h.boxes()));
+    if (gravity_->level(l).owner() != h.owner())
+      throw std::logic_error("gravity: level " + std::to_string(l) + " distributed differently from the hydro level");
+    level_poisson_.resize(static_cast<std::size_t>(l + 1));
+    level_poisson_[static_cast<std::size_t>(l)] = std::make_unique<PoissonMG>(gravity_->level(l));
+    update_gravity(l, 1.0);
+  }
+}
+
+void Simulation::update_gravity(int l, double alpha) {
+  Level& glevel = gravity_->level(l);
+  const Level& hlevel = hierarchy_->level(l);
+  const std::vector<int>& local = glevel.local_patches();
+  const bool isolated = poisson_->boundaries() == PoissonFFT::Boundaries::Isolated;
   {
     ScopedTimer t(timers_, "gravity_deposit");
-    const double background = poisson_->boundaries() == PoissonFFT::Boundaries::Isolated ? problem_->background_density() : 0.0;
+    // Periodic: the root's FFT drops the mean (k = 0); the refined levels subtract the same mean.
+    const double background = isolated ? problem_->background_density() : (l > 0 ? mean_source_ : 0.0);
     for (int p : local) {
-      const FieldSet& u = root().data(p);
-      FieldSet& w = gravity_->data(p);
+      const FieldSet& u = hlevel.data(p);
+      FieldSet& w = glevel.data(p);
       double* src = w.field(kPoissonSource);
       const double* rho = u.field(kDensity);
       for_each_cell(u.interior(), [&](Index i, Index j, Index k) {
-        src[w.layout().index(i, j, k)] = gas_gravity_ ? rho[u.layout().index(i, j, k)] - background : 0.0;
+        src[w.layout().index(i, j, k)] = (gas_gravity_ ? rho[u.layout().index(i, j, k)] : 0.0) - background;
       });
     }
-    if (particles_) deposit_plan_->deposit(*gravity_, kPoissonSource, *particles_, gravity::DepositMode::Add);
+    if (particles_ && l == 0) deposit_plan_->deposit(glevel, kPoissonSource, *particles_, gravity::DepositMode::Add);
+    else if (particles_) gravity::deposit(glevel, kPoissonSource, *particles_, deposit_kernel_, gravity::DepositMode::Add);
+    if (l == 0 && !isolated && max_level_ > 0) {
+      // The mean in a fixed order (per patch, gathered in patch order): the same on any rank count.
+      std::vector<double> per(static_cast<std::size_t>(glevel.num_patches()), 0.0);
+      for (int p : local) {
+        const FieldSet& w = glevel.data(p);
+        CompensatedSum sum;
+        for_each_cell(w.interior(), [&](Index i, Index j, Index k) { sum.add(w(kPoissonSource, i, j, k)); });
+        per[static_cast<std::size_t>(p)] = sum.value();
+      }
+      comm_.gather_per_patch(per, glevel.owner());
+      CompensatedSum total;
+      for (double v : per) total.add(v);
+      mean_source_ = total.value() / double(glevel.cells());
+    }
   }
   {
     ScopedTimer t(timers_, "gravity_poisson");
-    // Periodic: the solver drops the k = 0 mode, i.e. the mean density (Jeans swindle).
     const double scale = 4.0 * M_PI * gravitational_constant_;
     std::vector<const FieldSet*> rhs;
     std::vector<FieldSet*> phi;
     for (int p : local) {
-      FieldSet& w = gravity_->data(p);
+      FieldSet& w = glevel.data(p);
       double* src = w.field(kPoissonSource);
       for_each_cell(w.interior(), [&](Index i, Index j, Index k) { src[w.layout().index(i, j, k)] *= scale; });
       rhs.push_back(&w);
       phi.push_back(&w);
     }
-    poisson_->solve(rhs, kPoissonSource, phi, kPotential);
+    if (l == 0) {
+      poisson_->solve(rhs, kPoissonSource, phi, kPotential);
+    } else {
+      // Dirichlet values from the parent; a cold start (zero guess), so the result is a function
+      // of the state alone.
+      gravity_->fill_ghosts(l, alpha);
+      for (FieldSet* w : phi)
+        for_each_cell(w->interior(), [&](Index i, Index j, Index k) { (*w)(kPotential, i, j, k) = 0.0; });
+      const PoissonMGResult r = level_poisson_[static_cast<std::size_t>(l)]->solve(rhs, kPoissonSource, phi, kPotential);
+      if (!r.converged)
+        log::warning(log::format("gravity: level ", l, " multigrid stopped at relative residual ", r.relative_residual,
+                                 " after ", r.iterations, " iterations"));
+    }
   }
   {
     ScopedTimer t(timers_, "gravity_accel");
-    gravity_->fill_ghosts();
+    if (l == 0) glevel.fill_ghosts();
+    else gravity_->fill_ghosts(l, alpha);
     const std::array<bool, 3> active{geometry_.active(0), geometry_.active(1), geometry_.active(2)};
-    const std::array<double, 3> dx{gravity_->dx(0), gravity_->dx(1), gravity_->dx(2)};
-    const bool isolated = poisson_->boundaries() == PoissonFFT::Boundaries::Isolated;
+    const std::array<double, 3> dx{glevel.dx(0), glevel.dx(1), glevel.dx(2)};
     for (int p : local) {
-      FieldSet& w = gravity_->data(p);
-      if (isolated) extrapolate_domain_ghosts(w, kPotential, gravity_->domain(), active);
+      FieldSet& w = glevel.data(p);
+      if (isolated && l == 0) extrapolate_domain_ghosts(w, kPotential, glevel.domain(), active);
       compute_acceleration(w, kPotential, w, kAcceleration, dx, active, gradient_order_);
     }
-    if (particles_) {
-      gravity_->fill_ghosts();  // g in the ghost cells the interpolation kernel reaches
-      gravity::interpolate_acceleration(*gravity_, kAcceleration, *particles_, particle_accel_, deposit_kernel_);
+    if (particles_ && l == 0) {  // (particles live on the root grid: refined levels refuse them)
+      glevel.fill_ghosts();  // g in the ghost cells the interpolation kernel reaches
+      gravity::interpolate_acceleration(glevel, kAcceleration, *particles_, particle_accel_, deposit_kernel_);
     }
   }
 }
 
-void Simulation::gravity_kick(double dt) {
+void Simulation::gravity_kick(int l, double dt) {
   if (gas_gravity_) {
     ScopedTimer t(timers_, "gravity_source");
-    for (int p : root().local_patches()) {
-      FieldSet& u = root().data(p);
-      const FieldSet& w = gravity_->data(p);
+    Level& hlevel = hierarchy_->level(l);
+    const Level& glevel = gravity_->level(l);
+    for (int p : hlevel.local_patches()) {
+      FieldSet& u = hlevel.data(p);
+      const FieldSet& w = glevel.data(p);
       const double* rho = u.field(kDensity);
       double* e = u.field(kEnergy);
       for (int d = 0; d < 3; ++d) {
@@ -139,7 +203,7 @@ void Simulation::gravity_kick(double dt) {
       }
     }
   }
-  if (particles_) {
+  if (particles_ && l == 0) {
     ScopedTimer t(timers_, "particle_kick");
     particles_->kick(dt, particle_accel_, 1.0, 0.0);
   }
@@ -155,13 +219,14 @@ void Simulation::drift_particles(double dt) {
   particles_->assign_to_hierarchy(*hierarchy_);
 }
 
-double Simulation::gravity_timestep() const {
-  // Δt ≤ C_g sqrt(Δx / |g|) with the largest |g| the gas cells (when they feel gravity) and the
-  // particles see; Δt ≤ C_p Δx / |v_d| for the particles.
+double Simulation::gravity_timestep(int l) const {
+  // Δt ≤ C_g sqrt(Δx / |g|) with the largest |g| the gas cells of level l (when they feel
+  // gravity) and the particles see; Δt ≤ C_p Δx / |v_d| for the particles.
+  const Level& glevel = gravity_->level(l);
   double g2 = 0.0;
   if (gas_gravity_)
-    for (int p : gravity_->local_patches()) {
-      const FieldSet& w = gravity_->data(p);
+    for (int p : glevel.local_patches()) {
+      const FieldSet& w = glevel.data(p);
       for_each_cell(w.interior(), [&](Index i, Index j, Index k) {
         const Index n = w.layout().index(i, j, k);
         double s = 0.0;
@@ -169,7 +234,7 @@ double Simulation::gravity_timestep() const {
         g2 = std::max(g2, s);
       });
     }
-  if (particles_)
+  if (particles_ && l == 0)
     for (std::size_t i = 0; i < particles_->size(); ++i) {
       double s = 0.0;
       for (int d = 0; d < 3; ++d) s += particle_accel_[static_cast<std::size_t>(d)][i] * particle_accel_[static_cast<std::size_t>(d)][i];
@@ -178,13 +243,42 @@ double Simulation::gravity_timestep() const {
   g2 = comm_.max(g2);
   double h = std::numeric_limits<double>::infinity();
   for (int d = 0; d < 3; ++d)
-    if (geometry_.active(d)) h = std::min(h, gravity_->dx(d));
+    if (geometry_.active(d)) h = std::min(h, glevel.dx(d));
   double dt = g2 > 0.0 ? gravity_courant_ * std::sqrt(h / std::sqrt(g2)) : std::numeric_limits<double>::infinity();
-  if (particles_) dt = std::min(dt, particles_->timestep(root(), particle_courant_, 1.0));
+  if (particles_ && l == 0) dt = std::min(dt, particles_->timestep(root(), particle_courant_, 1.0));
   return dt;
 }
 
-void Simulation::restore_particles(const io::SnapshotData& data, const std::string& checkpoint) {
+void Simulation::restore_gravity(const io::SnapshotData& data, const std::string& checkpoint) {
+  // The levels as the hydro levels now are, then every gravity field as it was written.
+  gravity_->truncate(1);
+  level_poisson_.resize(1);
+  for (int l = 1; l < num_levels(); ++l) {
+    gravity_->set_level(l, gravity_->make_level(l, hierarchy_->level(l).boxes()));
+    level_poisson_.resize(static_cast<std::size_t>(l + 1));
+    level_poisson_[static_cast<std::size_t>(l)] = std::make_unique<PoissonMG>(gravity_->level(l));
+  }
+  for (int l = 0; l < num_levels(); ++l) {
+    const io::SnapshotLevel& level = data.levels[static_cast<std::size_t>(l)];
+    Level& target = gravity_->level(l);
+    for (int f = 0; f < gravity_->num_fields(); ++f) {
+      const std::string name = "gravity_" + gravity_->fields()[static_cast<std::size_t>(f)].name;
+      auto it = level.fields.find(name);
+      if (it == level.fields.end()) throw InputError(checkpoint + ": has no dataset " + name + " (a run without gravity?)");
+      for (int p : target.local_patches()) {
+        FieldSet& w = target.data(p);
+        for (std::size_t q = 0; q < level.boxes.size(); ++q) {
+          const Box overlap = intersect(level.boxes[q], target.box(p));
+          if (overlap.empty()) continue;
+          const Box& src = level.boxes[q];
+          for_each_cell(overlap, [&](Index i, Index j, Index k) {
+            const Index at = level.offsets[q] + (i - src.lo[0]) + src.length(0) * ((j - src.lo[1]) + src.length(1) * (k - src.lo[2]));
+            w(f, i, j, k) = it->second[static_cast<std::size_t>(at)];
+          });
+        }
+      }
+    }
+  }
   if (!particles_) return;
   if (!data.has_particles) throw InputError(checkpoint + ": has no /particles (a run without particles?)");
   particles_->clear();
@@ -194,6 +288,8 @@ void Simulation::restore_particles(const io::SnapshotData& data, const std::stri
                       {data.particle_position[3 * i], data.particle_position[3 * i + 1], data.particle_position[3 * i + 2]},
                       {data.particle_velocity[3 * i], data.particle_velocity[3 * i + 1], data.particle_velocity[3 * i + 2]});
   particles_->assign_to_hierarchy(*hierarchy_);
+  gravity_->level(0).fill_ghosts();
+  gravity::interpolate_acceleration(gravity_->level(0), kAcceleration, *particles_, particle_accel_, deposit_kernel_);
 }
 
 }  // namespace strata

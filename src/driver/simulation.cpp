@@ -125,7 +125,6 @@ void Simulation::initialise() {
   step_start_.assign(1, time_);
   step_end_.assign(1, time_);
   level_steps_.assign(1, 0);
-  if (params_.get_bool("gravity.enabled")) setup_gravity();  // nothing of gravity exists otherwise
 
   if (max_level_ > 0) {
     // The mean density of the box (the overdensity criterion) from the root level's cells.
@@ -149,6 +148,7 @@ void Simulation::initialise() {
     for (int k = hierarchy_->num_levels() - 1; k >= 1; --k) hierarchy_->restrict_to_parent(k);
     rebuild_registers(1);
   }
+  if (params_.get_bool("gravity.enabled")) setup_gravity();  // nothing of gravity exists otherwise
   std::string levels;
   for (int l = 0; l < num_levels(); ++l)
     levels += (l ? ", " : "") + std::to_string(hierarchy_->level(l).num_patches()) + " patches / " +
@@ -295,7 +295,7 @@ void Simulation::level_step(int l, double dt, double t_new) {
   const std::size_t ul = static_cast<std::size_t>(l);
   Level& level = hierarchy_->level(l);
   const bool has_child = l + 1 < num_levels();
-  if (gravity_ && l == 0) gravity_kick(0.5 * dt);  // opening half-kick with g^n (src/driver/gravity.cpp)
+  if (gravity_) gravity_kick(l, 0.5 * dt);  // opening half-kick with g^n (src/driver/gravity.cpp)
   fill_level_ghosts(l);
   if (has_child) {
     hierarchy_->save_old_state(l);
@@ -336,10 +336,11 @@ void Simulation::level_step(int l, double dt, double t_new) {
       log::warning(log::format("cycle ", cycle_ + 1, ", level ", l, ": floors raised ", raised, " cell(s)"));
     }
   }
-  if (gravity_ && l == 0) {  // drift, g^{n+1}, closing half-kick
-    drift_particles(dt);
-    update_gravity();
-    gravity_kick(0.5 * dt);
+  if (gravity_) {  // drift, g^{n+1}, closing half-kick
+    if (l == 0) drift_particles(dt);
+    if (has_child) gravity_->save_old_state(l);  // φ at t^n for the finer levels' boundary values
+    update_gravity(l, l == 0 ? 1.0 : std::clamp((t_new - step_start_[ul - 1]) / (step_end_[ul - 1] - step_start_[ul - 1]), 0.0, 1.0));
+    gravity_kick(l, 0.5 * dt);
   }
   cell_updates_ += double(level.cells());
   ++level_steps_[ul];
@@ -368,6 +369,7 @@ void Simulation::evolve_level(int l, double t_end) {
     {
       ScopedTimer t(timers_, "timestep");
       rate = level_rate(l);
+      if (gravity_) rate = std::max(rate, cfl_ / gravity_timestep(l));
     }
     // Equal sub-steps to the parent's time, each within the CFL limit.
     const double remaining = t_end - level_time_[ul];
@@ -511,6 +513,7 @@ void Simulation::regrid(int base) {
   if (changed) {
     ++regrids_;
     rebuild_registers(base + 1);
+    if (gravity_) sync_gravity_levels(base + 1);
   }
 }
 
@@ -619,13 +622,9 @@ std::vector<io::OutputVariable> Simulation::output_variables() const {
                     }});
   }
   if (gravity_) {
-    const Level* g = gravity_.get();
+    const Hierarchy* g = gravity_.get();
     vars.push_back({"potential", {}, [g, each](const Level& level, int p, double* out) {
-                      if (level.index() != 0) {  // gravity lives on the root grid only (for now)
-                        std::fill(out, out + level.box(p).cells(), 0.0);
-                        return;
-                      }
-                      const FieldSet& w = g->data(p);
+                      const FieldSet& w = g->level(level.index()).data(p);
                       each(w, out, [&](Index n) { return w.field(kPotential)[n]; });
                     }});
   }
@@ -664,6 +663,16 @@ void Simulation::write_checkpoint() {
   for (int l = 0; l < num_levels(); ++l)
     info.checkpoint_state["level_steps_" + std::to_string(l)] = double(level_steps_[static_cast<std::size_t>(l)]);
   std::vector<io::OutputVariable> vars = output_variables();
+  // The gravity fields too: they depend on the W-cycle's history (refined levels), not only on
+  // the state, so a restart reads them back rather than recomputing them.
+  if (gravity_)
+    for (int f = 0; f < gravity_->num_fields(); ++f)
+      vars.push_back({"gravity_" + gravity_->fields()[static_cast<std::size_t>(f)].name, {},
+                      [this, f](const Level& level, int p, double* out) {
+                        const FieldSet& w = gravity_->level(level.index()).data(p);
+                        Index at = 0;
+                        for_each_cell(w.interior(), [&](Index i, Index j, Index k) { out[at++] = w(f, i, j, k); });
+                      }});
   for (int f = 0; f < hierarchy_->num_fields(); ++f)
     vars.push_back({"conserved_" + hierarchy_->fields()[static_cast<std::size_t>(f)].name, [f](const FieldSet& u, double* out) {
                       Index at = 0;
@@ -746,8 +755,7 @@ void Simulation::restart(const std::string& checkpoint) {
   level_steps_.assign(n, 0);
   for (std::size_t l = 0; l < n; ++l) level_steps_[l] = static_cast<long long>(get(("level_steps_" + std::to_string(l)).c_str()));
   rebuild_registers(1);
-  restore_particles(data, checkpoint);
-  if (gravity_) update_gravity();  // g of the restored state: the same bits as the stopped run's
+  if (gravity_) restore_gravity(data, checkpoint);
   log::info(log::format("restarted from ", checkpoint, " at t = ", time_, ", cycle ", cycle_));
 }
 

@@ -13,6 +13,7 @@
 #include "strata/gravity/accel.hpp"
 #include "strata/gravity/deposit.hpp"
 #include "strata/gravity/poisson_fft.hpp"
+#include "strata/gravity/poisson_mg.hpp"
 #include "strata/hydro/hydro.hpp"
 #include "strata/io/snapshot.hpp"
 #include "strata/mesh/hierarchy.hpp"
@@ -79,7 +80,7 @@ class Simulation {
   // the acceleration g = −∇φ (three fields), all for the current state. Null without gravity
   // (nothing of gravity is allocated or called then); likewise particles() without particles.
   static constexpr int kPotential = 0, kPoissonSource = 1, kAcceleration = 2;
-  const Level* gravity_level() const { return gravity_.get(); }
+  const Level* gravity_level(int l = 0) const { return gravity_ && l < gravity_->num_levels() ? &gravity_->level(l) : nullptr; }
   const Particles* particles() const { return particles_.get(); }
 
  private:
@@ -105,12 +106,15 @@ class Simulation {
   void set_conserved(FieldSet& u, Index n, const GasState& s) const;  // primitive state -> conserved cell
   std::vector<io::OutputVariable> output_variables() const;
   // Gravity and particles (src/driver/gravity.cpp).
-  void setup_gravity();              // the fields, solver and particles, then update_gravity
-  void update_gravity();             // deposit, Poisson solve, accelerations at the current state
-  void gravity_kick(double dt);      // gas momentum and energy, then particle velocities, by g·dt
-  void drift_particles(double dt);   // particle positions by v·dt, then migration
-  double gravity_timestep() const;   // gravity and particle limits of the root step
-  void restore_particles(const io::SnapshotData& data, const std::string& checkpoint);
+  void setup_gravity();                 // the fields, solvers and particles, then update_gravity
+  void sync_gravity_levels(int from);   // gravity levels from, from+1, ... on the hydro levels' boxes
+  // Deposit, Poisson solve, accelerations of level l at its current state; a refined level takes
+  // its Dirichlet values from the parent potential at time fraction alpha of the parent's step.
+  void update_gravity(int l = 0, double alpha = 1.0);
+  void gravity_kick(int l, double dt);  // gas momentum and energy, then particle velocities, by g·dt
+  void drift_particles(double dt);      // particle positions by v·dt, then migration
+  double gravity_timestep(int l = 0) const;  // gravity and particle limits of a step of level l
+  void restore_gravity(const io::SnapshotData& data, const std::string& checkpoint);
   io::SnapshotInfo snapshot_info() const;  // the attributes of a snapshot of the current state
 
   Params params_;
@@ -135,8 +139,10 @@ class Simulation {
   long long regrids_ = 0;
   long long prolong_fallbacks_ = 0;
   Timers timers_;
-  std::unique_ptr<Level> gravity_;  // null without gravity
+  std::unique_ptr<Hierarchy> gravity_;  // null without gravity; its levels have the hydro levels' patches
   std::unique_ptr<PoissonFFT> poisson_;
+  std::vector<std::unique_ptr<PoissonMG>> level_poisson_;  // [l], l >= 1
+  double mean_source_ = 0.0;  // periodic: the root's mean density, removed on refined levels too
   std::unique_ptr<gravity::DepositPlan> deposit_plan_;
   std::unique_ptr<Particles> particles_;  // null without particles
   std::array<std::vector<double>, 3> particle_accel_;
