@@ -171,10 +171,53 @@ void Simulation::update_gravity(int l, double alpha) {
       FieldSet& w = glevel.data(p);
       if (isolated && l == 0) extrapolate_domain_ghosts(w, kPotential, glevel.domain(), active);
       compute_acceleration(w, kPotential, w, kAcceleration, dx, active, gradient_order_);
+      if (l > 0 && gradient_order_ == GradientOrder::Fourth) coarse_fine_second_order(glevel, p, dx, active);
     }
     if (particles_ && l == 0) {  // (particles live on the root grid: refined levels refuse them)
       glevel.fill_ghosts();  // g in the ghost cells the interpolation kernel reaches
       gravity::interpolate_acceleration(glevel, kAcceleration, *particles_, particle_accel_, deposit_kernel_);
+    }
+  }
+}
+
+namespace {
+// True when cell c of `level` (possibly outside the domain) lies in a patch or a periodic image of one.
+bool covered(const Level& level, const std::vector<IntVect>& shifts, const IntVect& c) {
+  for (const IntVect& s : shifts) {
+    const IntVect q{c[0] + s[0], c[1] + s[1], c[2] + s[2]};
+    for (const Box& b : level.boxes())
+      if (b.contains(q)) return true;
+  }
+  return false;
+}
+}  // namespace
+
+void Simulation::coarse_fine_second_order(const Level& level, int p, const std::array<double, 3>& dx,
+                                          const std::array<bool, 3>& active) {
+  // Only the first ghost layer beyond a coarse-fine face is a Dirichlet value of the fine solve;
+  // the second is interpolated from the parent and disagrees with the fine solution at O(Δx²):
+  // the fourth-order stencil of the cells next to such a face takes central second-order
+  // differences instead, which read the first layer only.
+  FieldSet& w = gravity_->level(level.index()).data(p);
+  const Box& box = level.box(p);
+  std::vector<IntVect> shifts;
+  for (const IntVect& s : periodic_shifts(geometry_, level.domain())) shifts.push_back({-s[0], -s[1], -s[2]});
+  for (int d = 0; d < 3; ++d) {
+    if (!active[static_cast<std::size_t>(d)]) continue;
+    for (int side = 0; side < 2; ++side) {
+      Box layer = box;
+      layer.lo[d] = layer.hi[d] = side == 0 ? box.lo[d] : box.hi[d];
+      const Index step = side == 0 ? -1 : 1;
+      for_each_cell(layer, [&](Index i, Index j, Index k) {
+        IntVect far{i, j, k};
+        far[d] += 2 * step;
+        if (covered(level, shifts, far) || !level.domain().contains(far)) return;
+        IntVect up{i, j, k}, down{i, j, k};
+        up[d] += 1;
+        down[d] -= 1;
+        w(kAcceleration + d, i, j, k) =
+            -(w(kPotential, up[0], up[1], up[2]) - w(kPotential, down[0], down[1], down[2])) / (2.0 * dx[static_cast<std::size_t>(d)]);
+      });
     }
   }
 }

@@ -20,4 +20,14 @@ echo "== restart of a 1-rank checkpoint on 2 ranks"
 mpirun --oversubscribe -n 2 "$strata" run "$problem" "${common[@]}" --output "$work/part2" --set time.max_cycles=40 \
   --restart "$(newest "$work/part")"
 "$strata" compare --tolerance 1e-12 "$work/full/snapshot_0000.h5" "$work/part2/snapshot_0000.h5"
+echo "== refined levels (the Jeans wave with a static refined region): restart bit for bit"
+jeans="$(dirname "$problem")/jeans.toml"
+amr=(--quiet --set amr.max_level=1 --set "amr.criteria.region.boxes=[0.25,0,0,0.75,1,1]")
+"$strata" run "$jeans" "${amr[@]}" --output "$work/amr_full" --set time.max_cycles=30
+"$strata" run "$jeans" "${amr[@]}" --output "$work/amr_part" --set time.max_cycles=15 --set output.checkpoint_interval=10
+"$strata" run "$jeans" "${amr[@]}" --output "$work/amr_part" --set time.max_cycles=30 --restart "$(newest "$work/amr_part")"
+"$strata" compare "$work/amr_full/snapshot_0000.h5" "$work/amr_part/snapshot_0000.h5"
+echo "== refined levels on 2 ranks (multigrid converged to 1e-10 on another decomposition)"
+mpirun --oversubscribe -n 2 "$strata" run "$jeans" "${amr[@]}" --output "$work/amr_two" --set time.max_cycles=30
+"$strata" compare --tolerance 1e-9 "$work/amr_full/snapshot_0000.h5" "$work/amr_two/snapshot_0000.h5"
 echo "all gravity restart checks passed"

@@ -247,3 +247,79 @@ TEST(GravityProblems, EveryGravityParameterFileSetsUpAndCitesItsSource) {
   }
   EXPECT_GE(files, 4);
 }
+
+TEST(GravityAmr, GivenACompactMassInAStaticRefinedRegion_ThenTheForceFollowsInverseSquareOnEveryLevel) {
+  auto sim = make("problems/gravity/point_mass.toml", {}, "point_mass");
+  ASSERT_EQ(sim->num_levels(), 3);
+  const double radius = 0.025, background = 1e-3;
+  // The gravitating mass from the root (which holds the average of the finer levels).
+  const Level& root = sim->root();
+  double mass = 0;
+  for (int p : root.local_patches())
+    for_each_cell(root.box(p), [&](Index i, Index j, Index k) {
+      mass += (root.data(p)(hydro::kDensity, i, j, k) - background) * root.dx(0) * root.dx(1) * root.dx(2);
+    });
+  mass = Comm::world().sum(mass);
+  // Per level: the largest |g r² / GM − 1| over its composite cells beyond 2 of its cells from the
+  // mass, apart from the layer next to its coarse-fine faces, and in that layer.
+  std::vector<double> inner(3, 0.0), face(3, 0.0);
+  for (int l = 0; l < 3; ++l) {
+    const Level* g = sim->gravity_level(l);
+    ASSERT_NE(g, nullptr);
+    std::vector<Box> covers;
+    if (l + 1 < 3)
+      for (const Box& b : sim->hierarchy().level(l + 1).boxes()) covers.push_back(b.coarsened(sim->hierarchy().refinement_ratio()));
+    auto on_level = [&](IntVect c) {
+      for (const Box& b : g->boxes())
+        if (b.contains(c)) return true;
+      return false;
+    };
+    const double dx = g->dx(0);
+    for (int p : g->local_patches()) {
+      const FieldSet& w = g->data(p);
+      for_each_cell(g->box(p), [&](Index i, Index j, Index k) {
+        for (const Box& b : covers)
+          if (b.contains(IntVect{i, j, k})) return;
+        const double x = g->centre(0, i) - 0.5, y = g->centre(1, j) - 0.5, z = g->centre(2, k) - 0.5;
+        const double r = std::sqrt(x * x + y * y + z * z);
+        if (r <= radius + 2 * dx) return;
+        bool at_face = false;
+        for (int d = 0; d < 3 && l > 0; ++d)
+          for (int s : {-1, 1}) {
+            IntVect c{i, j, k};
+            c[d] += s;
+            at_face = at_face || !on_level(c);
+          }
+        const double gr = -(w(Simulation::kAcceleration, i, j, k) * x + w(Simulation::kAcceleration + 1, i, j, k) * y +
+                            w(Simulation::kAcceleration + 2, i, j, k) * z) / r;
+        double& worst = (at_face ? face : inner)[static_cast<std::size_t>(l)];
+        worst = std::max(worst, std::fabs(gr * r * r / mass - 1.0));
+      });
+    }
+    inner[static_cast<std::size_t>(l)] = Comm::world().max(inner[static_cast<std::size_t>(l)]);
+    face[static_cast<std::size_t>(l)] = Comm::world().max(face[static_cast<std::size_t>(l)]);
+  }
+  std::printf("point mass, 32^3 + 2 levels: max |g r^2 / GM - 1| beyond 2 cells of the mass: level 0 %.3e, level 1 %.3e, "
+              "level 2 %.3e; in the cell layer at coarse-fine faces: level 1 %.3e, level 2 %.3e\n",
+              inner[0], inner[1], inner[2], face[1], face[2]);
+  for (double e : inner) EXPECT_LT(e, 0.02);
+  // The Dirichlet values there are the parent potential by limited linear interpolation (O(Δx²)).
+  for (double e : face) EXPECT_LT(e, 0.05);
+  EXPECT_EQ(sim->timers().calls("gravity_poisson"), 3);
+}
+
+TEST(GravityAmr, GivenTheJeansWaveWithARefinedMiddleHalf_ThenTheGrowthRateIsStillWithin2PercentOfLinearTheory) {
+  // The refined level (twice the resolution over half the box, sub-cycled) solves its own
+  // potential with boundary values from the root; the root holds the restricted density.
+  auto sim = make("problems/gravity/jeans.toml", {"amr.max_level=1", "amr.criteria.region.boxes=[0.25, 0, 0, 0.75, 1, 1]"},
+                  "jeans_amr");
+  ASSERT_EQ(sim->num_levels(), 2);
+  const double rate = 2 * kPi * std::sqrt(3.0);
+  const double a0 = jeans_amplitude(*sim);
+  sim->run();
+  const double measured = std::log(jeans_amplitude(*sim) / a0) / sim->time();
+  std::printf("Jeans with a refined middle half (64 + 2x): growth rate %.5f, linear theory %.5f: relative error %.3e\n",
+              measured, rate, std::fabs(measured - rate) / rate);
+  EXPECT_LT(std::fabs(measured - rate) / rate, 0.02);
+  EXPECT_GT(sim->timers().calls("gravity_poisson"), 2 * sim->cycle());
+}
