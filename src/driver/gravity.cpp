@@ -24,8 +24,14 @@
 // end of the parent's step, before the finer levels sub-cycle towards it. The source of level l
 // is its own gas density (and particles); the parent's density under level l is replaced by the
 // restriction only after its solve (as in ENZO, the coarse potential lags the restriction by one
-// step). Periodic boxes remove the root's mean density on every level. Particles with refined
-// levels are not supported yet (validation refuses them).
+// step). Periodic boxes remove the root's mean density on every level.
+//
+// Particles take the root step on every level: kick ½Δt, drift Δt (and migrate) in the root's
+// step, before the finer levels sub-cycle; the closing ½Δt kick comes after the whole W-cycle,
+// when every level's g is at t^{n+1}, each particle reading g from the level that owns it. The
+// root step obeys every level's particle limit. The gas of a refined level thus sees particles
+// at their t^{n+1} positions during its sub-steps (a first-order lag of the gas–particle coupling
+// on refined levels only; the uniform grid is second order).
 #include <cmath>
 #include <limits>
 
@@ -76,6 +82,7 @@ void Simulation::setup_gravity() {
   }
   update_gravity(0);
   sync_gravity_levels(1);
+  if (particles_) particle_accelerations();
 }
 
 void Simulation::sync_gravity_levels(int from) {
@@ -173,10 +180,6 @@ void Simulation::update_gravity(int l, double alpha) {
       compute_acceleration(w, kPotential, w, kAcceleration, dx, active, gradient_order_);
       if (l > 0 && gradient_order_ == GradientOrder::Fourth) coarse_fine_second_order(glevel, p, dx, active);
     }
-    if (particles_ && l == 0) {  // (particles live on the root grid: refined levels refuse them)
-      glevel.fill_ghosts();  // g in the ghost cells the interpolation kernel reaches
-      gravity::interpolate_acceleration(glevel, kAcceleration, *particles_, particle_accel_, deposit_kernel_);
-    }
   }
 }
 
@@ -246,10 +249,23 @@ void Simulation::gravity_kick(int l, double dt) {
       }
     }
   }
-  if (particles_ && l == 0) {
-    ScopedTimer t(timers_, "particle_kick");
-    particles_->kick(dt, particle_accel_, 1.0, 0.0);
+}
+
+void Simulation::particle_accelerations() {
+  // Each particle reads g from the level that owns it (the finest patch containing it), with the
+  // deposit's kernel; g in the ghost cells the kernel reaches comes from siblings and the parent.
+  ScopedTimer t(timers_, "particle_accel");
+  for (int l = 0; l < gravity_->num_levels(); ++l) {
+    if (l == 0) gravity_->level(0).fill_ghosts();
+    else gravity_->fill_ghosts(l, 1.0);
+    gravity::interpolate_acceleration(gravity_->level(l), kAcceleration, *particles_, particle_accel_, deposit_kernel_);
   }
+}
+
+void Simulation::particle_kick(double dt) {
+  if (!particles_) return;
+  ScopedTimer t(timers_, "particle_kick");
+  particles_->kick(dt, particle_accel_, 1.0, 0.0);
 }
 
 void Simulation::drift_particles(double dt) {
@@ -288,7 +304,9 @@ double Simulation::gravity_timestep(int l) const {
   for (int d = 0; d < 3; ++d)
     if (geometry_.active(d)) h = std::min(h, glevel.dx(d));
   double dt = g2 > 0.0 ? gravity_courant_ * std::sqrt(h / std::sqrt(g2)) : std::numeric_limits<double>::infinity();
-  if (particles_ && l == 0) dt = std::min(dt, particles_->timestep(root(), particle_courant_, 1.0));
+  // Particles take root steps (on every level): the root step obeys the limit of every level.
+  if (particles_ && l == 0)
+    for (int k = 0; k < num_levels(); ++k) dt = std::min(dt, particles_->timestep(hierarchy_->level(k), particle_courant_, 1.0));
   return dt;
 }
 
@@ -331,8 +349,7 @@ void Simulation::restore_gravity(const io::SnapshotData& data, const std::string
                       {data.particle_position[3 * i], data.particle_position[3 * i + 1], data.particle_position[3 * i + 2]},
                       {data.particle_velocity[3 * i], data.particle_velocity[3 * i + 1], data.particle_velocity[3 * i + 2]});
   particles_->assign_to_hierarchy(*hierarchy_);
-  gravity_->level(0).fill_ghosts();
-  gravity::interpolate_acceleration(gravity_->level(0), kAcceleration, *particles_, particle_accel_, deposit_kernel_);
+  particle_accelerations();
 }
 
 }  // namespace strata

@@ -221,8 +221,6 @@ Params load_parameters(const std::string& path, const std::vector<std::string>& 
         h = dx;
       }
     }
-    if (params.get_int("amr.max_level") > 0 && params.get_bool("particles.enabled"))
-      params.fail("particles.enabled", "particles with refined levels are not implemented yet: use amr.max_level = 0");
     if (!params.get_bool("gravity.gas") && !params.get_bool("particles.enabled"))
       params.fail("gravity.gas", "with gravity.gas = false only particles gravitate: set particles.enabled = true");
   }

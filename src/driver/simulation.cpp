@@ -295,7 +295,10 @@ void Simulation::level_step(int l, double dt, double t_new) {
   const std::size_t ul = static_cast<std::size_t>(l);
   Level& level = hierarchy_->level(l);
   const bool has_child = l + 1 < num_levels();
-  if (gravity_) gravity_kick(l, 0.5 * dt);  // opening half-kick with g^n (src/driver/gravity.cpp)
+  if (gravity_) {  // opening half-kick with g^n (src/driver/gravity.cpp)
+    gravity_kick(l, 0.5 * dt);
+    if (l == 0) particle_kick(0.5 * dt);
+  }
   fill_level_ghosts(l);
   if (has_child) {
     hierarchy_->save_old_state(l);
@@ -360,6 +363,11 @@ void Simulation::level_step(int l, double dt, double t_new) {
   level_time_[ul] = t_new;
   step_start_[ul] = t_new;  // synchronised with the finer levels again
   if (l < max_level_ && level_steps_[ul] % regrid_interval_ == 0) regrid(l);
+  if (particles_ && l == 0) {  // closing particle half-kick, every level's g at t^{n+1}
+    if (max_level_ > 0) particles_->assign_to_hierarchy(*hierarchy_);  // the levels may have changed
+    particle_accelerations();
+    particle_kick(0.5 * dt);
+  }
 }
 
 void Simulation::evolve_level(int l, double t_end) {

@@ -30,4 +30,11 @@ amr=(--quiet --set amr.max_level=1 --set "amr.criteria.region.boxes=[0.25,0,0,0.
 echo "== refined levels on 2 ranks (multigrid converged to 1e-10 on another decomposition)"
 mpirun --oversubscribe -n 2 "$strata" run "$jeans" "${amr[@]}" --output "$work/amr_two" --set time.max_cycles=30
 "$strata" compare --tolerance 1e-9 "$work/amr_full/snapshot_0000.h5" "$work/amr_two/snapshot_0000.h5"
+echo "== particles owned by a refined level, gas gravitating: restart bit for bit"
+pamr=("${common[@]}" --set amr.max_level=1 --set "amr.criteria.region.boxes=[0.25,0.25,0.25,0.75,0.75,0.75]"
+      --set mesh.max_patch_size=32 --set amr.regrid_interval=4)
+"$strata" run "$problem" "${pamr[@]}" --output "$work/pamr_full" --set time.max_cycles=24
+"$strata" run "$problem" "${pamr[@]}" --output "$work/pamr_part" --set time.max_cycles=15 --set output.checkpoint_interval=10
+"$strata" run "$problem" "${pamr[@]}" --output "$work/pamr_part" --set time.max_cycles=24 --restart "$(newest "$work/pamr_part")"
+"$strata" compare "$work/pamr_full/snapshot_0000.h5" "$work/pamr_part/snapshot_0000.h5"
 echo "all gravity restart checks passed"

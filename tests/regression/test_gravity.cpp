@@ -95,11 +95,21 @@ TEST(GravitySphere, GivenAUniformSphereWithIsolatedBoundaries_ThenPotentialAndFo
   EXPECT_LT(g_err, 0.02);
 }
 
-TEST(GravityTwoBody, GivenACircularOrbit_WhenRunForTenOrbits_ThenEnergyIsKeptTo1e3AndMomentumToRoundOff) {
-  auto sim = make("problems/gravity/two_body.toml", {}, "two_body");
+namespace {
+struct Orbit {
+  double energy = 0, momentum = 0, turns = 0, rmin = 0, rmax = 0;
+  long long steps = 0;
+};
+// Runs two_body.toml (with `sets`) to its stop time; the largest relative change of the energy
+// (kinetic + −G m²/r), of the total momentum relative to one particle's, and the orbits turned.
+Orbit two_body_orbit(const std::vector<std::string>& sets, const std::string& name, const Simulation** out = nullptr) {
+  static std::unique_ptr<Simulation> keep;
+  keep = make("problems/gravity/two_body.toml", sets, name);
+  Simulation* sim = keep.get();
+  if (out) *out = sim;
   const Particles* parts = sim->particles();
-  ASSERT_NE(parts, nullptr);
-  const double m = 0.5;
+  EXPECT_NE(parts, nullptr);
+  const double m = 0.5, v0 = std::sqrt(m / (2 * 0.5));
   auto gather = [&](std::array<double, 3> x[2], std::array<double, 3> v[2]) {
     std::vector<double> buf(12, 0.0);
     for (std::size_t i = 0; i < parts->size(); ++i) {
@@ -131,26 +141,53 @@ TEST(GravityTwoBody, GivenACircularOrbit_WhenRunForTenOrbits_ThenEnergyIsKeptTo1
   };
   double p[3], r, angle;
   const double e0 = energy(p, &r, &angle);
-  double worst_e = 0, worst_p = 0, rmin = r, rmax = r, turns = 0, last = angle;
+  Orbit o;
+  o.rmin = o.rmax = r;
+  double last = angle;
   while (sim->time() < sim->params().get_real("time.stop_time")) {
     sim->step();
     const double e = energy(p, &r, &angle);
-    worst_e = std::max(worst_e, std::fabs(e - e0) / std::fabs(e0));
-    for (double q : p) worst_p = std::max(worst_p, std::fabs(q));
-    rmin = std::min(rmin, r);
-    rmax = std::max(rmax, r);
+    o.energy = std::max(o.energy, std::fabs(e - e0) / std::fabs(e0));
+    for (double q : p) o.momentum = std::max(o.momentum, std::fabs(q) / (m * v0));
+    o.rmin = std::min(o.rmin, r);
+    o.rmax = std::max(o.rmax, r);
     double d = angle - last;
     if (d < -kPi) d += 2 * kPi;
     if (d > kPi) d -= 2 * kPi;
-    turns += d / (2 * kPi);
+    o.turns += d / (2 * kPi);
     last = angle;
   }
-  std::printf("two-body, %lld steps, %.3f orbits: max |dE/E| %.3e, max |total momentum| %.3e, separation %.5f..%.5f\n",
-              sim->cycle(), turns, worst_e, worst_p, rmin, rmax);
-  EXPECT_GT(turns, 9.5);
-  EXPECT_LE(worst_e, 1e-3);
-  EXPECT_LE(worst_p / (m * std::sqrt(m / (2 * 0.5))), 2e-13);  // relative to one particle's momentum
+  o.steps = sim->cycle();
+  return o;
+}
+}  // namespace
+
+TEST(GravityTwoBody, GivenACircularOrbit_WhenRunForTenOrbits_ThenEnergyIsKeptTo1e3AndMomentumToRoundOff) {
+  const Simulation* sim = nullptr;
+  const Orbit o = two_body_orbit({}, "two_body", &sim);
+  std::printf("two-body, %lld steps, %.3f orbits: max |dE/E| %.3e, max |total momentum| %.3e of m v, separation "
+              "%.5f..%.5f\n", o.steps, o.turns, o.energy, o.momentum, o.rmin, o.rmax);
+  EXPECT_GT(o.turns, 9.5);
+  EXPECT_LE(o.energy, 1e-3);
+  EXPECT_LE(o.momentum, 2e-13);
   EXPECT_GT(sim->timers().calls("particle_kick"), 2 * sim->cycle() - 1);
+}
+
+TEST(GravityAmr, GivenTheTwoBodyOrbitInsideARefinedLevel_ThenTheParticlesUseItsForceAndKeepEnergyAndMomentum) {
+  // Three orbits with the particles owned by a level of twice the root's resolution.
+  const Simulation* sim = nullptr;
+  const Orbit o = two_body_orbit({"amr.max_level=1", "amr.criteria.region.boxes=[0.25,0.25,0.25,0.75,0.75,0.75]",
+                                  "mesh.max_patch_size=32", "time.stop_time=6.6643244"},
+                                 "two_body_amr", &sim);
+  std::printf("two-body on a refined level, %lld steps, %.3f orbits: max |dE/E| %.3e, max |total momentum| %.3e of m v, "
+              "separation %.5f..%.5f\n", o.steps, o.turns, o.energy, o.momentum, o.rmin, o.rmax);
+  EXPECT_EQ(sim->num_levels(), 2);
+  for (std::size_t i = 0; i < sim->particles()->size(); ++i) EXPECT_EQ(sim->particles()->level(i), 1);
+  EXPECT_GT(o.turns, 2.9);
+  EXPECT_LE(o.energy, 1e-3);
+  // Not round-off here: the refined level's potential has Dirichlet values from the parent (and a
+  // multigrid tolerance), so the pair forces are not exactly antisymmetric.
+  EXPECT_LE(o.momentum, 1e-5);
 }
 
 namespace {

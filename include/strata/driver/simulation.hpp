@@ -112,7 +112,9 @@ class Simulation {
   // its Dirichlet values from the parent potential at time fraction alpha of the parent's step.
   void update_gravity(int l = 0, double alpha = 1.0);
   void coarse_fine_second_order(const Level& level, int p, const std::array<double, 3>& dx, const std::array<bool, 3>& active);
-  void gravity_kick(int l, double dt);  // gas momentum and energy, then particle velocities, by g·dt
+  void gravity_kick(int l, double dt);  // gas momentum and energy of level l by g·dt
+  void particle_accelerations();        // g at every particle from the level that owns it
+  void particle_kick(double dt);        // particle velocities by g·dt
   void drift_particles(double dt);      // particle positions by v·dt, then migration
   double gravity_timestep(int l = 0) const;  // gravity and particle limits of a step of level l
   void restore_gravity(const io::SnapshotData& data, const std::string& checkpoint);
