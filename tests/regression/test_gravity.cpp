@@ -102,11 +102,9 @@ struct Orbit {
 };
 // Runs two_body.toml (with `sets`) to its stop time; the largest relative change of the energy
 // (kinetic + −G m²/r), of the total momentum relative to one particle's, and the orbits turned.
-Orbit two_body_orbit(const std::vector<std::string>& sets, const std::string& name, const Simulation** out = nullptr) {
-  static std::unique_ptr<Simulation> keep;
+Orbit two_body_orbit(const std::vector<std::string>& sets, const std::string& name, std::unique_ptr<Simulation>& keep) {
   keep = make("problems/gravity/two_body.toml", sets, name);
   Simulation* sim = keep.get();
-  if (out) *out = sim;
   const Particles* parts = sim->particles();
   EXPECT_NE(parts, nullptr);
   const double m = 0.5, v0 = std::sqrt(m / (2 * 0.5));
@@ -163,8 +161,8 @@ Orbit two_body_orbit(const std::vector<std::string>& sets, const std::string& na
 }  // namespace
 
 TEST(GravityTwoBody, GivenACircularOrbit_WhenRunForTenOrbits_ThenEnergyIsKeptTo1e3AndMomentumToRoundOff) {
-  const Simulation* sim = nullptr;
-  const Orbit o = two_body_orbit({}, "two_body", &sim);
+  std::unique_ptr<Simulation> sim;
+  const Orbit o = two_body_orbit({}, "two_body", sim);
   std::printf("two-body, %lld steps, %.3f orbits: max |dE/E| %.3e, max |total momentum| %.3e of m v, separation "
               "%.5f..%.5f\n", o.steps, o.turns, o.energy, o.momentum, o.rmin, o.rmax);
   EXPECT_GT(o.turns, 9.5);
@@ -173,12 +171,47 @@ TEST(GravityTwoBody, GivenACircularOrbit_WhenRunForTenOrbits_ThenEnergyIsKeptTo1
   EXPECT_GT(sim->timers().calls("particle_kick"), 2 * sim->cycle() - 1);
 }
 
+TEST(GravityCoupling, GivenGasAndParticlesInAPeriodicBox_ThenTheTotalMomentumIsConservedToRoundOff) {
+  // The gas feels g at its cell centres and gravitates from them; the particles deposit and read
+  // g with one kernel; with a symmetric Green's function and an antisymmetric gradient every pair
+  // force (gas–gas, gas–particle, particle–particle) is equal and opposite.
+  auto sim = make("problems/gravity/two_body.toml",
+                  {"domain.boundary.x=[\"periodic\", \"periodic\"]", "domain.boundary.y=[\"periodic\", \"periodic\"]",
+                   "domain.boundary.z=[\"periodic\", \"periodic\"]", "gravity.boundary=\"periodic\"", "gravity.gas=true",
+                   "problem.two_body.gas_density=0.05", "problem.two_body.gas_pressure=0.01", "problem.two_body.mass_ratio=0.5",
+                   "time.max_cycles=40"},
+                  "coupling");
+  auto momentum = [&](double* gas) {
+    const Totals t = sim->totals();
+    std::array<double, 3> p{t.momentum[0], t.momentum[1], t.momentum[2]};
+    std::vector<double> mine(3, 0.0);
+    const Particles& parts = *sim->particles();
+    for (std::size_t i = 0; i < parts.size(); ++i)
+      for (int d = 0; d < 3; ++d) mine[static_cast<std::size_t>(d)] += parts.masses()[i] * parts.velocity(d)[i];
+    Comm::world().sum(mine);
+    *gas = std::max({std::fabs(t.momentum[0]), std::fabs(t.momentum[1]), std::fabs(t.momentum[2])});
+    for (std::size_t d = 0; d < 3; ++d) p[d] += mine[d];
+    return p;
+  };
+  double gas0 = 0, gas = 0;
+  const auto p0 = momentum(&gas0);
+  sim->run();
+  const auto p1 = momentum(&gas);
+  const double scale = 0.5 * std::sqrt(0.5 / (2 * 0.5));  // one particle's momentum
+  double change = 0;
+  for (std::size_t d = 0; d < 3; ++d) change = std::max(change, std::fabs(p1[d] - p0[d]) / scale);
+  std::printf("gas + particles, periodic, %lld steps: gas momentum reached %.3e of m v; total momentum changed by %.3e\n",
+              sim->cycle(), gas / scale, change);
+  EXPECT_GT(gas / scale, 1e-3);  // the gas did take momentum from the particles
+  EXPECT_LT(change, 1e-13);
+}
+
 TEST(GravityAmr, GivenTheTwoBodyOrbitInsideARefinedLevel_ThenTheParticlesUseItsForceAndKeepEnergyAndMomentum) {
   // Three orbits with the particles owned by a level of twice the root's resolution.
-  const Simulation* sim = nullptr;
+  std::unique_ptr<Simulation> sim;
   const Orbit o = two_body_orbit({"amr.max_level=1", "amr.criteria.region.boxes=[0.25,0.25,0.25,0.75,0.75,0.75]",
                                   "mesh.max_patch_size=32", "time.stop_time=6.6643244"},
-                                 "two_body_amr", &sim);
+                                 "two_body_amr", sim);
   std::printf("two-body on a refined level, %lld steps, %.3f orbits: max |dE/E| %.3e, max |total momentum| %.3e of m v, "
               "separation %.5f..%.5f\n", o.steps, o.turns, o.energy, o.momentum, o.rmin, o.rmax);
   EXPECT_EQ(sim->num_levels(), 2);
