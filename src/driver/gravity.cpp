@@ -34,6 +34,7 @@
 // on refined levels only; the uniform grid is second order).
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 #include "strata/core/error.hpp"
 #include "strata/core/log.hpp"
@@ -144,7 +145,7 @@ void Simulation::update_gravity(int l, double alpha) {
   }
   {
     ScopedTimer t(timers_, "gravity_poisson");
-    const double scale = 4.0 * M_PI * gravitational_constant_;
+    const double scale = 4.0 * std::numbers::pi * gravitational_constant_;
     std::vector<const FieldSet*> rhs;
     std::vector<FieldSet*> phi;
     for (int p : local) {

@@ -3,6 +3,7 @@
 // growth rate of the Jeans instability; and a hydro run that allocates nothing of gravity.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -392,4 +393,32 @@ TEST(GravityAmr, GivenTheJeansWaveWithARefinedMiddleHalf_ThenTheGrowthRateIsStil
               measured, rate, std::fabs(measured - rate) / rate);
   EXPECT_LT(std::fabs(measured - rate) / rate, 0.02);
   EXPECT_GT(sim->timers().calls("gravity_poisson"), 2 * sim->cycle());
+}
+
+TEST(GravitySnapshot, GivenAGravityRunWithParticles_ThenItsSnapshotHoldsThePotentialAndTheParticles) {
+  auto sim = test::run_problem("problems/gravity/two_body.toml", {"time.max_cycles=3"}, "snapshot_particles");
+  const io::SnapshotData s = io::read_snapshot(sim->last_output());
+  ASSERT_EQ(s.levels.size(), 1u);
+  ASSERT_TRUE(s.levels[0].fields.count("potential"));
+  EXPECT_LT(*std::min_element(s.levels[0].fields.at("potential").begin(), s.levels[0].fields.at("potential").end()), 0.0);
+  ASSERT_TRUE(s.has_particles);
+  ASSERT_EQ(s.particle_id.size(), 2u);
+  EXPECT_EQ(s.particle_id[0], 0);
+  EXPECT_EQ(s.particle_id[1], 1);
+  ASSERT_EQ(s.particle_position.size(), 6u);
+  ASSERT_EQ(s.particle_velocity.size(), 6u);
+  const Particles& p = *sim->particles();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const auto n = static_cast<std::size_t>(p.ids()[i]);
+    EXPECT_EQ(s.particle_mass[n], p.masses()[i]);
+    for (int d = 0; d < 3; ++d) {
+      EXPECT_EQ(s.particle_position[3 * n + static_cast<std::size_t>(d)], p.position(d)[i]);  // bit for bit
+      EXPECT_EQ(s.particle_velocity[3 * n + static_cast<std::size_t>(d)], p.velocity(d)[i]);
+    }
+  }
+  // A hydro snapshot has neither.
+  auto hydro = test::run_problem("problems/hydro/sod.toml", {"time.max_cycles=2"}, "snapshot_hydro");
+  const io::SnapshotData h = io::read_snapshot(hydro->last_output());
+  EXPECT_FALSE(h.has_particles);
+  EXPECT_FALSE(h.levels[0].fields.count("potential"));
 }
