@@ -422,3 +422,43 @@ TEST(GravitySnapshot, GivenAGravityRunWithParticles_ThenItsSnapshotHoldsThePoten
   EXPECT_FALSE(h.has_particles);
   EXPECT_FALSE(h.levels[0].fields.count("potential"));
 }
+
+namespace {
+// Gas energy Σ E ΔV and gravitational energy ½ Σ (ρ − ρ̄) φ ΔV of the root grid (collective).
+std::pair<double, double> gas_and_potential_energy(const Simulation& sim) {
+  const Level& level = sim.root();
+  const Level& g = *sim.gravity_level();
+  const double volume = level.dx(0) * level.dx(1) * level.dx(2);
+  double e = 0, w = 0, mass = 0;
+  for (int p : level.local_patches())
+    for_each_cell(level.box(p), [&](Index i, Index j, Index k) {
+      e += level.data(p)(hydro::kEnergy, i, j, k) * volume;
+      mass += level.data(p)(hydro::kDensity, i, j, k);
+    });
+  const double mean = Comm::world().sum(mass) / double(level.cells());
+  for (int p : level.local_patches())
+    for_each_cell(level.box(p), [&](Index i, Index j, Index k) {
+      w += 0.5 * (level.data(p)(hydro::kDensity, i, j, k) - mean) * g.data(p)(Simulation::kPotential, i, j, k) * volume;
+    });
+  return {Comm::world().sum(e), Comm::world().sum(w)};
+}
+}  // namespace
+
+TEST(GravityEnergy, GivenTheStableJeansOscillation_ThenGasPlusGravitationalEnergyIsConservedAsTheyExchange) {
+  const double G = kPi / 4, omega = 2 * kPi * std::sqrt(0.75);
+  auto sim = make("problems/gravity/jeans.toml",
+                  {"gravity.gravitational_constant=" + std::to_string(G), "problem.jeans.growing_mode=false",
+                   "problem.jeans.amplitude=0.01", "time.stop_time=" + std::to_string(2 * kPi / omega)},
+                  "jeans_energy");
+  const auto [e0, w0] = gas_and_potential_energy(*sim);
+  double swing = 0, drift = 0;
+  while (sim->time() < sim->params().get_real("time.stop_time")) {
+    sim->step();
+    const auto [e, w] = gas_and_potential_energy(*sim);
+    swing = std::max(swing, std::fabs(w - w0));
+    drift = std::max(drift, std::fabs(e + w - e0 - w0));
+  }
+  std::printf("stable Jeans wave, one period: gravitational energy swings by %.3e, gas + gravitational energy by %.3e "
+              "(%.2e of the swing)\n", swing, drift, drift / swing);
+  EXPECT_LT(drift / swing, 0.02);
+}
