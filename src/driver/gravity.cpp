@@ -24,7 +24,9 @@
 // end of the parent's step, before the finer levels sub-cycle towards it. The source of level l
 // is its own gas density (and particles); the parent's density under level l is replaced by the
 // restriction only after its solve (as in ENZO, the coarse potential lags the restriction by one
-// step). Periodic boxes remove the root's mean density on every level.
+// step). Periodic boxes remove the root's mean density on every level. The opening kick comes
+// before the ghost fill (so ghosts and interiors agree whatever the tiling); the old state a
+// parent saves for its children's time interpolation has that kick taken back out (t^n exactly).
 //
 // Particles take the root step on every level: kick ½Δt, drift Δt (and migrate) in the root's
 // step, before the finer levels sub-cycle; the closing ½Δt kick comes after the whole W-cycle,
@@ -226,30 +228,40 @@ void Simulation::coarse_fine_second_order(const Level& level, int p, const std::
   }
 }
 
-void Simulation::gravity_kick(int l, double dt) {
-  if (gas_gravity_) {
-    ScopedTimer t(timers_, "gravity_source");
-    Level& hlevel = hierarchy_->level(l);
-    const Level& glevel = gravity_->level(l);
-    for (int p : hlevel.local_patches()) {
-      FieldSet& u = hlevel.data(p);
-      const FieldSet& w = glevel.data(p);
-      const double* rho = u.field(kDensity);
-      double* e = u.field(kEnergy);
-      for (int d = 0; d < 3; ++d) {
-        if (!geometry_.active(d)) continue;
-        double* m = u.field(momentum(d));
-        const double* g = w.field(kAcceleration + d);
-        for_each_cell(u.interior(), [&](Index i, Index j, Index k) {
-          const Index n = u.layout().index(i, j, k);
-          const double m_old = m[n];
-          const double m_new = m_old + dt * rho[n] * g[w.layout().index(i, j, k)];
-          m[n] = m_new;
-          e[n] += 0.5 * (m_new * m_new - m_old * m_old) / rho[n];
-        });
-      }
-    }
+namespace {
+// ρv += dt ρ g and E += (|ρv_new|² − |ρv_old|²) / (2ρ) on the interior of u, g from w.
+void kick_gas(FieldSet& u, const FieldSet& w, double dt, const Geometry& geometry) {
+  const double* rho = u.field(kDensity);
+  double* e = u.field(kEnergy);
+  for (int d = 0; d < 3; ++d) {
+    if (!geometry.active(d)) continue;
+    double* m = u.field(momentum(d));
+    const double* g = w.field(Simulation::kAcceleration + d);
+    for_each_cell(u.interior(), [&](Index i, Index j, Index k) {
+      const Index n = u.layout().index(i, j, k);
+      const double m_old = m[n];
+      const double m_new = m_old + dt * rho[n] * g[w.layout().index(i, j, k)];
+      m[n] = m_new;
+      e[n] += 0.5 * (m_new * m_new - m_old * m_old) / rho[n];
+    });
   }
+}
+}  // namespace
+
+void Simulation::gravity_kick(int l, double dt) {
+  if (!gas_gravity_) return;
+  ScopedTimer t(timers_, "gravity_source");
+  Level& hlevel = hierarchy_->level(l);
+  for (int p : hlevel.local_patches()) kick_gas(hlevel.data(p), gravity_->level(l).data(p), dt, geometry_);
+}
+
+void Simulation::unkick_old_state(int l, double dt) {
+  // The old state of level l (what its finer levels interpolate from at their step times) is
+  // saved after the opening kick; take that kick back out of it, so it is the state at t^n.
+  if (!gas_gravity_) return;
+  ScopedTimer t(timers_, "gravity_source");
+  for (int p : hierarchy_->level(l).local_patches())
+    kick_gas(hierarchy_->old_data(l, p), gravity_->level(l).data(p), -dt, geometry_);
 }
 
 void Simulation::particle_accelerations() {

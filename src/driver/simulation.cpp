@@ -302,6 +302,7 @@ void Simulation::level_step(int l, double dt, double t_new) {
   fill_level_ghosts(l);
   if (has_child) {
     hierarchy_->save_old_state(l);
+    if (gravity_) unkick_old_state(l, 0.5 * dt);
     registers_[ul + 1]->reset();
   }
   {

@@ -113,6 +113,7 @@ class Simulation {
   void update_gravity(int l = 0, double alpha = 1.0);
   void coarse_fine_second_order(const Level& level, int p, const std::array<double, 3>& dx, const std::array<bool, 3>& active);
   void gravity_kick(int l, double dt);  // gas momentum and energy of level l by g·dt
+  void unkick_old_state(int l, double dt);  // the same, backwards, on level l's saved old state
   void particle_accelerations();        // g at every particle from the level that owns it
   void particle_kick(double dt);        // particle velocities by g·dt
   void drift_particles(double dt);      // particle positions by v·dt, then migration
