@@ -60,9 +60,9 @@ class TwoBody final : public Problem {
 
 const RegisterProblem registration({
     "two_body",
-    "two equal particles on a circular orbit (isolated gravity): energy and momentum conservation of the leapfrog",
+    "two particles on a circular orbit (isolated gravity): energy and momentum conservation of the leapfrog",
     [](ParamSchema& s, const std::string& p) {
-      s.declare({p + "mass", ParamType::Real, ParamValue{0.5}, "mass of each particle", -1, {}, check_greater(0.0)});
+      s.declare({p + "mass", ParamType::Real, ParamValue{0.5}, "mass of the first particle", -1, {}, check_greater(0.0)});
       s.declare({p + "mass_ratio", ParamType::Real, ParamValue{1.0}, "mass of the second particle over the first", -1, {},
                  check_greater(0.0)});
       s.declare({p + "separation", ParamType::Real, ParamValue{0.5}, "distance between the particles", -1, {},
