@@ -148,6 +148,7 @@ void Simulation::initialise() {
     for (int k = hierarchy_->num_levels() - 1; k >= 1; --k) hierarchy_->restrict_to_parent(k);
     rebuild_registers(1);
   }
+  if (params_.get_bool("gravity.enabled")) setup_gravity();  // nothing of gravity exists otherwise
   std::string levels;
   for (int l = 0; l < num_levels(); ++l)
     levels += (l ? ", " : "") + std::to_string(hierarchy_->level(l).num_patches()) + " patches / " +
@@ -221,6 +222,7 @@ double Simulation::level_rate(int l) {
 double Simulation::compute_dt() {
   ScopedTimer t(timers_, "timestep");
   double dt = cfl_ / level_rate(0);
+  if (gravity_) dt = std::min(dt, gravity_timestep());
   if (time_ + dt > stop_time_) dt = stop_time_ - time_;
   if (next_output_time_ < output_times_.size() && time_ + dt > output_times_[next_output_time_])
     dt = output_times_[next_output_time_] - time_;
@@ -293,9 +295,14 @@ void Simulation::level_step(int l, double dt, double t_new) {
   const std::size_t ul = static_cast<std::size_t>(l);
   Level& level = hierarchy_->level(l);
   const bool has_child = l + 1 < num_levels();
+  if (gravity_) {  // opening half-kick with g^n (src/driver/gravity.cpp)
+    gravity_kick(l, 0.5 * dt);
+    if (l == 0) particle_kick(0.5 * dt);
+  }
   fill_level_ghosts(l);
   if (has_child) {
     hierarchy_->save_old_state(l);
+    if (gravity_) unkick_old_state(l, 0.5 * dt);
     registers_[ul + 1]->reset();
   }
   {
@@ -333,6 +340,12 @@ void Simulation::level_step(int l, double dt, double t_new) {
       log::warning(log::format("cycle ", cycle_ + 1, ", level ", l, ": floors raised ", raised, " cell(s)"));
     }
   }
+  if (gravity_) {  // drift, g^{n+1}, closing half-kick
+    if (l == 0) drift_particles(dt);
+    if (has_child) gravity_->save_old_state(l);  // φ at t^n for the finer levels' boundary values
+    update_gravity(l, l == 0 ? 1.0 : std::clamp((t_new - step_start_[ul - 1]) / (step_end_[ul - 1] - step_start_[ul - 1]), 0.0, 1.0));
+    gravity_kick(l, 0.5 * dt);
+  }
   cell_updates_ += double(level.cells());
   ++level_steps_[ul];
   step_start_[ul] = level_time_[ul];
@@ -354,6 +367,11 @@ void Simulation::level_step(int l, double dt, double t_new) {
   // which the parent rebuilds them anyway (one rebuild instead of two at the same time).
   const bool parent_rebuilds = l > 0 && t_new == step_end_[ul - 1] && level_steps_[ul - 1] % regrid_interval_ == 0;
   if (l < max_level_ && level_steps_[ul] % regrid_interval_ == 0 && !parent_rebuilds) regrid(l);
+  if (particles_ && l == 0) {  // closing particle half-kick, every level's g at t^{n+1}
+    if (max_level_ > 0) particles_->assign_to_hierarchy(*hierarchy_);  // the levels may have changed
+    particle_accelerations();
+    particle_kick(0.5 * dt);
+  }
 }
 
 void Simulation::reflux(int l) {
@@ -401,6 +419,7 @@ void Simulation::evolve_level(int l, double t_end) {
     {
       ScopedTimer t(timers_, "timestep");
       rate = level_rate(l);
+      if (gravity_) rate = std::max(rate, cfl_ / gravity_timestep(l));
     }
     // Equal sub-steps to the parent's time, each within the CFL limit.
     const double remaining = t_end - level_time_[ul];
@@ -544,6 +563,7 @@ void Simulation::regrid(int base) {
   if (changed) {
     ++regrids_;
     rebuild_registers(base + 1);
+    if (gravity_) sync_gravity_levels(base + 1);
   }
 }
 
@@ -603,7 +623,7 @@ void Simulation::check_state() {
     // Keep what there is for the post-mortem, under a name that cannot be mistaken for a result.
     const std::string path = (std::filesystem::path(output_dir_) / "snapshot_failure.h5").string();
     const io::SnapshotInfo info = snapshot_info();
-    io::write_snapshot(path, info, levels(), output_variables(), comm_);
+    io::write_snapshot(path, info, levels(), output_variables(), comm_, particles_.get());
     throw RuntimeFailure(message.empty() ? "bad state on another rank (see its message); wrote " + path
                                          : message + "; wrote " + path);
   }
@@ -651,6 +671,13 @@ std::vector<io::OutputVariable> Simulation::output_variables() const {
                       each(u, out, [&](Index n) { return u.field(f)[n] / u.field(kDensity)[n]; });
                     }});
   }
+  if (gravity_) {
+    const Hierarchy* g = gravity_.get();
+    vars.push_back({"potential", {}, [g, each](const Level& level, int p, double* out) {
+                      const FieldSet& w = g->level(level.index()).data(p);
+                      each(w, out, [&](Index n) { return w.field(kPotential)[n]; });
+                    }});
+  }
   return vars;
 }
 
@@ -660,7 +687,7 @@ void Simulation::write_output() {
   std::snprintf(name, sizeof name, "snapshot_%04d.h5", output_count_++);
   const std::string path = (std::filesystem::path(output_dir_) / name).string();
   io::SnapshotInfo info = snapshot_info();
-  io::write_snapshot(path, info, levels(), output_variables(), comm_);
+  io::write_snapshot(path, info, levels(), output_variables(), comm_, particles_.get());
   if (comm_.root()) io::write_xdmf(path, info, levels(), output_variables());
   last_output_ = path;
   log::info("wrote " + path);
@@ -686,12 +713,22 @@ void Simulation::write_checkpoint() {
   for (int l = 0; l < num_levels(); ++l)
     info.checkpoint_state["level_steps_" + std::to_string(l)] = double(level_steps_[static_cast<std::size_t>(l)]);
   std::vector<io::OutputVariable> vars = output_variables();
+  // The gravity fields too: they depend on the W-cycle's history (refined levels), not only on
+  // the state, so a restart reads them back rather than recomputing them.
+  if (gravity_)
+    for (int f = 0; f < gravity_->num_fields(); ++f)
+      vars.push_back({"gravity_" + gravity_->fields()[static_cast<std::size_t>(f)].name, {},
+                      [this, f](const Level& level, int p, double* out) {
+                        const FieldSet& w = gravity_->level(level.index()).data(p);
+                        Index at = 0;
+                        for_each_cell(w.interior(), [&](Index i, Index j, Index k) { out[at++] = w(f, i, j, k); });
+                      }});
   for (int f = 0; f < hierarchy_->num_fields(); ++f)
     vars.push_back({"conserved_" + hierarchy_->fields()[static_cast<std::size_t>(f)].name, [f](const FieldSet& u, double* out) {
                       Index at = 0;
                       for_each_cell(u.interior(), [&](Index i, Index j, Index k) { out[at++] = u(f, i, j, k); });
                     }});
-  io::write_snapshot(path, info, levels(), vars, comm_);
+  io::write_snapshot(path, info, levels(), vars, comm_, particles_.get());
   io::prune_checkpoints(output_dir_, static_cast<int>(params_.get_int("output.keep_checkpoints")), comm_);
   last_checkpoint_ = path;
   last_checkpoint_wall_ = wall_seconds();
@@ -768,6 +805,7 @@ void Simulation::restart(const std::string& checkpoint) {
   level_steps_.assign(n, 0);
   for (std::size_t l = 0; l < n; ++l) level_steps_[l] = static_cast<long long>(get(("level_steps_" + std::to_string(l)).c_str()));
   rebuild_registers(1);
+  if (gravity_) restore_gravity(data, checkpoint);
   log::info(log::format("restarted from ", checkpoint, " at t = ", time_, ", cycle ", cycle_));
 }
 

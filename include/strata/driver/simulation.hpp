@@ -10,12 +10,17 @@
 #include "strata/core/params.hpp"
 #include "strata/core/timer.hpp"
 #include "strata/driver/refine.hpp"
+#include "strata/gravity/accel.hpp"
+#include "strata/gravity/deposit.hpp"
+#include "strata/gravity/poisson_fft.hpp"
+#include "strata/gravity/poisson_mg.hpp"
 #include "strata/hydro/hydro.hpp"
 #include "strata/io/snapshot.hpp"
 #include "strata/mesh/hierarchy.hpp"
 #include "strata/mesh/interlevel.hpp"
 #include "strata/mesh/level.hpp"
 #include "strata/parallel/comm.hpp"
+#include "strata/particles/particles.hpp"
 #include "strata/problems/problem.hpp"
 
 namespace strata {
@@ -71,6 +76,14 @@ class Simulation {
   std::string timing_table() const;
   std::vector<const Level*> levels() const;  // every level, root first
 
+  // Self-gravity (gravity.enabled): the driver's own fields on the root patches, never part of the
+  // hydro state: the potential φ, the Poisson source 4πG(ρ_gas + ρ_particles − ρ_background) and
+  // the acceleration g = −∇φ (three fields), all for the current state. Null without gravity
+  // (nothing of gravity is allocated or called then); likewise particles() without particles.
+  static constexpr int kPotential = 0, kPoissonSource = 1, kAcceleration = 2;
+  const Level* gravity_level(int l = 0) const { return gravity_ && l < gravity_->num_levels() ? &gravity_->level(l) : nullptr; }
+  const Particles* particles() const { return particles_.get(); }
+
  private:
   double compute_dt();
   double level_rate(int l);  // max signal rate of level l (checks the state when it is not finite)
@@ -94,6 +107,20 @@ class Simulation {
   void fill_inflow(const Level& level, double t, FieldSet& u, int dim, int side, const Box& region) const;
   void set_conserved(FieldSet& u, Index n, const GasState& s) const;  // primitive state -> conserved cell
   std::vector<io::OutputVariable> output_variables() const;
+  // Gravity and particles (src/driver/gravity.cpp).
+  void setup_gravity();                 // the fields, solvers and particles, then update_gravity
+  void sync_gravity_levels(int from);   // gravity levels from, from+1, ... on the hydro levels' boxes
+  // Deposit, Poisson solve, accelerations of level l at its current state; a refined level takes
+  // its Dirichlet values from the parent potential at time fraction alpha of the parent's step.
+  void update_gravity(int l = 0, double alpha = 1.0);
+  void coarse_fine_second_order(const Level& level, int p, const std::array<double, 3>& dx, const std::array<bool, 3>& active);
+  void gravity_kick(int l, double dt);  // gas momentum and energy of level l by g·dt
+  void unkick_old_state(int l, double dt);  // the same, backwards, on level l's saved old state
+  void particle_accelerations();        // g at every particle from the level that owns it
+  void particle_kick(double dt);        // particle velocities by g·dt
+  void drift_particles(double dt);      // particle positions by v·dt, then migration
+  double gravity_timestep(int l = 0) const;  // gravity and particle limits of a step of level l
+  void restore_gravity(const io::SnapshotData& data, const std::string& checkpoint);
   io::SnapshotInfo snapshot_info() const;  // the attributes of a snapshot of the current state
 
   Params params_;
@@ -120,6 +147,17 @@ class Simulation {
   long long reflux_skips_ = 0;
   long long reflux_reverts_ = 0;
   Timers timers_;
+  std::unique_ptr<Hierarchy> gravity_;  // null without gravity; its levels have the hydro levels' patches
+  std::unique_ptr<PoissonFFT> poisson_;
+  std::vector<std::unique_ptr<PoissonMG>> level_poisson_;  // [l], l >= 1
+  double mean_source_ = 0.0;  // periodic: the root's mean density, removed on refined levels too
+  std::unique_ptr<gravity::DepositPlan> deposit_plan_;
+  std::unique_ptr<Particles> particles_;  // null without particles
+  std::array<std::vector<double>, 3> particle_accel_;
+  gravity::DepositKernel deposit_kernel_ = gravity::DepositKernel::TSC;
+  GradientOrder gradient_order_ = GradientOrder::Second;
+  double gravitational_constant_ = 1.0, gravity_courant_ = 0.3, particle_courant_ = 0.5;
+  bool gas_gravity_ = true;
 
   double time_ = 0.0;
   long long cycle_ = 0;

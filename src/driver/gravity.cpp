@@ -1,0 +1,368 @@
+// Self-gravity and particles in the driver (uniform root grid): the gravitating density, the root
+// Poisson solve, accelerations, the gas source terms and the particle leapfrog.
+//
+// Time integration (second order, operator split, one Poisson solve per step). With g^n the
+// acceleration of the state at t^n, a root step from t^n to t^n+1 = t^n + Δt is
+//     kick ½Δt with g^n    (gas: ρv += ½Δt ρ g^n, E by the kinetic-energy change; particles: v)
+//     hydro sweeps Δt; particles drift x += Δt v; migrate
+//     solve for g^{n+1} from the new gas density and particle positions
+//     kick ½Δt with g^{n+1}
+// i.e. Strang splitting of the gravity source around the hydro operator, and for particles the
+// kick–drift–kick leapfrog (symplectic, time reversible). The closing kick of one step and the
+// opening kick of the next use the same field, so one solve per step suffices, and g is a pure
+// function of the state at step boundaries: a restart recomputes it bit for bit.
+//
+// Energy: each kick changes E by exactly the change of the kinetic energy,
+//     ΔE = (|m_new|² − |m_old|²) / (2ρ) = ½Δt g·(m_old + m_new),
+// the source ρ v·g with v the average of the old and new velocities, so the internal energy is
+// untouched by the gravity source (it cannot go negative there) and the momentum and energy
+// updates agree.
+//
+// Refined levels (W-cycle): every level runs the same sequence in each of its own steps, the
+// closing solve of level l using PoissonMG over all its patches with Dirichlet values in its
+// ghost cells interpolated (space and time) from the parent potential, which was solved at the
+// end of the parent's step, before the finer levels sub-cycle towards it. The source of level l
+// is its own gas density (and particles); the parent's density under level l is replaced by the
+// restriction only after its solve (as in ENZO, the coarse potential lags the restriction by one
+// step). Periodic boxes remove the root's mean density on every level. The opening kick comes
+// before the ghost fill (so ghosts and interiors agree whatever the tiling); the old state a
+// parent saves for its children's time interpolation has that kick taken back out (t^n exactly).
+//
+// Particles take the root step on every level: kick ½Δt, drift Δt (and migrate) in the root's
+// step, before the finer levels sub-cycle; the closing ½Δt kick comes after the whole W-cycle,
+// when every level's g is at t^{n+1}, each particle reading g from the level that owns it. The
+// root step obeys every level's particle limit. The gas of a refined level thus sees particles
+// at their t^{n+1} positions during its sub-steps (a first-order lag of the gas–particle coupling
+// on refined levels only; the uniform grid is second order).
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "strata/core/error.hpp"
+#include "strata/core/log.hpp"
+#include "strata/core/sum.hpp"
+#include "strata/driver/simulation.hpp"
+#include "strata/hydro/fields.hpp"
+
+namespace strata {
+
+using namespace hydro;
+
+void Simulation::setup_gravity() {
+  const std::string bc = params_.get_string("gravity.boundary");
+  gravitational_constant_ = params_.get_real("gravity.gravitational_constant");
+  gravity_courant_ = params_.get_real("gravity.courant");
+  gas_gravity_ = params_.get_bool("gravity.gas");
+  gradient_order_ = params_.get_int("gravity.gradient_order") == 4 ? GradientOrder::Fourth : GradientOrder::Second;
+  // Across inflow faces (whose rule is the problem's gas state) the potential's ghosts are copies.
+  Geometry g = geometry_;
+  for (auto& faces : g.boundary)
+    for (Boundary& b : faces)
+      if (b == Boundary::Inflow) b = Boundary::Outflow;
+  const int width = gradient_order_ == GradientOrder::Fourth ? 2 : 1;
+  std::vector<FieldInfo> fields = {{"potential", -1}, {"poisson_source", -1}, {"acceleration_x", 0},
+                                   {"acceleration_y", 1}, {"acceleration_z", 2}};
+  gravity_ = std::make_unique<Hierarchy>(g, params_.get_int("amr.refinement_ratio"), std::move(fields), width,
+                                         root().boxes(), comm_);
+  if (gravity_->level(0).owner() != root().owner()) throw std::logic_error("gravity: root patches distributed differently");
+  try {
+    poisson_ = std::make_unique<PoissonFFT>(gravity_->level(0), bc == "isolated" ? PoissonFFT::Boundaries::Isolated
+                                                                                   : PoissonFFT::Boundaries::Periodic);
+  } catch (const std::invalid_argument& e) {
+    params_.fail("gravity.boundary", e.what());
+  }
+  if (params_.get_bool("particles.enabled")) {
+    deposit_kernel_ = gravity::deposit_kernel_from_string(params_.get_string("particles.deposit"));
+    particle_courant_ = params_.get_real("particles.courant");
+    particles_ = std::make_unique<Particles>();
+    std::vector<ParticleInit> init;
+    problem_->particles(init);
+    if (comm_.root())
+      for (const ParticleInit& p : init) particles_->add(p.id, p.mass, p.position, p.velocity);
+    particles_->assign_to_hierarchy(*hierarchy_);
+    deposit_plan_ = std::make_unique<gravity::DepositPlan>(gravity_->level(0), deposit_kernel_);
+    log::info(log::format("particles: ", init.size(), " (", gravity::to_string(deposit_kernel_), " deposit)"));
+  }
+  update_gravity(0);
+  sync_gravity_levels(1);
+  if (particles_) particle_accelerations();
+}
+
+void Simulation::sync_gravity_levels(int from) {
+  // Levels from, from+1, ... take the hydro levels' boxes (and so their owners); each new level's
+  // potential is solved at once, parents first, all at the same time as the parent (alpha = 1).
+  gravity_->truncate(std::min(gravity_->num_levels(), std::max(1, from)));
+  level_poisson_.resize(static_cast<std::size_t>(gravity_->num_levels()));
+  for (int l = std::max(1, from); l < num_levels(); ++l) {
+    const Level& h = hierarchy_->level(l);
+    if (poisson_->boundaries() == PoissonFFT::Boundaries::Isolated)
+      for (const Box& b : h.boxes())
+        for (int d = 0; d < 3; ++d)
+          if (geometry_.active(d) && (b.lo[d] == h.domain().lo[d] || b.hi[d] == h.domain().hi[d]))
+            throw RuntimeFailure("isolated gravity: refined levels must keep away from the domain faces (level " +
+                                 std::to_string(l) + " touches one)");
+    gravity_->set_level(l, gravity_->make_level(l, h.boxes()));
+    if (gravity_->level(l).owner() != h.owner())
+      throw std::logic_error("gravity: level " + std::to_string(l) + " distributed differently from the hydro level");
+    level_poisson_.resize(static_cast<std::size_t>(l + 1));
+    level_poisson_[static_cast<std::size_t>(l)] = std::make_unique<PoissonMG>(gravity_->level(l));
+    update_gravity(l, 1.0);
+  }
+}
+
+void Simulation::update_gravity(int l, double alpha) {
+  Level& glevel = gravity_->level(l);
+  const Level& hlevel = hierarchy_->level(l);
+  const std::vector<int>& local = glevel.local_patches();
+  const bool isolated = poisson_->boundaries() == PoissonFFT::Boundaries::Isolated;
+  {
+    ScopedTimer t(timers_, "gravity_deposit");
+    // Periodic: the root's FFT drops the mean (k = 0); the refined levels subtract the same mean.
+    const double background = isolated ? problem_->background_density() : (l > 0 ? mean_source_ : 0.0);
+    for (int p : local) {
+      const FieldSet& u = hlevel.data(p);
+      FieldSet& w = glevel.data(p);
+      double* src = w.field(kPoissonSource);
+      const double* rho = u.field(kDensity);
+      for_each_cell(u.interior(), [&](Index i, Index j, Index k) {
+        src[w.layout().index(i, j, k)] = (gas_gravity_ ? rho[u.layout().index(i, j, k)] : 0.0) - background;
+      });
+    }
+    if (particles_ && l == 0) deposit_plan_->deposit(glevel, kPoissonSource, *particles_, gravity::DepositMode::Add);
+    else if (particles_) gravity::deposit(glevel, kPoissonSource, *particles_, deposit_kernel_, gravity::DepositMode::Add);
+    if (l == 0 && !isolated && max_level_ > 0) {
+      // The mean in a fixed order (per patch, gathered in patch order): the same on any rank count.
+      std::vector<double> per(static_cast<std::size_t>(glevel.num_patches()), 0.0);
+      for (int p : local) {
+        const FieldSet& w = glevel.data(p);
+        CompensatedSum sum;
+        for_each_cell(w.interior(), [&](Index i, Index j, Index k) { sum.add(w(kPoissonSource, i, j, k)); });
+        per[static_cast<std::size_t>(p)] = sum.value();
+      }
+      comm_.gather_per_patch(per, glevel.owner());
+      CompensatedSum total;
+      for (double v : per) total.add(v);
+      mean_source_ = total.value() / double(glevel.cells());
+    }
+  }
+  {
+    ScopedTimer t(timers_, "gravity_poisson");
+    const double scale = 4.0 * std::numbers::pi * gravitational_constant_;
+    std::vector<const FieldSet*> rhs;
+    std::vector<FieldSet*> phi;
+    for (int p : local) {
+      FieldSet& w = glevel.data(p);
+      double* src = w.field(kPoissonSource);
+      for_each_cell(w.interior(), [&](Index i, Index j, Index k) { src[w.layout().index(i, j, k)] *= scale; });
+      rhs.push_back(&w);
+      phi.push_back(&w);
+    }
+    if (l == 0) {
+      poisson_->solve(rhs, kPoissonSource, phi, kPotential);
+    } else {
+      // Dirichlet values from the parent; a cold start (zero guess), so the result is a function
+      // of the state alone.
+      gravity_->fill_ghosts(l, alpha);
+      for (FieldSet* w : phi)
+        for_each_cell(w->interior(), [&](Index i, Index j, Index k) { (*w)(kPotential, i, j, k) = 0.0; });
+      const PoissonMGResult r = level_poisson_[static_cast<std::size_t>(l)]->solve(rhs, kPoissonSource, phi, kPotential);
+      if (!r.converged)
+        log::warning(log::format("gravity: level ", l, " multigrid stopped at relative residual ", r.relative_residual,
+                                 " after ", r.iterations, " iterations"));
+    }
+  }
+  {
+    ScopedTimer t(timers_, "gravity_accel");
+    if (l == 0) glevel.fill_ghosts();
+    else gravity_->fill_ghosts(l, alpha);
+    const std::array<bool, 3> active{geometry_.active(0), geometry_.active(1), geometry_.active(2)};
+    const std::array<double, 3> dx{glevel.dx(0), glevel.dx(1), glevel.dx(2)};
+    for (int p : local) {
+      FieldSet& w = glevel.data(p);
+      if (isolated && l == 0) extrapolate_domain_ghosts(w, kPotential, glevel.domain(), active);
+      compute_acceleration(w, kPotential, w, kAcceleration, dx, active, gradient_order_);
+      if (l > 0 && gradient_order_ == GradientOrder::Fourth) coarse_fine_second_order(glevel, p, dx, active);
+    }
+  }
+}
+
+namespace {
+// True when cell c of `level` (possibly outside the domain) lies in a patch or a periodic image of one.
+bool covered(const Level& level, const std::vector<IntVect>& shifts, const IntVect& c) {
+  for (const IntVect& s : shifts) {
+    const IntVect q{c[0] + s[0], c[1] + s[1], c[2] + s[2]};
+    for (const Box& b : level.boxes())
+      if (b.contains(q)) return true;
+  }
+  return false;
+}
+}  // namespace
+
+void Simulation::coarse_fine_second_order(const Level& level, int p, const std::array<double, 3>& dx,
+                                          const std::array<bool, 3>& active) {
+  // Only the first ghost layer beyond a coarse-fine face is a Dirichlet value of the fine solve;
+  // the second is interpolated from the parent and disagrees with the fine solution at O(Δx²):
+  // the fourth-order stencil of the cells next to such a face takes central second-order
+  // differences instead, which read the first layer only.
+  FieldSet& w = gravity_->level(level.index()).data(p);
+  const Box& box = level.box(p);
+  std::vector<IntVect> shifts;
+  for (const IntVect& s : periodic_shifts(geometry_, level.domain())) shifts.push_back({-s[0], -s[1], -s[2]});
+  for (int d = 0; d < 3; ++d) {
+    if (!active[static_cast<std::size_t>(d)]) continue;
+    for (int side = 0; side < 2; ++side) {
+      Box layer = box;
+      layer.lo[d] = layer.hi[d] = side == 0 ? box.lo[d] : box.hi[d];
+      const Index step = side == 0 ? -1 : 1;
+      for_each_cell(layer, [&](Index i, Index j, Index k) {
+        IntVect far{i, j, k};
+        far[d] += 2 * step;
+        if (covered(level, shifts, far) || !level.domain().contains(far)) return;
+        IntVect up{i, j, k}, down{i, j, k};
+        up[d] += 1;
+        down[d] -= 1;
+        w(kAcceleration + d, i, j, k) =
+            -(w(kPotential, up[0], up[1], up[2]) - w(kPotential, down[0], down[1], down[2])) / (2.0 * dx[static_cast<std::size_t>(d)]);
+      });
+    }
+  }
+}
+
+namespace {
+// ρv += dt ρ g and E += (|ρv_new|² − |ρv_old|²) / (2ρ) on the interior of u, g from w.
+void kick_gas(FieldSet& u, const FieldSet& w, double dt, const Geometry& geometry) {
+  const double* rho = u.field(kDensity);
+  double* e = u.field(kEnergy);
+  for (int d = 0; d < 3; ++d) {
+    if (!geometry.active(d)) continue;
+    double* m = u.field(momentum(d));
+    const double* g = w.field(Simulation::kAcceleration + d);
+    for_each_cell(u.interior(), [&](Index i, Index j, Index k) {
+      const Index n = u.layout().index(i, j, k);
+      const double m_old = m[n];
+      const double m_new = m_old + dt * rho[n] * g[w.layout().index(i, j, k)];
+      m[n] = m_new;
+      e[n] += 0.5 * (m_new * m_new - m_old * m_old) / rho[n];
+    });
+  }
+}
+}  // namespace
+
+void Simulation::gravity_kick(int l, double dt) {
+  if (!gas_gravity_) return;
+  ScopedTimer t(timers_, "gravity_source");
+  Level& hlevel = hierarchy_->level(l);
+  for (int p : hlevel.local_patches()) kick_gas(hlevel.data(p), gravity_->level(l).data(p), dt, geometry_);
+}
+
+void Simulation::unkick_old_state(int l, double dt) {
+  // The old state of level l (what its finer levels interpolate from at their step times) is
+  // saved after the opening kick; take that kick back out of it, so it is the state at t^n.
+  if (!gas_gravity_) return;
+  ScopedTimer t(timers_, "gravity_source");
+  for (int p : hierarchy_->level(l).local_patches())
+    kick_gas(hierarchy_->old_data(l, p), gravity_->level(l).data(p), -dt, geometry_);
+}
+
+void Simulation::particle_accelerations() {
+  // Each particle reads g from the level that owns it (the finest patch containing it), with the
+  // deposit's kernel; g in the ghost cells the kernel reaches comes from siblings and the parent.
+  ScopedTimer t(timers_, "particle_accel");
+  for (int l = 0; l < gravity_->num_levels(); ++l) {
+    if (l == 0) gravity_->level(0).fill_ghosts();
+    else gravity_->fill_ghosts(l, 1.0);
+    gravity::interpolate_acceleration(gravity_->level(l), kAcceleration, *particles_, particle_accel_, deposit_kernel_);
+  }
+}
+
+void Simulation::particle_kick(double dt) {
+  if (!particles_) return;
+  ScopedTimer t(timers_, "particle_kick");
+  particles_->kick(dt, particle_accel_, 1.0, 0.0);
+}
+
+void Simulation::drift_particles(double dt) {
+  if (!particles_) return;
+  {
+    ScopedTimer t(timers_, "particle_drift");
+    particles_->drift(dt, 1.0);
+  }
+  ScopedTimer t(timers_, "particle_migrate");
+  particles_->assign_to_hierarchy(*hierarchy_);
+}
+
+double Simulation::gravity_timestep(int l) const {
+  // Δt ≤ C_g sqrt(Δx / |g|) with the largest |g| the gas cells of level l (when they feel
+  // gravity) and the particles see; Δt ≤ C_p Δx / |v_d| for the particles.
+  const Level& glevel = gravity_->level(l);
+  double g2 = 0.0;
+  if (gas_gravity_)
+    for (int p : glevel.local_patches()) {
+      const FieldSet& w = glevel.data(p);
+      for_each_cell(w.interior(), [&](Index i, Index j, Index k) {
+        const Index n = w.layout().index(i, j, k);
+        double s = 0.0;
+        for (int d = 0; d < 3; ++d) s += w.field(kAcceleration + d)[n] * w.field(kAcceleration + d)[n];
+        g2 = std::max(g2, s);
+      });
+    }
+  if (particles_ && l == 0)
+    for (std::size_t i = 0; i < particles_->size(); ++i) {
+      double s = 0.0;
+      for (int d = 0; d < 3; ++d) s += particle_accel_[static_cast<std::size_t>(d)][i] * particle_accel_[static_cast<std::size_t>(d)][i];
+      g2 = std::max(g2, s);
+    }
+  g2 = comm_.max(g2);
+  double h = std::numeric_limits<double>::infinity();
+  for (int d = 0; d < 3; ++d)
+    if (geometry_.active(d)) h = std::min(h, glevel.dx(d));
+  double dt = g2 > 0.0 ? gravity_courant_ * std::sqrt(h / std::sqrt(g2)) : std::numeric_limits<double>::infinity();
+  // Particles take root steps (on every level): the root step obeys the limit of every level.
+  if (particles_ && l == 0)
+    for (int k = 0; k < num_levels(); ++k) dt = std::min(dt, particles_->timestep(hierarchy_->level(k), particle_courant_, 1.0));
+  return dt;
+}
+
+void Simulation::restore_gravity(const io::SnapshotData& data, const std::string& checkpoint) {
+  // The levels as the hydro levels now are, then every gravity field as it was written.
+  gravity_->truncate(1);
+  level_poisson_.resize(1);
+  for (int l = 1; l < num_levels(); ++l) {
+    gravity_->set_level(l, gravity_->make_level(l, hierarchy_->level(l).boxes()));
+    level_poisson_.resize(static_cast<std::size_t>(l + 1));
+    level_poisson_[static_cast<std::size_t>(l)] = std::make_unique<PoissonMG>(gravity_->level(l));
+  }
+  for (int l = 0; l < num_levels(); ++l) {
+    const io::SnapshotLevel& level = data.levels[static_cast<std::size_t>(l)];
+    Level& target = gravity_->level(l);
+    for (int f = 0; f < gravity_->num_fields(); ++f) {
+      const std::string name = "gravity_" + gravity_->fields()[static_cast<std::size_t>(f)].name;
+      auto it = level.fields.find(name);
+      if (it == level.fields.end()) throw InputError(checkpoint + ": has no dataset " + name + " (a run without gravity?)");
+      for (int p : target.local_patches()) {
+        FieldSet& w = target.data(p);
+        for (std::size_t q = 0; q < level.boxes.size(); ++q) {
+          const Box overlap = intersect(level.boxes[q], target.box(p));
+          if (overlap.empty()) continue;
+          const Box& src = level.boxes[q];
+          for_each_cell(overlap, [&](Index i, Index j, Index k) {
+            const Index at = level.offsets[q] + (i - src.lo[0]) + src.length(0) * ((j - src.lo[1]) + src.length(1) * (k - src.lo[2]));
+            w(f, i, j, k) = it->second[static_cast<std::size_t>(at)];
+          });
+        }
+      }
+    }
+  }
+  if (!particles_) return;
+  if (!data.has_particles) throw InputError(checkpoint + ": has no /particles (a run without particles?)");
+  particles_->clear();
+  if (comm_.root())
+    for (std::size_t i = 0; i < data.particle_id.size(); ++i)
+      particles_->add(data.particle_id[i], data.particle_mass[i],
+                      {data.particle_position[3 * i], data.particle_position[3 * i + 1], data.particle_position[3 * i + 2]},
+                      {data.particle_velocity[3 * i], data.particle_velocity[3 * i + 1], data.particle_velocity[3 * i + 2]});
+  particles_->assign_to_hierarchy(*hierarchy_);
+  particle_accelerations();
+}
+
+}  // namespace strata
