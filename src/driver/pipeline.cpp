@@ -8,9 +8,11 @@
 namespace strata {
 
 const std::vector<std::string>& known_operators() {
-  static const std::vector<std::string> ops = {"initialise", "timestep",  "ghost_fill", "hydro_sweeps", "floors",
-                                               "restriction", "reflux",   "regrid",     "state_check",  "output",
-                                               "checkpoint",  "restart"};
+  static const std::vector<std::string> ops = {
+      "initialise",    "timestep",       "ghost_fill",     "hydro_sweeps",  "floors",         "gravity_deposit",
+      "gravity_poisson", "gravity_accel", "gravity_source", "particle_kick", "particle_drift", "particle_migrate",
+      "particle_accel", "restriction",    "reflux",         "regrid",        "state_check",    "output",
+      "checkpoint",     "restart"};
   return ops;
 }
 
@@ -58,8 +60,26 @@ Pipeline describe_pipeline(const Params& params) {
                       "or refluxing, no flux capture");
     p.idle.insert(p.idle.end(), {"restriction", "reflux", "regrid"});
   }
-  p.skips.push_back("gravity: off — no deposit, no Poisson solve, no potential or acceleration arrays");
-  p.skips.push_back("particles: none — no particle arrays, push or migration");
+  const bool gravity = params.get_bool("gravity.enabled");
+  const bool particles = params.get_bool("particles.enabled");
+  if (gravity) {
+    const bool gas = params.get_bool("gravity.gas");
+    p.runs.push_back("gravity: " + params.get_string("gravity.boundary") + " FFT Poisson solve on the root level" +
+                     (max_level > 0 ? ", hypre multigrid on refined levels" : "") + ", accelerations of order " +
+                     std::to_string(params.get_int("gravity.gradient_order")) +
+                     (gas ? ", gas sources (half kicks around the sweeps)" : "; the gas neither gravitates nor feels gravity"));
+    if (!gas) p.idle.push_back("gravity_source");
+  } else {
+    p.skips.push_back("gravity: off — no deposit, no Poisson solve, no potential or acceleration arrays");
+    p.idle.insert(p.idle.end(), {"gravity_deposit", "gravity_poisson", "gravity_accel", "gravity_source"});
+  }
+  if (particles) {
+    p.runs.push_back("particles: " + params.get_string("particles.deposit") +
+                     " deposit and interpolation, kick-drift-kick, migration to the finest patch's rank");
+  } else {
+    p.skips.push_back("particles: none — no particle arrays, push or migration");
+    p.idle.insert(p.idle.end(), {"particle_kick", "particle_drift", "particle_migrate", "particle_accel"});
+  }
   p.skips.push_back("cosmology: off — no expansion terms (a = 1)");
   if (params.get_int("output.checkpoint_interval") > 0 || params.get_real("output.checkpoint_minutes") > 0)
     p.runs.push_back("checkpoints: every " + std::to_string(params.get_int("output.checkpoint_interval")) +
