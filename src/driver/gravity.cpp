@@ -166,6 +166,9 @@ void Simulation::update_gravity(int l, double alpha) {
       for (FieldSet* w : phi)
         for_each_cell(w->interior(), [&](Index i, Index j, Index k) { (*w)(kPotential, i, j, k) = 0.0; });
       const PoissonMGResult r = level_poisson_[static_cast<std::size_t>(l)]->solve(rhs, kPoissonSource, phi, kPotential);
+      ++mg_solves_;
+      mg_iterations_ += r.iterations;
+      mg_worst_residual_ = std::max(mg_worst_residual_, r.relative_residual);
       if (!r.converged)
         log::warning(log::format("gravity: level ", l, " multigrid stopped at relative residual ", r.relative_residual,
                                  " after ", r.iterations, " iterations"));

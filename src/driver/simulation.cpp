@@ -914,6 +914,12 @@ void Simulation::run() {
                 rel(start.mass, end.mass), rel(start.energy, end.energy));
   log::info(buf);
   if (floor_cells_ > 0) log::warning(log::format("floors acted on ", floor_cells_, " cell updates in this run"));
+  if (mg_solves_ > 0) {
+    char mg[200];
+    std::snprintf(mg, sizeof mg, "multigrid: %lld level solves, %.1f iterations on average, largest final relative "
+                  "residual %.2e", mg_solves_, double(mg_iterations_) / double(mg_solves_), mg_worst_residual_);
+    log::info(mg);
+  }
   const long long fallbacks = comm_.sum(static_cast<std::int64_t>(scratch_.fallback_faces));
   const long long reverted = comm_.sum(static_cast<std::int64_t>(reflux_reverts_));
   if (reverted > 0)

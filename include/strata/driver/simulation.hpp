@@ -146,6 +146,8 @@ class Simulation {
   long long prolong_fallbacks_ = 0;
   long long reflux_skips_ = 0;
   long long reflux_reverts_ = 0;
+  long long mg_solves_ = 0, mg_iterations_ = 0;  // refined-level Poisson solves (reported at the end)
+  double mg_worst_residual_ = 0.0;
   Timers timers_;
   std::unique_ptr<Hierarchy> gravity_;  // null without gravity; its levels have the hydro levels' patches
   std::unique_ptr<PoissonFFT> poisson_;
