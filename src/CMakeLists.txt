@@ -14,6 +14,7 @@ strata_module(hydro DEPS strata_core)
 strata_module(io DEPS strata_mesh PkgConfig::HDF5)
 strata_module(particles DEPS strata_mesh)
 strata_module(gravity DEPS strata_mesh strata_particles FFTW::fftw3_mpi HYPRE::HYPRE)
+strata_module(cosmology DEPS strata_core)
 
 # Problem generators register themselves by name from static initialisers: an object library
 # keeps every one of them in the link.
@@ -26,7 +27,7 @@ file(GLOB driver_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/driver/*.
 list(FILTER driver_sources EXCLUDE REGEX ".*/main\\.cpp$")
 add_library(strata_driver STATIC ${driver_sources})
 target_include_directories(strata_driver PUBLIC ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(strata_driver PUBLIC strata_io strata_hydro strata_gravity strata_particles strata_mesh)
+target_link_libraries(strata_driver PUBLIC strata_io strata_hydro strata_gravity strata_particles strata_cosmology strata_mesh)
 add_dependencies(strata_driver strata_problems)
 
 # What every program links: the driver and, as object files (never dropped by the linker),
