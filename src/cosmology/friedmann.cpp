@@ -30,9 +30,7 @@ Cosmology::Cosmology(double omega_m, double omega_lambda, double omega_b, double
   d_early_today_ = growth_factor_early(1.0);
 }
 
-double Cosmology::e2(double a) const {
-  return omega_m_ / (a * a * a) + omega_k_ / (a * a) + omega_lambda_;
-}
+double Cosmology::e2(double a) const { return omega_m_ / (a * a * a) + omega_k_ / (a * a) + omega_lambda_; }
 
 double Cosmology::E(double a) const { return std::sqrt(e2(a)); }
 
@@ -58,7 +56,8 @@ double Cosmology::scale_factor(double h0_t) const {
   while (age(hi) < h0_t) {
     lo = hi;
     hi *= 2;
-    if (hi > 1e12 || !(e2(hi) > 0)) throw RuntimeFailure("cosmology: no scale factor reaches H0 t = " + std::to_string(h0_t));
+    if (hi > 1e12 || !(e2(hi) > 0))
+      throw RuntimeFailure("cosmology: no scale factor reaches H0 t = " + std::to_string(h0_t));
   }
   // Early-time (matter-dominated) guess a = (3 sqrt(Ω_m) H0 t / 2)^(2/3), kept inside the bracket.
   double a = std::pow(1.5 * std::sqrt(omega_m_) * h0_t, 2.0 / 3.0);
@@ -66,7 +65,10 @@ double Cosmology::scale_factor(double h0_t) const {
   for (int iter = 0; iter < 200; ++iter) {
     const double g = age(a) - h0_t;
     if (g == 0) return a;
-    if (g < 0) lo = a; else hi = a;
+    if (g < 0)
+      lo = a;
+    else
+      hi = a;
     double next = a - g * adot(a);  // Newton: dt/da = 1/(a E)
     if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
     if (std::abs(next - a) <= 1e-15 * a) return next;

@@ -54,8 +54,7 @@ double adaptive(const F& f, double a, double b, double whole, double abs_tol, in
   // could never be met).
   const double err = std::abs(halves - whole);
   if (err <= abs_tol || err <= 1e-15 * std::abs(halves) || depth >= 30) return halves;
-  return adaptive(f, a, m, left, 0.5 * abs_tol, depth + 1) +
-         adaptive(f, m, b, right, 0.5 * abs_tol, depth + 1);
+  return adaptive(f, a, m, left, 0.5 * abs_tol, depth + 1) + adaptive(f, m, b, right, 0.5 * abs_tol, depth + 1);
 }
 
 // ∫_a^b f with relative accuracy rel_tol (of the whole integral), starting from `panels` equal

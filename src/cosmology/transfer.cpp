@@ -66,7 +66,7 @@ EisensteinHu::EisensteinHu(const Cosmology& c, double t_cmb) : h_(c.h()) {
 }
 
 double EisensteinHu::t0_tilde(double k, double alpha_c, double beta_c) const {
-  const double q = k / (13.41 * k_eq_);  // eq. (10)
+  const double q = k / (13.41 * k_eq_);                                        // eq. (10)
   const double C = 14.2 / alpha_c + 386.0 / (1.0 + 69.9 * std::pow(q, 1.08));  // eq. (20)
   const double L = std::log(kE + 1.8 * beta_c * q);
   return L / (L + C * q * q);  // eq. (19)
@@ -100,7 +100,7 @@ double EisensteinHu::no_wiggle(double k_h_mpc) const {
   const double x = 0.43 * k * s_fit_;
   const double x2 = x * x;
   const double gamma_eff = omega_m_ / h_ * (alpha_gamma_ + (1.0 - alpha_gamma_) / (1.0 + x2 * x2));  // eq. (30), Ω_m h
-  const double q = k_h_mpc * theta_ * theta_ / gamma_eff;  // eq. (28)
+  const double q = k_h_mpc * theta_ * theta_ / gamma_eff;                                            // eq. (28)
   const double L0 = std::log(2.0 * kE + 1.8 * q);
   const double C0 = 14.2 + 731.0 / (1.0 + 62.5 * q);
   return L0 / (L0 + C0 * q * q);  // eq. (29)
@@ -114,16 +114,13 @@ double top_hat_window(double x) {
   return 3.0 * (std::sin(x) - x * std::cos(x)) / (x * x * x);
 }
 
-LinearPower::LinearPower(const Cosmology& cosmology, double n_s, double sigma8, TransferModel model,
-                         double t_cmb)
+LinearPower::LinearPower(const Cosmology& cosmology, double n_s, double sigma8, TransferModel model, double t_cmb)
     : cosmology_(cosmology), eh_(cosmology, t_cmb), model_(model), n_s_(n_s), amplitude_(1.0) {
   if (!(sigma8 > 0)) throw InputError("cosmology: sigma8 must be > 0 (got " + std::to_string(sigma8) + ")");
   amplitude_ = sigma8 * sigma8 / sigma2_unnormalised(8.0);
 }
 
-double LinearPower::transfer(double k) const {
-  return model_ == TransferModel::full ? eh_.full(k) : eh_.no_wiggle(k);
-}
+double LinearPower::transfer(double k) const { return model_ == TransferModel::full ? eh_.full(k) : eh_.no_wiggle(k); }
 
 double LinearPower::operator()(double k) const {
   if (!(k > 0)) return 0;

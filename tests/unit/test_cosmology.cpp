@@ -6,14 +6,17 @@
 #include <cmath>
 #include <vector>
 
+#include "strata/core/error.hpp"
 #include "strata/cosmology/friedmann.hpp"
 #include "strata/cosmology/transfer.hpp"
 #include "strata/cosmology/units.hpp"
+#include "strata/cosmology/zeldovich.hpp"
 
 using strata::cosmology::Cosmology;
 using strata::cosmology::EisensteinHu;
 using strata::cosmology::LinearPower;
 using strata::cosmology::TransferModel;
+using strata::cosmology::ZeldovichPancake;
 
 namespace {
 
@@ -96,7 +99,8 @@ TEST(Cosmology, OpenUniverseAgeAndGrowthMatchTheClosedForms) {
 }
 
 TEST(Cosmology, LambdaCdmGrowthFactorMatchesCarrollPressTurner) {
-  for (const auto& [om, ol] : std::vector<std::pair<double, double>>{{0.3, 0.7}, {0.268, 0.732}, {0.5, 0.5}, {0.3, 0.0}}) {
+  for (const auto& [om, ol] :
+       std::vector<std::pair<double, double>>{{0.3, 0.7}, {0.268, 0.732}, {0.5, 0.5}, {0.3, 0.0}}) {
     const Cosmology c(om, ol, 0.0, 0.7);
     EXPECT_NEAR(c.growth_factor_early(1.0) / cpt92(om, ol), 1.0, 0.01) << "Ω_m " << om << ", Ω_Λ " << ol;
     const double a = 0.5;  // at a < 1 with the Ω's of that epoch
@@ -109,7 +113,8 @@ TEST(Cosmology, LambdaCdmGrowthFactorMatchesCarrollPressTurner) {
 }
 
 TEST(Cosmology, GrowthRateIsTheLogDerivativeAndNearOmegaToThe055) {
-  for (const auto& [om, ol] : std::vector<std::pair<double, double>>{{0.3, 0.7}, {0.268, 0.732}, {0.3, 0.0}, {0.4, 0.8}}) {
+  for (const auto& [om, ol] :
+       std::vector<std::pair<double, double>>{{0.3, 0.7}, {0.268, 0.732}, {0.3, 0.0}, {0.4, 0.8}}) {
     const Cosmology c(om, ol, 0.0, 0.7);
     for (const double a : {0.05, 0.25, 0.5, 1.0, 2.0}) {
       const double h = 1e-4;
@@ -144,7 +149,8 @@ TEST(EisensteinHu, NoWiggleLimits) {
   // 1 − T ≈ C0 q² / L0 ∝ k² at small k (1.04e-4 at k = 1e-4 h/Mpc).
   EXPECT_NEAR(eh.no_wiggle(1e-6), 1.0, 1e-7);
   EXPECT_NEAR(eh.no_wiggle(1e-4), 1.0, 2e-4);
-  EXPECT_NEAR((1.0 - eh.no_wiggle(1e-5)) / (1.0 - eh.no_wiggle(1e-6)), 100.0, 0.5);  // 99.73: C0 and L0 still vary with q
+  EXPECT_NEAR((1.0 - eh.no_wiggle(1e-5)) / (1.0 - eh.no_wiggle(1e-6)), 100.0,
+              0.5);  // 99.73: C0 and L0 still vary with q
   double previous = 1.0;
   for (double k = 1e-5; k < 1e4; k *= 1.5) {
     const double t = eh.no_wiggle(k);
@@ -165,7 +171,8 @@ TEST(EisensteinHu, NoWiggleLimits) {
 }
 
 TEST(EisensteinHu, FullFormAgreesWithTheNoWiggleForm) {
-  for (const auto& c : {Cosmology(0.3, 0.7, 0.04, 0.7), Cosmology(0.268, 0.732, 0.0441, 0.704), Cosmology(0.3, 0.7, 0.0, 0.7)}) {
+  for (const auto& c :
+       {Cosmology(0.3, 0.7, 0.04, 0.7), Cosmology(0.268, 0.732, 0.0441, 0.704), Cosmology(0.3, 0.7, 0.0, 0.7)}) {
     const EisensteinHu eh(c);
     EXPECT_NEAR(eh.full(1e-5), 1.0, 1e-4);
     // The fitted sound horizon (eq. 26) is within 2% of the one of eq. (6).
@@ -191,4 +198,44 @@ TEST(LinearPower, Sigma8NormalisationIsReproduced) {
   const Cosmology enzo(0.268, 0.732, 0.0441, 0.704);
   const LinearPower p(enzo, 0.9632, 0.828);
   EXPECT_NEAR(sigma_simpson(p, 8.0) / 0.828, 1.0, 1e-6);
+}
+
+// PROBLEMS.md's pancake: Ω_m = 1, h = 0.5, 64 Mpc/h, z_c = 1, at z_i = 20.
+TEST(Zeldovich, EinsteinDeSitterPancakeMatchesTheProblemsFormulae) {
+  const Cosmology eds(1.0, 0.0, 0.0, 0.5);
+  const double box = 64.0, zc = 1.0, z = 20.0, k = 2.0 * kPi / box;
+  const ZeldovichPancake pancake(eds, box, 1.0 / (1.0 + zc));
+  EXPECT_NEAR(pancake.amplitude(1.0 / (1.0 + z)), (1.0 + zc) / (1.0 + z), 1e-14);
+  for (double q = -32.0; q <= 32.0; q += 3.7) {
+    const auto st = pancake.lagrangian(q, 1.0 / (1.0 + z));
+    const double A = (1.0 + zc) / (1.0 + z);
+    EXPECT_NEAR(st.x, q - A * std::sin(k * q) / k, 1e-12);
+    EXPECT_NEAR(st.density, 1.0 / (1.0 - A * std::cos(k * q)), 1e-13);
+    EXPECT_NEAR(st.velocity, -(1.0 + zc) / std::sqrt(1.0 + z) * std::sin(k * q) / k, 1e-12);
+  }
+  for (const double a : {0.01, 0.3, 1.0}) {
+    EXPECT_NEAR(strata::cosmology::zeldovich_velocity_factor(eds, a), 1.0 / std::sqrt(a), 1e-12);
+  }
+}
+
+// In ΛCDM: ρ/ρ̄ is 1/(dx/dq) and v is a dx/dt along the element's path (t from the age).
+TEST(Zeldovich, PancakeDensityAndVelocityAreTheJacobianAndTheTimeDerivative) {
+  const Cosmology c(0.268, 0.732, 0.0441, 0.704);
+  const double box = 32.0;
+  const ZeldovichPancake pancake(c, box, 0.6);
+  for (const double a : {0.02, 0.3, 0.55}) {
+    const double t = c.age(a), dt = 1e-5 * t;
+    const double a_plus = c.scale_factor(t + dt), a_minus = c.scale_factor(t - dt);
+    for (double q = -15.0; q <= 15.0; q += 2.9) {
+      const auto st = pancake.lagrangian(q, a);
+      const double dq = 1e-5;
+      const double jac = (pancake.lagrangian(q + dq, a).x - pancake.lagrangian(q - dq, a).x) / (2 * dq);
+      EXPECT_NEAR(st.density * jac, 1.0, 1e-8) << "a " << a << ", q " << q;
+      const double v = a * (pancake.lagrangian(q, a_plus).x - pancake.lagrangian(q, a_minus).x) / (2 * dt);
+      EXPECT_NEAR(st.velocity, v, 1e-7 * (std::abs(v) + 1.0)) << "a " << a << ", q " << q;
+      const auto back = pancake.eulerian(st.x, a);
+      EXPECT_NEAR(back.q, q, 1e-12) << "a " << a << ", q " << q;
+    }
+  }
+  EXPECT_THROW(pancake.eulerian(1.0, 0.7), strata::RuntimeFailure);
 }

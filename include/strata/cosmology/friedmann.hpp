@@ -34,13 +34,13 @@ class Cosmology {
   double h() const { return h_; }
   double hubble0_cgs() const { return h_ * kHubble100Cgs; }  // H0 in s⁻¹
 
-  double E(double a) const;                 // H(a)/H0
-  double adot(double a) const;              // ȧ/H0 = a E(a)
-  double omega_m_at(double a) const;        // Ω_m(a) = Ω_m a⁻³ / E²
-  double omega_lambda_at(double a) const;   // Ω_Λ(a) = Ω_Λ / E²
+  double E(double a) const;                // H(a)/H0
+  double adot(double a) const;             // ȧ/H0 = a E(a)
+  double omega_m_at(double a) const;       // Ω_m(a) = Ω_m a⁻³ / E²
+  double omega_lambda_at(double a) const;  // Ω_Λ(a) = Ω_Λ / E²
 
-  double age(double a) const;               // H0 t(a), t(0) = 0
-  double scale_factor(double h0_t) const;   // a(t), the inverse of age(); h0_t = H0 t > 0
+  double age(double a) const;              // H0 t(a), t(0) = 0
+  double scale_factor(double h0_t) const;  // a(t), the inverse of age(); h0_t = H0 t > 0
 
   double growth_factor(double a) const;        // D(a), normalised D(1) = 1
   double growth_factor_early(double a) const;  // D(a) normalised so D → a as a → 0

@@ -34,8 +34,7 @@ class EisensteinHu {
 
   double h_, omega_m_, omega_b_, f_b_, f_c_, theta_;
   // eqs. (2)–(24) (k in Mpc⁻¹, lengths in Mpc)
-  double z_eq_, k_eq_, z_d_, r_d_, r_eq_, s_, k_silk_, alpha_c_, beta_c_, alpha_b_, beta_b_,
-      beta_node_;
+  double z_eq_, k_eq_, z_d_, r_d_, r_eq_, s_, k_silk_, alpha_c_, beta_c_, alpha_b_, beta_b_, beta_node_;
   // eqs. (26), (31)
   double s_fit_, alpha_gamma_;
 };
@@ -46,14 +45,14 @@ enum class TransferModel { no_wiggle, full };
 // W(x) = 3 (sin x − x cos x)/x³: σ²(R) = (1/2π²) ∫ k² P(k) W(kR)² dk. k in h/Mpc, P in (Mpc/h)³.
 class LinearPower {
  public:
-  LinearPower(const Cosmology& cosmology, double n_s, double sigma8,
-              TransferModel model = TransferModel::full, double t_cmb = 2.7255);
+  LinearPower(const Cosmology& cosmology, double n_s, double sigma8, TransferModel model = TransferModel::full,
+              double t_cmb = 2.7255);
 
   double transfer(double k_h_mpc) const;
-  double operator()(double k_h_mpc) const;           // P(k) today
-  double at(double k_h_mpc, double a) const;         // P(k) D(a)², D(1) = 1
-  double sigma(double r_mpc_h) const;                // σ(R) today, top hat
-  double amplitude() const { return amplitude_; }    // A
+  double operator()(double k_h_mpc) const;         // P(k) today
+  double at(double k_h_mpc, double a) const;       // P(k) D(a)², D(1) = 1
+  double sigma(double r_mpc_h) const;              // σ(R) today, top hat
+  double amplitude() const { return amplitude_; }  // A
   double n_s() const { return n_s_; }
   const Cosmology& cosmology() const { return cosmology_; }
 

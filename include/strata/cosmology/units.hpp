@@ -24,10 +24,10 @@
 
 namespace strata::cosmology {
 
-inline constexpr double kGravityCgs = 6.67430e-8;        // CODATA 2018, cm³ g⁻¹ s⁻²
-inline constexpr double kBoltzmannCgs = 1.380649e-16;    // erg K⁻¹ (exact)
+inline constexpr double kGravityCgs = 6.67430e-8;          // CODATA 2018, cm³ g⁻¹ s⁻²
+inline constexpr double kBoltzmannCgs = 1.380649e-16;      // erg K⁻¹ (exact)
 inline constexpr double kHydrogenMassCgs = 1.6735575e-24;  // g (H atom)
-inline constexpr double kSolarMassCgs = 1.98841e33;      // g
+inline constexpr double kSolarMassCgs = 1.98841e33;        // g
 
 struct CodeUnits {
   double length = 1;    // cm (comoving)
