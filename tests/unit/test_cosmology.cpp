@@ -200,6 +200,25 @@ TEST(LinearPower, Sigma8NormalisationIsReproduced) {
   EXPECT_NEAR(sigma_simpson(p, 8.0) / 0.828, 1.0, 1e-6);
 }
 
+// An independent implementation: the benchmark table of the Core Cosmology Library (LSSTDESC/CCL,
+// benchmarks/data/model1_pk_eh.txt): the full EH98 P(k) at z = 0 for Ω_c = 0.25, Ω_b = 0.05,
+// h = 0.7, σ8 = 0.8, n_s = 0.96, no radiation, T_cmb = 2.725 K; k in h/Mpc, P in (Mpc/h)³.
+// Ours agrees to 2.8e-4 (3e-5 away from the acoustic features).
+TEST(LinearPower, FullEisensteinHuMatchesTheCclBenchmark) {
+  const std::vector<std::pair<double, double>> table = {
+      {0.001, 3895.01},      {0.00125893, 4820.41}, {0.00158489, 5944.14}, {0.00199526, 7293.37}, {0.00251189, 8888.94},
+      {0.00316228, 10738.6}, {0.00398107, 12828},   {0.00501187, 15110.6}, {0.00630957, 17496.7}, {0.00794328, 19844},
+      {0.01, 21948.4},       {0.0125893, 23536.4},  {0.0158489, 24261},    {0.0199526, 23736.2},  {0.0251189, 21710.2},
+      {0.0316228, 18450.2},  {0.0398107, 14916.5},  {0.0501187, 12106.2},  {0.0630957, 10236.8},  {0.0794328, 8235.55},
+      {0.1, 5448.59},        {0.125893, 4081.54},   {0.158489, 2678.47},   {0.199526, 1884.71},   {0.251189, 1208.38},
+      {0.316228, 766.369},   {0.398107, 475.555},   {0.501187, 293.38},    {0.630957, 178.049},   {0.794328, 106.733},
+      {1, 63.2412},          {1.25893, 37.0729},    {1.58489, 21.5199},    {1.99526, 12.3786},    {2.51189, 7.06106},
+      {3.16228, 3.99686},    {3.98107, 2.24641},    {5.01187, 1.25438},    {6.30957, 0.696262},   {7.94328, 0.384353},
+      {10, 0.211105}};
+  const LinearPower p(Cosmology(0.3, 0.7, 0.05, 0.7), 0.96, 0.8, TransferModel::full, 2.725);
+  for (const auto& [k, pk] : table) EXPECT_NEAR(p(k) / pk, 1.0, 5e-4) << "k " << k;
+}
+
 // PROBLEMS.md's pancake: Ω_m = 1, h = 0.5, 64 Mpc/h, z_c = 1, at z_i = 20.
 TEST(Zeldovich, EinsteinDeSitterPancakeMatchesTheProblemsFormulae) {
   const Cosmology eds(1.0, 0.0, 0.0, 0.5);
