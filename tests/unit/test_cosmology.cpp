@@ -258,3 +258,16 @@ TEST(Zeldovich, PancakeDensityAndVelocityAreTheJacobianAndTheTimeDerivative) {
   }
   EXPECT_THROW(pancake.eulerian(1.0, 0.7), strata::RuntimeFailure);
 }
+
+TEST(Cosmology, BadParametersAreRefusedInOneLine) {
+  EXPECT_THROW(Cosmology(0.0, 0.7, 0.0, 0.7), strata::InputError);
+  EXPECT_THROW(Cosmology(0.3, 0.7, 0.4, 0.7), strata::InputError);   // Ω_b > Ω_m
+  EXPECT_THROW(Cosmology(0.3, 0.7, 0.04, 0.0), strata::InputError);  // h
+  EXPECT_THROW(Cosmology(0.3, 3.0, 0.04, 0.7), strata::InputError);  // no big bang: H² < 0 before a = 1
+  EXPECT_THROW(LinearPower(Cosmology(0.3, 0.7, 0.04, 0.7), 1.0, 0.0), strata::InputError);
+  EXPECT_THROW(ZeldovichPancake(Cosmology(1.0, 0.0, 0.0, 0.5), 0.0, 0.5), strata::InputError);
+  // A closed universe that recollapses (Ω_m = 3, Ω_Λ = 0, turn-around at a = 1.5) has no a(t)
+  // beyond its maximum age.
+  const Cosmology closed(3.0, 0.0, 0.0, 0.7);
+  EXPECT_THROW(closed.scale_factor(10.0), strata::RuntimeFailure);
+}

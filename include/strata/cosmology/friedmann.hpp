@@ -41,6 +41,8 @@ class Cosmology {
 
   double age(double a) const;              // H0 t(a), t(0) = 0
   double scale_factor(double h0_t) const;  // a(t), the inverse of age(); h0_t = H0 t > 0
+  // (a recollapsing universe's a(t) is searched only on doubling brackets where H² > 0: past that a
+  // strata::RuntimeFailure is thrown)
 
   double growth_factor(double a) const;        // D(a), normalised D(1) = 1
   double growth_factor_early(double a) const;  // D(a) normalised so D → a as a → 0
