@@ -15,7 +15,8 @@ import tempfile
 
 # Shares of the evolution: set-up and the final snapshot (which dominate a few cycles of a 1D run)
 # are left out.
-COLUMNS = ["hydro_sweeps", "ghost_fill", "timestep", "regrid", "restriction", "reflux", "floors"]
+COLUMNS = ["hydro_sweeps", "ghost_fill", "timestep", "regrid", "restriction", "reflux", "gravity_poisson",
+           "gravity_deposit", "particle_kick"]
 
 
 def skips_of(strata, path):
