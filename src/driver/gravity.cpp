@@ -342,18 +342,7 @@ void Simulation::restore_gravity(const io::SnapshotData& data, const std::string
       const std::string name = "gravity_" + gravity_->fields()[static_cast<std::size_t>(f)].name;
       auto it = level.fields.find(name);
       if (it == level.fields.end()) throw InputError(checkpoint + ": has no dataset " + name + " (a run without gravity?)");
-      for (int p : target.local_patches()) {
-        FieldSet& w = target.data(p);
-        for (std::size_t q = 0; q < level.boxes.size(); ++q) {
-          const Box overlap = intersect(level.boxes[q], target.box(p));
-          if (overlap.empty()) continue;
-          const Box& src = level.boxes[q];
-          for_each_cell(overlap, [&](Index i, Index j, Index k) {
-            const Index at = level.offsets[q] + (i - src.lo[0]) + src.length(0) * ((j - src.lo[1]) + src.length(1) * (k - src.lo[2]));
-            w(f, i, j, k) = it->second[static_cast<std::size_t>(at)];
-          });
-        }
-      }
+      for (int p : target.local_patches()) io::copy_dataset(level, it->second, target.box(p), target.data(p), f);
     }
   }
   if (!particles_) return;

@@ -768,18 +768,7 @@ void Simulation::restart(const std::string& checkpoint) {
       if (it == level.fields.end()) fail("has no dataset " + name + " (a run with other fields?)");
       const std::vector<double>& values = it->second;
       // The checkpoint's patches may be cut differently from this run's: copy by cell index.
-      for (int p : target.local_patches()) {
-        FieldSet& u = target.data(p);
-        for (std::size_t q = 0; q < level.boxes.size(); ++q) {
-          const Box overlap = intersect(level.boxes[q], target.box(p));
-          if (overlap.empty()) continue;
-          const Box& src = level.boxes[q];
-          for_each_cell(overlap, [&](Index i, Index j, Index k) {
-            const Index at = level.offsets[q] + (i - src.lo[0]) + src.length(0) * ((j - src.lo[1]) + src.length(1) * (k - src.lo[2]));
-            u(f, i, j, k) = values[static_cast<std::size_t>(at)];
-          });
-        }
-      }
+      for (int p : target.local_patches()) io::copy_dataset(level, values, target.box(p), target.data(p), f);
     }
   }
   const auto& st = data.info.checkpoint_state;

@@ -407,6 +407,19 @@ std::vector<T> read_dataset(hid_t group, const char* name, hid_t type, const std
 }
 }  // namespace
 
+void copy_dataset(const SnapshotLevel& level, const std::vector<double>& values, const Box& box, FieldSet& u,
+                  int field) {
+  for (std::size_t q = 0; q < level.boxes.size(); ++q) {
+    const Box overlap = intersect(level.boxes[q], box);
+    if (overlap.empty()) continue;
+    const Box& src = level.boxes[q];
+    for_each_cell(overlap, [&](Index i, Index j, Index k) {
+      const Index at = level.offsets[q] + (i - src.lo[0]) + src.length(0) * ((j - src.lo[1]) + src.length(1) * (k - src.lo[2]));
+      u(field, i, j, k) = values[static_cast<std::size_t>(at)];
+    });
+  }
+}
+
 SnapshotData read_snapshot(const std::string& path) {
   if (!std::filesystem::exists(path)) throw InputError(path + ": no such file");
   verify_header(path);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "strata/problems/cell_average.hpp"
 #include "strata/problems/problem.hpp"
 
 namespace strata {
@@ -29,24 +30,8 @@ class Blast final : public Problem {
   GasState state(const std::array<double, 3>& centre, const std::array<double, 3>& dx) const override {
     // Fraction of the cell inside the sphere from a 4^dim sub-cell sample, so the initial sphere is
     // as round as the grid allows and the same on every decomposition.
-    constexpr int n = 4;
-    int inside = 0, total = 0;
-    const int nx = geometry_.active(0) ? n : 1, ny = geometry_.active(1) ? n : 1, nz = geometry_.active(2) ? n : 1;
-    for (int c = 0; c < nz; ++c)
-      for (int b = 0; b < ny; ++b)
-        for (int a = 0; a < nx; ++a) {
-          const int idx[3] = {a, b, c};
-          const int cnt[3] = {nx, ny, nz};
-          double r2 = 0;
-          for (int d = 0; d < 3; ++d) {
-            if (!geometry_.active(d)) continue;
-            const double x = centre[static_cast<std::size_t>(d)] + dx[static_cast<std::size_t>(d)] * ((idx[d] + 0.5) / cnt[d] - 0.5);
-            r2 += (x - centre_[static_cast<std::size_t>(d)]) * (x - centre_[static_cast<std::size_t>(d)]);
-          }
-          inside += r2 < radius_ * radius_ ? 1 : 0;
-          ++total;
-        }
-    const double f = double(inside) / double(total);
+    const std::array<bool, 3> active{geometry_.active(0), geometry_.active(1), geometry_.active(2)};
+    const double f = sphere_fraction(centre, dx, active, centre_, radius_);
     GasState s;
     s.density = density_;
     s.pressure = f * blast_pressure_ + (1.0 - f) * pressure_;

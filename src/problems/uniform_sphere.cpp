@@ -5,6 +5,7 @@
 // uniform background ρ_b does not gravitate (Problem::background_density).
 #include <cmath>
 
+#include "strata/problems/cell_average.hpp"
 #include "strata/problems/problem.hpp"
 
 namespace strata {
@@ -23,24 +24,10 @@ class UniformSphere final : public Problem {
   }
 
   GasState state(const std::array<double, 3>& centre, const std::array<double, 3>& dx) const override {
-    constexpr int n = 4;
-    int inside = 0, total = 0;
-    const int cnt[3] = {geometry_.active(0) ? n : 1, geometry_.active(1) ? n : 1, geometry_.active(2) ? n : 1};
-    for (int c = 0; c < cnt[2]; ++c)
-      for (int b = 0; b < cnt[1]; ++b)
-        for (int a = 0; a < cnt[0]; ++a) {
-          const int idx[3] = {a, b, c};
-          double r2 = 0;
-          for (std::size_t d = 0; d < 3; ++d) {
-            if (!geometry_.active(int(d))) continue;
-            const double x = centre[d] + dx[d] * ((idx[d] + 0.5) / cnt[d] - 0.5);
-            r2 += (x - centre_[d]) * (x - centre_[d]);
-          }
-          inside += r2 < radius_ * radius_ ? 1 : 0;
-          ++total;
-        }
+    const std::array<bool, 3> active{geometry_.active(0), geometry_.active(1), geometry_.active(2)};
+    const double inside = sphere_fraction(centre, dx, active, centre_, radius_);
     GasState s;
-    s.density = background_ + density_ * double(inside) / double(total);
+    s.density = background_ + density_ * inside;
     s.pressure = pressure_;
     return s;
   }

@@ -70,6 +70,11 @@ struct SnapshotData {
   std::vector<double> particle_mass, particle_position, particle_velocity;
 };
 
+// Copy one dataset of a snapshot level (`values`, as in SnapshotLevel::fields) into field `field`
+// of `u` on the cells of `box`, by cell index: the snapshot's patches may be cut differently.
+void copy_dataset(const SnapshotLevel& level, const std::vector<double>& values, const Box& box, FieldSet& u,
+                  int field);
+
 // Serial read. Throws InputError "PATH: reason" for a missing, truncated, foreign or
 // wrong-version file.
 SnapshotData read_snapshot(const std::string& path);

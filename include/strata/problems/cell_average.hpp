@@ -131,6 +131,30 @@ Conserved average_conserved(const GaussLegendre& rule, const std::array<double, 
   return sum;
 }
 
+// Fraction of the cell (centre, dx) inside the sphere (disc in 2D) of `radius` about `sphere`, from
+// an n^d sub-cell sample along the active dimensions: initial spheres as round as the grid allows,
+// and the same on every decomposition and level.
+inline double sphere_fraction(const std::array<double, 3>& centre, const std::array<double, 3>& dx,
+                              const std::array<bool, 3>& active, const std::array<double, 3>& sphere, double radius,
+                              int n = 4) {
+  int inside = 0, total = 0;
+  const int cnt[3] = {active[0] ? n : 1, active[1] ? n : 1, active[2] ? n : 1};
+  for (int c = 0; c < cnt[2]; ++c)
+    for (int b = 0; b < cnt[1]; ++b)
+      for (int a = 0; a < cnt[0]; ++a) {
+        const int idx[3] = {a, b, c};
+        double r2 = 0;
+        for (std::size_t d = 0; d < 3; ++d) {
+          if (!active[d]) continue;
+          const double x = centre[d] + dx[d] * ((idx[d] + 0.5) / cnt[d] - 0.5);
+          r2 += (x - sphere[d]) * (x - sphere[d]);
+        }
+        inside += r2 < radius * radius ? 1 : 0;
+        ++total;
+      }
+  return double(inside) / double(total);
+}
+
 template <class PointState>
 GasState average_state(const GaussLegendre& rule, const std::array<double, 3>& centre, const std::array<double, 3>& dx,
                        const std::array<bool, 3>& active, double gamma, PointState&& point) {
