@@ -2,44 +2,24 @@
 // module (age, growth factor, σ(R)). Private to src/cosmology.
 #pragma once
 
-#include <array>
 #include <cmath>
+
+#include "strata/core/quadrature.hpp"
 
 namespace strata::cosmology::detail {
 
-// The 10-point Gauss–Legendre rule on [−1, 1], nodes found by Newton's method on P_10.
+// The 10-point Gauss–Legendre rule of the core, applied on [a, b].
 struct GaussLegendre10 {
-  static constexpr int n = 10;
-  std::array<double, n> x{}, w{};
-  GaussLegendre10() {
-    const double pi = std::acos(-1.0);
-    for (int i = 0; i < n; ++i) {
-      double z = std::cos(pi * (i + 0.75) / (n + 0.5)), dp = 0;
-      for (int iter = 0; iter < 100; ++iter) {
-        double p0 = 1, p1 = z;  // P_0, P_1; recurrence up to P_n
-        for (int k = 2; k <= n; ++k) {
-          const double p2 = ((2 * k - 1) * z * p1 - (k - 1) * p0) / k;
-          p0 = p1;
-          p1 = p2;
-        }
-        dp = n * (z * p1 - p0) / (z * z - 1);
-        const double dz = p1 / dp;
-        z -= dz;
-        if (std::abs(dz) < 1e-16) break;
-      }
-      x[i] = z;
-      w[i] = 2 / ((1 - z * z) * dp * dp);
-    }
-  }
+  GaussLegendre rule{10};
   static const GaussLegendre10& get() {
-    static const GaussLegendre10 rule;
-    return rule;
+    static const GaussLegendre10 instance;
+    return instance;
   }
   template <class F>
   double operator()(const F& f, double a, double b) const {
-    const double c = 0.5 * (a + b), h = 0.5 * (b - a);
+    const double c = 0.5 * (a + b), h = b - a;
     double s = 0;
-    for (int i = 0; i < n; ++i) s += w[i] * f(c + h * x[i]);
+    for (int i = 0; i < rule.size(); ++i) s += rule.weight(i) * f(c + h * rule.node(i));
     return h * s;
   }
 };
