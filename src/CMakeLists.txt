@@ -14,14 +14,14 @@ strata_module(hydro DEPS strata_core)
 strata_module(particles DEPS strata_mesh)
 strata_module(io DEPS strata_mesh strata_particles PkgConfig::HDF5)
 strata_module(gravity DEPS strata_mesh strata_particles FFTW::fftw3_mpi HYPRE::HYPRE)
-strata_module(cosmology DEPS strata_core)
+strata_module(cosmology DEPS strata_core FFTW::fftw3_mpi PkgConfig::HDF5)
 
 # Problem generators register themselves by name from static initialisers: an object library
 # keeps every one of them in the link.
 file(GLOB problem_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/problems/*.cpp)
 add_library(strata_problems OBJECT ${problem_sources})
 target_include_directories(strata_problems PUBLIC ${PROJECT_SOURCE_DIR}/include ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(strata_problems PUBLIC strata_mesh strata_hydro)
+target_link_libraries(strata_problems PUBLIC strata_mesh strata_hydro strata_cosmology)
 
 file(GLOB driver_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/driver/*.cpp)
 list(FILTER driver_sources EXCLUDE REGEX ".*/main\\.cpp$")

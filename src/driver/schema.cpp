@@ -124,6 +124,31 @@ ParamSchema build_schema() {
   s.declare(spec("particles.courant", T::Real, V{0.5}, "particle time step: dt <= courant * dx / max|v_d|", -1, {},
                  check_range(1e-6, 1.0)));
 
+  s.declare(spec("cosmology.enabled", T::Bool, V{false},
+                 "comoving evolution in an expanding background (DESIGN.md §1): code units from the box, a(t) from "
+                 "the Friedmann equation, expansion terms in hydro, particles and gravity"));
+  s.declare(spec("cosmology.omega_matter", T::Real, V{0.3}, "matter density today over the critical density", -1, {},
+                 check_greater(0.0)));
+  s.declare(spec("cosmology.omega_lambda", T::Real, V{0.7}, "cosmological-constant density today over the critical density",
+                 -1, {}, check_at_least(0.0)));
+  s.declare(spec("cosmology.omega_baryon", T::Real, V{0.04}, "baryon density today over the critical density (<= omega_matter)",
+                 -1, {}, check_at_least(0.0)));
+  s.declare(spec("cosmology.hubble", T::Real, V{0.7}, "h: the Hubble constant today in units of 100 km/s/Mpc", -1, {},
+                 check_greater(0.0)));
+  s.declare(spec("cosmology.box_size", T::Real, V{1.0}, "comoving side of the box (the domain) in Mpc/h", -1, {},
+                 check_greater(0.0)));
+  s.declare(spec("cosmology.initial_redshift", T::Real, V{50.0}, "redshift at the start of the run", -1, {},
+                 check_at_least(0.0)));
+  s.declare(spec("cosmology.max_expansion", T::Real, V{0.01}, "time step: the scale factor grows by at most this fraction",
+                 -1, {}, check_range(1e-6, 0.5)));
+  s.declare(spec("cosmology.mean_molecular_weight", T::Real, V{0.6},
+                 "mean molecular weight mu of the gas (temperatures: T = (gamma-1) mu m_H e / k_B)", -1, {},
+                 check_greater(0.0)));
+  s.declare(spec("time.stop_redshift", T::Real, V{-1.0},
+                 "cosmology: stop at this redshift (-1: time.stop_time decides); 0 runs to today", -1, {},
+                 check_at_least(-1.0)));
+  s.declare(spec("output.redshifts", T::RealList, V{std::vector<double>{}},
+                 "cosmology: write a snapshot at each of these redshifts", -1, {}, check_at_least(0.0)));
   s.declare(spec("output.dir", T::String, V{std::string("output")}, "directory for snapshots"));
   s.declare(spec("output.times", T::RealList, V{std::vector<double>{}}, "write a snapshot at each of these times", -1,
                  {}, check_at_least(0.0)));
@@ -223,6 +248,24 @@ Params load_parameters(const std::string& path, const std::vector<std::string>& 
     }
     if (!params.get_bool("gravity.gas") && !params.get_bool("particles.enabled"))
       params.fail("gravity.gas", "with gravity.gas = false only particles gravitate: set particles.enabled = true");
+  }
+  if (params.get_bool("cosmology.enabled")) {
+    if (params.get_real("cosmology.omega_baryon") > params.get_real("cosmology.omega_matter"))
+      params.fail("cosmology.omega_baryon", "exceeds cosmology.omega_matter");
+    for (std::size_t d = 0; d < 3; ++d)
+      if (dims[d] > 1 && (lo[d] != 0.0 || hi[d] != 1.0))
+        params.fail("domain.hi", std::string("a cosmological box is the unit cube in code units (domain.lo = 0, domain.hi = 1 "
+                                             "along ") + axis[d] + "); its size is cosmology.box_size");
+    if (params.get_bool("gravity.enabled") && params.given("gravity.gravitational_constant"))
+      params.fail("gravity.gravitational_constant", "is fixed by the cosmological code units (4 pi G = 1); leave it out");
+    const double zi = params.get_real("cosmology.initial_redshift");
+    if (params.get_real("time.stop_redshift") > zi)
+      params.fail("time.stop_redshift", "lies before cosmology.initial_redshift");
+    for (double z : params.get_real_list("output.redshifts"))
+      if (z > zi) params.fail("output.redshifts", "a redshift lies before cosmology.initial_redshift");
+  } else {
+    for (const char* key : {"time.stop_redshift", "output.redshifts"})
+      if (params.given(key)) params.fail(key, "needs cosmology.enabled = true");
   }
   return params;
 }

@@ -31,6 +31,10 @@ struct SnapshotInfo {
   double length_unit_cm = 1.0, mass_unit_g = 1.0, time_unit_s = 1.0;
   Geometry geometry;
   int refinement_ratio = 2;
+  // Comoving runs: root attributes omega_matter, omega_lambda, omega_baryon, hubble (h),
+  // box_size_mpc_h and mean_molecular_weight, written and read back only when `cosmology` is set.
+  bool cosmology = false;
+  double omega_matter = 0, omega_lambda = 0, omega_baryon = 0, hubble = 0, box_size_mpc_h = 0, mean_molecular_weight = 0;
   // Checkpoints only: the evolution's counters (time step parity, output schedule, ...), written
   // as attributes of /checkpoint; the conserved fields are datasets named "conserved_<field>".
   std::map<std::string, double> checkpoint_state;

@@ -10,8 +10,11 @@
 #include <vector>
 
 #include "strata/core/params.hpp"
+#include "strata/cosmology/friedmann.hpp"
+#include "strata/cosmology/units.hpp"
 #include "strata/mesh/geometry.hpp"
 #include "strata/mesh/level.hpp"
+#include "strata/parallel/comm.hpp"
 
 namespace strata {
 
@@ -31,10 +34,22 @@ struct ParticleInit {
   std::array<double, 3> velocity{0, 0, 0};
 };
 
+// The background of a comoving run (cosmology.enabled), as the driver evolves it. Code units
+// (cosmology/units.hpp): the comoving box is the domain, the mean matter density is 1, 4πG = 1;
+// velocities are peculiar, v = a dx/dt, in box lengths per time unit.
+struct CosmologyContext {
+  cosmology::Cosmology model;
+  cosmology::CodeUnits units;
+  double box_mpc_h = 1.0;           // comoving side of the box (the domain, one code length), Mpc/h
+  double initial_scale_factor = 1;  // a at the start, 1/(1 + cosmology.initial_redshift)
+  double mean_molecular_weight = 0.6;
+};
+
 struct ProblemContext {
   const Params& params;
   const Geometry& geometry;
   double gamma;
+  const CosmologyContext* cosmology = nullptr;  // null unless cosmology.enabled
 };
 
 class Problem {
@@ -60,6 +75,22 @@ class Problem {
   // before the solve), e.g. the tenuous medium around an isolated object. Default 0. Periodic
   // gravity ignores it: the mean of the total density is always removed (the Jeans swindle).
   virtual double background_density() const { return 0.0; }
+
+  // Set-ups that are not a function of position alone (a random field made by a distributed FFT,
+  // a particle file deposited onto the grid): called once, collectively on every rank, with the
+  // root level (its boxes and owners final, its data not yet set) before any state() or
+  // local_particles() call. A problem keeps what it needs for this rank's root patches. Default
+  // nothing.
+  virtual void prepare(const Level& /*root*/, const Comm& /*comm*/) {}
+  // Whether state() may be asked for cells of refined levels at start-up. A problem that knows
+  // its state on this rank's root cells only (after prepare) returns false, and the initial
+  // refined levels are then prolonged from their parents. Default true.
+  virtual bool samples_refined_levels() const { return true; }
+  // Distributed particle set-ups (memory O(N / ranks)): when true, the driver calls
+  // local_particles on every rank instead of particles() once, and every rank appends its own
+  // share (any share: the driver migrates them to their owners); ids unique across ranks.
+  virtual bool distributed_particles() const { return false; }
+  virtual void local_particles(std::vector<ParticleInit>& /*out*/) const {}
 };
 
 struct ProblemInfo {
