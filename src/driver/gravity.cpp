@@ -50,7 +50,8 @@ using namespace hydro;
 
 void Simulation::setup_gravity() {
   const std::string bc = params_.get_string("gravity.boundary");
-  gravitational_constant_ = params_.get_real("gravity.gravitational_constant");
+  // Cosmological code units have 4πG = 1 (cosmology/units.hpp).
+  gravitational_constant_ = cosmology_ ? 0.25 / std::numbers::pi : params_.get_real("gravity.gravitational_constant");
   gravity_courant_ = params_.get_real("gravity.courant");
   gas_gravity_ = params_.get_bool("gravity.gas");
   gradient_order_ = params_.get_int("gravity.gradient_order") == 4 ? GradientOrder::Fourth : GradientOrder::Second;
@@ -71,21 +72,27 @@ void Simulation::setup_gravity() {
   } catch (const std::invalid_argument& e) {
     params_.fail("gravity.boundary", e.what());
   }
-  if (params_.get_bool("particles.enabled")) {
-    deposit_kernel_ = gravity::deposit_kernel_from_string(params_.get_string("particles.deposit"));
-    particle_courant_ = params_.get_real("particles.courant");
-    particles_ = std::make_unique<Particles>();
-    std::vector<ParticleInit> init;
-    problem_->particles(init);
-    if (comm_.root())
-      for (const ParticleInit& p : init) particles_->add(p.id, p.mass, p.position, p.velocity);
-    particles_->assign_to_hierarchy(*hierarchy_);
-    deposit_plan_ = std::make_unique<gravity::DepositPlan>(gravity_->level(0), deposit_kernel_);
-    log::info(log::format("particles: ", init.size(), " (", gravity::to_string(deposit_kernel_), " deposit)"));
-  }
-  update_gravity(0);
+  if (particles_) deposit_plan_ = std::make_unique<gravity::DepositPlan>(gravity_->level(0), deposit_kernel_);
+  update_gravity(0, 1.0, scale_factor(time_));
   sync_gravity_levels(1);
   if (particles_) particle_accelerations();
+}
+
+void Simulation::create_particles() {
+  deposit_kernel_ = gravity::deposit_kernel_from_string(params_.get_string("particles.deposit"));
+  particle_courant_ = params_.get_real("particles.courant");
+  particles_ = std::make_unique<Particles>();
+  std::vector<ParticleInit> init;
+  // A distributed set-up makes each rank's share (memory O(N / ranks)); otherwise the root adds
+  // the one list every rank has. Migration then takes each particle to its owner.
+  const bool distributed = problem_->distributed_particles();
+  if (distributed) problem_->local_particles(init);
+  else problem_->particles(init);
+  if (distributed || comm_.root())
+    for (const ParticleInit& p : init) particles_->add(p.id, p.mass, p.position, p.velocity);
+  particles_->assign_to_hierarchy(*hierarchy_);
+  const std::int64_t total = distributed ? comm_.sum(static_cast<std::int64_t>(init.size())) : std::int64_t(init.size());
+  log::info(log::format("particles: ", total, " (", gravity::to_string(deposit_kernel_), " deposit)"));
 }
 
 void Simulation::sync_gravity_levels(int from) {
@@ -106,11 +113,11 @@ void Simulation::sync_gravity_levels(int from) {
       throw std::logic_error("gravity: level " + std::to_string(l) + " distributed differently from the hydro level");
     level_poisson_.resize(static_cast<std::size_t>(l + 1));
     level_poisson_[static_cast<std::size_t>(l)] = std::make_unique<PoissonMG>(gravity_->level(l));
-    update_gravity(l, 1.0);
+    update_gravity(l, 1.0, scale_factor(level_time_[static_cast<std::size_t>(l)]));
   }
 }
 
-void Simulation::update_gravity(int l, double alpha) {
+void Simulation::update_gravity(int l, double alpha, double a) {
   Level& glevel = gravity_->level(l);
   const Level& hlevel = hierarchy_->level(l);
   const std::vector<int>& local = glevel.local_patches();
@@ -147,7 +154,8 @@ void Simulation::update_gravity(int l, double alpha) {
   }
   {
     ScopedTimer t(timers_, "gravity_poisson");
-    const double scale = 4.0 * std::numbers::pi * gravitational_constant_;
+    // ∇²φ = (4πG / a)(ρ − ρ̄): comoving density, comoving φ (DESIGN.md §1); a = 1 without cosmology.
+    const double scale = 4.0 * std::numbers::pi * gravitational_constant_ / a;
     std::vector<const FieldSet*> rhs;
     std::vector<FieldSet*> phi;
     for (int p : local) {
@@ -251,20 +259,21 @@ void kick_gas(FieldSet& u, const FieldSet& w, double dt, const Geometry& geometr
 }
 }  // namespace
 
-void Simulation::gravity_kick(int l, double dt) {
+void Simulation::gravity_kick(int l, double dt, double a) {
+  // The comoving force per unit mass is −∇φ / a.
   if (!gas_gravity_) return;
   ScopedTimer t(timers_, "gravity_source");
   Level& hlevel = hierarchy_->level(l);
-  for (int p : hlevel.local_patches()) kick_gas(hlevel.data(p), gravity_->level(l).data(p), dt, geometry_);
+  for (int p : hlevel.local_patches()) kick_gas(hlevel.data(p), gravity_->level(l).data(p), dt / a, geometry_);
 }
 
-void Simulation::unkick_old_state(int l, double dt) {
+void Simulation::unkick_old_state(int l, double dt, double a) {
   // The old state of level l (what its finer levels interpolate from at their step times) is
   // saved after the opening kick; take that kick back out of it, so it is the state at t^n.
   if (!gas_gravity_) return;
   ScopedTimer t(timers_, "gravity_source");
   for (int p : hierarchy_->level(l).local_patches())
-    kick_gas(hierarchy_->old_data(l, p), gravity_->level(l).data(p), -dt, geometry_);
+    kick_gas(hierarchy_->old_data(l, p), gravity_->level(l).data(p), -dt / a, geometry_);
 }
 
 void Simulation::particle_accelerations() {
@@ -278,17 +287,17 @@ void Simulation::particle_accelerations() {
   }
 }
 
-void Simulation::particle_kick(double dt) {
+void Simulation::particle_kick(double dt, double a, double hubble) {
   if (!particles_) return;
   ScopedTimer t(timers_, "particle_kick");
-  particles_->kick(dt, particle_accel_, 1.0, 0.0);
+  particles_->kick(dt, particle_accel_, a, hubble * a);
 }
 
-void Simulation::drift_particles(double dt) {
+void Simulation::drift_particles(double dt, double a) {
   if (!particles_) return;
   {
     ScopedTimer t(timers_, "particle_drift");
-    particles_->drift(dt, 1.0);
+    particles_->drift(dt, a);
   }
   ScopedTimer t(timers_, "particle_migrate");
   particles_->assign_to_hierarchy(*hierarchy_);
@@ -319,10 +328,12 @@ double Simulation::gravity_timestep(int l) const {
   double h = std::numeric_limits<double>::infinity();
   for (int d = 0; d < 3; ++d)
     if (geometry_.active(d)) h = std::min(h, glevel.dx(d));
-  double dt = g2 > 0.0 ? gravity_courant_ * std::sqrt(h / std::sqrt(g2)) : std::numeric_limits<double>::infinity();
+  // Comoving: dx/dt = v/a and dv/dt = g/a, so a cell is crossed from rest in ~ a sqrt(Δx / |g|).
+  const double a = scale_factor(level_time_.empty() ? time_ : level_time_[static_cast<std::size_t>(l)]);
+  double dt = g2 > 0.0 ? gravity_courant_ * a * std::sqrt(h / std::sqrt(g2)) : std::numeric_limits<double>::infinity();
   // Particles take root steps (on every level): the root step obeys the limit of every level.
   if (particles_ && l == 0)
-    for (int k = 0; k < num_levels(); ++k) dt = std::min(dt, particles_->timestep(hierarchy_->level(k), particle_courant_, 1.0));
+    for (int k = 0; k < num_levels(); ++k) dt = std::min(dt, particles_->timestep(hierarchy_->level(k), particle_courant_, a));
   return dt;
 }
 

@@ -10,7 +10,7 @@ namespace strata {
 const std::vector<std::string>& known_operators() {
   static const std::vector<std::string> ops = {
       "initialise",    "timestep",       "ghost_fill",     "hydro_sweeps",  "floors",         "gravity_deposit",
-      "gravity_poisson", "gravity_accel", "gravity_source", "particle_kick", "particle_drift", "particle_migrate",
+      "gravity_poisson", "gravity_accel", "gravity_source", "expansion", "particle_kick", "particle_drift", "particle_migrate",
       "particle_accel", "restriction",    "reflux",         "regrid",        "state_check",    "output",
       "checkpoint",     "restart"};
   return ops;
@@ -48,7 +48,8 @@ Pipeline describe_pipeline(const Params& params) {
     };
     add("slope", !params.get_real_list("amr.criteria.slope.threshold").empty());
     add("shock", !params.get_real_list("amr.criteria.shock.threshold").empty());
-    add("overdensity", !params.get_real_list("amr.criteria.overdensity.gas").empty());
+    add("gas overdensity", !params.get_real_list("amr.criteria.overdensity.gas").empty());
+    add("particle overdensity", !params.get_real_list("amr.criteria.overdensity.particles").empty());
     add("Jeans length", !params.get_real_list("amr.criteria.jeans.cells").empty());
     add("static regions", !params.get_real_list("amr.criteria.region.boxes").empty());
     p.runs.push_back("AMR: up to " + std::to_string(max_level) + " levels above the root, ratio " +
@@ -80,7 +81,14 @@ Pipeline describe_pipeline(const Params& params) {
     p.skips.push_back("particles: none — no particle arrays, push or migration");
     p.idle.insert(p.idle.end(), {"particle_kick", "particle_drift", "particle_migrate", "particle_accel"});
   }
-  p.skips.push_back("cosmology: off — no expansion terms (a = 1)");
+  if (params.get_bool("cosmology.enabled")) {
+    p.runs.push_back("cosmology: a(t) from the Friedmann equation, 1/a on fluxes, drift and forces, expansion sources "
+                     "(half steps around the sweeps), particle drag, Poisson source over a, step limit da/a <= " +
+                     std::to_string(params.get_real("cosmology.max_expansion")));
+  } else {
+    p.skips.push_back("cosmology: off — no expansion terms (a = 1)");
+    p.idle.push_back("expansion");
+  }
   if (params.get_int("output.checkpoint_interval") > 0 || params.get_real("output.checkpoint_minutes") > 0)
     p.runs.push_back("checkpoints: every " + std::to_string(params.get_int("output.checkpoint_interval")) +
                      " cycles / " + std::to_string(params.get_real("output.checkpoint_minutes")) + " minutes");

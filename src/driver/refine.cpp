@@ -16,7 +16,7 @@ double threshold_at(const std::vector<double>& list, int level) {
 
 bool RefineCriteria::any() const {
   return (!slope_fields.empty() && !slope_threshold.empty()) || !shock_threshold.empty() || !overdensity.empty() ||
-         !jeans_cells.empty() || !regions.empty();
+         !particle_overdensity.empty() || !jeans_cells.empty() || !regions.empty();
 }
 
 int RefineCriteria::stencil() const {
@@ -29,6 +29,7 @@ RefineCriteria refine_criteria_from(const Params& params) {
   c.slope_threshold = params.get_real_list("amr.criteria.slope.threshold");
   c.shock_threshold = params.get_real_list("amr.criteria.shock.threshold");
   c.overdensity = params.get_real_list("amr.criteria.overdensity.gas");
+  c.particle_overdensity = params.get_real_list("amr.criteria.overdensity.particles");
   c.mass_exponent = params.get_real("amr.criteria.overdensity.exponent");
   c.jeans_cells = params.get_real_list("amr.criteria.jeans.cells");
   c.gravitational_constant = params.get_real("gravity.gravitational_constant");
@@ -37,7 +38,7 @@ RefineCriteria refine_criteria_from(const Params& params) {
 }
 
 void flag_cells(const FieldSet& u, const Box& box, const HydroConfig& config, const RefineCriteria& criteria,
-                const FlagContext& ctx, FlagField& flags) {
+                const FlagContext& ctx, FlagField& flags, const FieldSet* particle_density) {
   const ArrayLayout& L = u.layout();
   const int l = ctx.level;
   const double* rho = u.field(kDensity);
@@ -57,6 +58,10 @@ void flag_cells(const FieldSet& u, const Box& box, const HydroConfig& config, co
   const double mass_t = mass_on ? threshold_at(criteria.overdensity, l) * ctx.mean_density * ctx.root_cell_volume *
                                       std::pow(ctx.ratio, double(l) * criteria.mass_exponent)
                                 : 0.0;
+  const bool particles_on = !criteria.particle_overdensity.empty() && particle_density;
+  const double particle_t = particles_on ? threshold_at(criteria.particle_overdensity, l) * ctx.mean_particle_density *
+                                               ctx.root_cell_volume * std::pow(ctx.ratio, double(l) * criteria.mass_exponent)
+                                         : 0.0;
   const bool jeans_on = !criteria.jeans_cells.empty();
   const double jeans_n = jeans_on ? threshold_at(criteria.jeans_cells, l) : 0.0;
   double dx_max = 0.0;
@@ -80,6 +85,7 @@ void flag_cells(const FieldSet& u, const Box& box, const HydroConfig& config, co
       flag = inside;
     }
     if (!flag && mass_on) flag = rho[n] * cell_volume > mass_t;
+    if (!flag && particles_on) flag = (*particle_density)(0, i, j, k) * cell_volume > particle_t;
     if (!flag && jeans_on) {
       // λ_J = sqrt(π c² / (G ρ)) with c² = γ p / ρ.
       const double c2 = config.gamma * pressure(n) / rho[n];

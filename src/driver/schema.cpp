@@ -54,6 +54,8 @@ ParamSchema build_schema() {
                  {"minmod", "van_leer", "mc"}));
   s.declare(spec("hydro.characteristic", T::Bool, V{true},
                  "PLM: limit and trace in characteristic variables (false: primitive MUSCL-Hancock)"));
+  s.declare(spec("hydro.ppm_flattening", T::Bool, V{true},
+                 "PPM: flatten toward first order near strong shocks (CW84); ENZO leaves it off for cosmology"));
   s.declare(spec("hydro.riemann", T::String, V{std::string("hllc")}, "Riemann solver", -1,
                  {"hll", "hllc", "exact", "two_shock"}));
 
@@ -61,6 +63,9 @@ ParamSchema build_schema() {
                  "evolve ρe beside E and take the pressure from it where E is dominated by kinetic energy"));
   s.declare(spec("hydro.dual_energy_eta", T::Real, V{1e-3},
                  "dual energy: use ρe where (E − ρv²/2) < η E (Bryan et al. 1995)", -1, {}, check_range(0.0, 1.0)));
+  s.declare(spec("hydro.dual_energy_eta2", T::Real, V{0.1},
+                 "dual energy: reset ρe from E only where ρe_from_E >= η2 × the largest E of the cell and its neighbours "
+                 "(Bryan et al. 1995; 0: off)", -1, {}, check_range(0.0, 1.0)));
   s.declare(spec("hydro.density_floor", T::Real, V{0.0}, "smallest density allowed (0: off); every use is counted",
                  -1, {}, check_at_least(0.0)));
   s.declare(spec("hydro.pressure_floor", T::Real, V{0.0}, "smallest pressure allowed (0: off); every use is counted",
@@ -90,6 +95,10 @@ ParamSchema build_schema() {
   s.declare(spec("amr.criteria.overdensity.gas", T::RealList, V{std::vector<double>{}},
                  "flag when the gas mass of a cell exceeds this times the mean density times the root cell volume "
                  "(times ratio^(level*exponent)), per level (empty: off)", -1, {}, check_greater(0.0)));
+  s.declare(spec("amr.criteria.overdensity.particles", T::RealList, V{std::vector<double>{}},
+                 "flag when the particle mass of a cell (CIC deposit) exceeds this times the mean particle density "
+                 "times the root cell volume (times ratio^(level*exponent)), per level (empty: off; needs particles)",
+                 -1, {}, check_greater(0.0)));
   s.declare(spec("amr.criteria.overdensity.exponent", T::Real, V{0.0},
                  "level exponent of the mass threshold (ENZO's MinimumMassForRefinementLevelExponent; < 0: super-Lagrangian)"));
   s.declare(spec("amr.criteria.jeans.cells", T::RealList, V{std::vector<double>{}},
@@ -144,9 +153,9 @@ ParamSchema build_schema() {
   s.declare(spec("cosmology.mean_molecular_weight", T::Real, V{0.6},
                  "mean molecular weight mu of the gas (temperatures: T = (gamma-1) mu m_H e / k_B)", -1, {},
                  check_greater(0.0)));
-  s.declare(spec("time.stop_redshift", T::Real, V{-1.0},
-                 "cosmology: stop at this redshift (-1: time.stop_time decides); 0 runs to today", -1, {},
-                 check_at_least(-1.0)));
+  s.declare(spec("time.stop_redshift", T::Real, V{0.0},
+                 "cosmology: stop at this redshift (0: today; time.stop_time is not used then)", -1, {},
+                 check_at_least(0.0)));
   s.declare(spec("output.redshifts", T::RealList, V{std::vector<double>{}},
                  "cosmology: write a snapshot at each of these redshifts", -1, {}, check_at_least(0.0)));
   s.declare(spec("output.dir", T::String, V{std::string("output")}, "directory for snapshots"));
@@ -246,6 +255,8 @@ Params load_parameters(const std::string& path, const std::vector<std::string>& 
         h = dx;
       }
     }
+    if (!params.get_real_list("amr.criteria.overdensity.particles").empty() && !params.get_bool("particles.enabled"))
+      params.fail("amr.criteria.overdensity.particles", "needs particles.enabled = true");
     if (!params.get_bool("gravity.gas") && !params.get_bool("particles.enabled"))
       params.fail("gravity.gas", "with gravity.gas = false only particles gravitate: set particles.enabled = true");
   }
@@ -263,6 +274,8 @@ Params load_parameters(const std::string& path, const std::vector<std::string>& 
       params.fail("time.stop_redshift", "lies before cosmology.initial_redshift");
     for (double z : params.get_real_list("output.redshifts"))
       if (z > zi) params.fail("output.redshifts", "a redshift lies before cosmology.initial_redshift");
+    if (params.given("time.stop_time"))
+      params.fail("time.stop_time", "a cosmological run stops at time.stop_redshift (the time is set by the redshift)");
   } else {
     for (const char* key : {"time.stop_redshift", "output.redshifts"})
       if (params.given(key)) params.fail(key, "needs cosmology.enabled = true");

@@ -53,13 +53,29 @@ Simulation::Simulation(const Params& params, const Comm& comm) : params_(params)
   hydro_config_.riemann = riemann_from_string(params_.get_string("hydro.riemann"));
   hydro_config_.limiter = limiter_from_string(params_.get_string("hydro.limiter"));
   hydro_config_.characteristic = params_.get_bool("hydro.characteristic");
+  hydro_config_.ppm_flattening = params_.get_bool("hydro.ppm_flattening");
   hydro_config_.fields.dual_energy = params_.get_bool("hydro.dual_energy");
   hydro_config_.dual_energy_eta = params_.get_real("hydro.dual_energy_eta");
+  hydro_config_.dual_energy_eta2 = params_.get_real("hydro.dual_energy_eta2");
   hydro_config_.density_floor = params_.get_real("hydro.density_floor");
   hydro_config_.pressure_floor = params_.get_real("hydro.pressure_floor");
 
+  if (params_.get_bool("cosmology.enabled")) {
+    // Code units from the box (cosmology/units.hpp): 4πG = 1, ρ̄_matter = 1, a = 1 today.
+    try {
+      const cosmology::Cosmology model(params_.get_real("cosmology.omega_matter"), params_.get_real("cosmology.omega_lambda"),
+                                       params_.get_real("cosmology.omega_baryon"), params_.get_real("cosmology.hubble"));
+      const double box = params_.get_real("cosmology.box_size");
+      cosmology_ = std::make_unique<CosmologyContext>(
+          CosmologyContext{model, cosmology::code_units(model, box), box, 1.0 / (1.0 + params_.get_real("cosmology.initial_redshift")),
+                           params_.get_real("cosmology.mean_molecular_weight")});
+    } catch (const InputError& e) {
+      params_.fail("cosmology.omega_lambda", e.what());
+    }
+    max_expansion_ = params_.get_real("cosmology.max_expansion");
+  }
   const ProblemInfo* info = ProblemRegistry::instance().find(params_.get_string("problem.name"));
-  problem_ = info->create(ProblemContext{params_, geometry_, hydro_config_.gamma});
+  problem_ = info->create(ProblemContext{params_, geometry_, hydro_config_.gamma, cosmology_.get()});
   hydro_config_.fields.scalars = problem_->scalars();
   hydro_ = std::make_unique<HydroSolver>(hydro_config_);
   for (int d = 0; d < 3; ++d)
@@ -73,7 +89,15 @@ Simulation::Simulation(const Params& params, const Comm& comm) : params_(params)
   max_cycles_ = params_.get_int("time.max_cycles");
   cfl_ = params_.get_real("time.cfl");
   output_times_ = params_.get_real_list("output.times");
+  if (cosmology_) {
+    // Times are code times since the big bang: t = H0 t(a) / H0_code.
+    const auto time_at = [this](double z) { return cosmology_->model.age(1.0 / (1.0 + z)) / cosmology_->units.hubble0; };
+    time_ = time_at(params_.get_real("cosmology.initial_redshift"));
+    stop_time_ = time_at(params_.get_real("time.stop_redshift"));
+    for (double z : params_.get_real_list("output.redshifts")) output_times_.push_back(time_at(z));
+  }
   std::sort(output_times_.begin(), output_times_.end());
+  start_time_ = time_;
   output_interval_ = params_.get_int("output.interval");
   progress_interval_ = params_.get_int("output.progress_interval");
   output_dir_ = params_.get_string("output.dir");
@@ -84,6 +108,7 @@ Simulation::Simulation(const Params& params, const Comm& comm) : params_(params)
   flag_buffer_ = params_.get_int("amr.flag_buffer");
   efficiency_ = params_.get_real("amr.efficiency");
   criteria_ = refine_criteria_from(params_);
+  if (cosmology_) criteria_.gravitational_constant = 0.25 / std::acos(-1.0);  // 4πG = 1
   if (max_level_ > 0 && !criteria_.any())
     params_.fail("amr.max_level", "AMR needs at least one refinement criterion under [amr.criteria]");
 
@@ -120,12 +145,15 @@ void Simulation::initialise() {
     hierarchy_->set_prolong_fix([this](const FieldSet& coarse, FieldSet& fine, const Box& region, const IntVect& r) {
       prolong_fallbacks_ += keep_positive(coarse, fine, region, r);
     });
+  problem_->prepare(root(), comm_);
   set_initial_state(root());
   level_time_.assign(1, time_);
   step_start_.assign(1, time_);
   step_end_.assign(1, time_);
   level_steps_.assign(1, 0);
 
+  // Particles exist before the first flagging (the particle overdensity criterion reads them).
+  if (params_.get_bool("particles.enabled")) create_particles();
   if (max_level_ > 0) {
     // The mean density of the box (the overdensity criterion) from the root level's cells.
     const Totals tot = totals();
@@ -133,12 +161,36 @@ void Simulation::initialise() {
     for (int d = 0; d < 3; ++d)
       if (geometry_.active(d)) volume *= geometry_.hi[static_cast<std::size_t>(d)] - geometry_.lo[static_cast<std::size_t>(d)];
     mean_density_ = tot.mass / volume;
-    // The initial hierarchy: flag level k, cluster, set the new level k+1 from the problem, repeat.
+    if (particles_) {
+      // The particle mass from its deposit onto the root, summed per patch in patch order: the
+      // same bits on any number of ranks (so are the flags that compare against it).
+      Level scratch(geometry_, 0, root().ratio_to_root(), root().boxes(), root().owner(), IntVect{0, 0, 0},
+                    {{"particle_density", -1}}, comm_);
+      gravity::deposit(scratch, 0, *particles_, gravity::DepositKernel::CIC, gravity::DepositMode::Replace);
+      std::vector<double> per(static_cast<std::size_t>(scratch.num_patches()), 0.0);
+      for (int p : scratch.local_patches()) {
+        CompensatedSum sum;
+        const FieldSet& w = scratch.data(p);
+        for_each_cell(w.interior(), [&](Index i, Index j, Index k) { sum.add(w(0, i, j, k)); });
+        per[static_cast<std::size_t>(p)] = sum.value() * root().dx(0) * root().dx(1) * root().dx(2);
+      }
+      comm_.gather_per_patch(per, scratch.owner());
+      CompensatedSum total;
+      for (double m : per) total.add(m);
+      mean_particle_density_ = total.value() / volume;
+    }
+    // The initial hierarchy: flag level k, cluster, set the new level k+1 from the problem (or,
+    // for a problem that knows only its root cells, by prolongation from level k), repeat.
     for (int k = 0; k < max_level_; ++k) {
       std::vector<Box> boxes = refined_boxes(k);
       if (boxes.empty()) break;
-      hierarchy_->set_level(k + 1, hierarchy_->make_level(k + 1, std::move(boxes)));
-      set_initial_state(hierarchy_->level(k + 1));
+      if (problem_->samples_refined_levels()) {
+        hierarchy_->set_level(k + 1, hierarchy_->make_level(k + 1, std::move(boxes)));
+        set_initial_state(hierarchy_->level(k + 1));
+      } else {
+        hierarchy_->regrid(k + 1, std::move(boxes), {});
+      }
+      if (particles_) particles_->assign_to_hierarchy(*hierarchy_);
       level_time_.push_back(time_);
       step_start_.push_back(time_);
       step_end_.push_back(time_);
@@ -219,10 +271,46 @@ double Simulation::level_rate(int l) {
   return rate;
 }
 
+double Simulation::scale_factor(double t) const {
+  if (!cosmology_) return 1.0;
+  return cosmology_->model.scale_factor(t * cosmology_->units.hubble0);
+}
+
+double Simulation::hubble_rate(double t) const {
+  if (!cosmology_) return 0.0;
+  return cosmology_->units.hubble0 * cosmology_->model.E(scale_factor(t));
+}
+
+Simulation::StepBackground Simulation::step_background(double t, double dt) const {
+  StepBackground b;
+  if (!cosmology_) return b;
+  b.a_open = scale_factor(t + 0.25 * dt);
+  b.a_mid = scale_factor(t + 0.5 * dt);
+  b.a_close = scale_factor(t + 0.75 * dt);
+  // The rates of the two halves are their mean rates, ln(a_end / a_start) / (Δt/2): the exact
+  // exponential factors of the expansion sources and the particle drag then multiply to exactly
+  // a_start/a_end over any run (v ∝ 1/a, T ∝ a^(−3(γ−1)) to round-off where nothing else acts).
+  if (dt > 0.0) {
+    b.h_open = std::log(b.a_mid / scale_factor(t)) / (0.5 * dt);
+    b.h_close = std::log(scale_factor(t + dt) / b.a_mid) / (0.5 * dt);
+  } else {
+    b.h_open = b.h_close = hubble_rate(t);
+  }
+  return b;
+}
+
+void Simulation::expand(int l, double dt, double hubble, bool old_state) {
+  ScopedTimer t(timers_, "expansion");
+  for (int p : hierarchy_->level(l).local_patches())
+    apply_expansion(old_state ? hierarchy_->old_data(l, p) : hierarchy_->level(l).data(p), hydro_config_, dt, hubble);
+}
+
 double Simulation::compute_dt() {
   ScopedTimer t(timers_, "timestep");
-  double dt = cfl_ / level_rate(0);
+  // Comoving: Δt ≤ C a Δx / max(|v| + c) (the fluxes carry 1/a), and Δa/a ≤ max_expansion.
+  double dt = cfl_ * scale_factor(time_) / level_rate(0);
   if (gravity_) dt = std::min(dt, gravity_timestep());
+  if (cosmology_) dt = std::min(dt, max_expansion_ / hubble_rate(time_));
   if (time_ + dt > stop_time_) dt = stop_time_ - time_;
   if (next_output_time_ < output_times_.size() && time_ + dt > output_times_[next_output_time_])
     dt = output_times_[next_output_time_] - time_;
@@ -243,12 +331,17 @@ void Simulation::step() {
   if (progress_interval_ > 0 && cycle_ % progress_interval_ == 0) {
     const double elapsed = wall_seconds() - start_wall_;
     const double rate = cell_updates_ / std::max(elapsed, 1e-9);
-    const double left_time = stop_time_ > 0 ? elapsed * (stop_time_ - time_) / std::max(time_, 1e-300) : 0;
+    const double done = time_ - start_time_;
+    const double left_time = stop_time_ > start_time_ ? elapsed * (stop_time_ - time_) / std::max(done, 1e-300) : 0;
     const double left_cycles = elapsed * double(max_cycles_ - cycle_) / double(cycle_);
     char buf[200];
     std::snprintf(buf, sizeof buf, "cycle %6lld  t = %.6e  dt = %.3e  %.3g cells/s  eta %s", cycle_, time_, dt, rate,
                   format_seconds(std::min(left_time, left_cycles)).c_str());
     std::string line = buf;
+    if (cosmology_) {
+      std::snprintf(buf, sizeof buf, "  z = %.4f", 1.0 / scale_factor(time_) - 1.0);
+      line += buf;
+    }
     if (num_levels() > 1) {
       line += "  levels";
       for (int l = 0; l < num_levels(); ++l) line += " " + std::to_string(hierarchy_->level(l).cells());
@@ -295,14 +388,20 @@ void Simulation::level_step(int l, double dt, double t_new) {
   const std::size_t ul = static_cast<std::size_t>(l);
   Level& level = hierarchy_->level(l);
   const bool has_child = l + 1 < num_levels();
+  // Split step (Strang): expansion ½Δt, gravity kick ½Δt, sweeps Δt, kick ½Δt, expansion ½Δt; each
+  // piece takes a and H at its own middle (step_background).
+  const StepBackground bg = step_background(level_time_[ul], dt);
+  if (cosmology_) expand(l, 0.5 * dt, bg.h_open);
   if (gravity_) {  // opening half-kick with g^n (src/driver/gravity.cpp)
-    gravity_kick(l, 0.5 * dt);
-    if (l == 0) particle_kick(0.5 * dt);
+    gravity_kick(l, 0.5 * dt, bg.a_open);
+    if (l == 0) particle_kick(0.5 * dt, bg.a_open, bg.h_open);
   }
   fill_level_ghosts(l);
   if (has_child) {
+    // The state at t^n for the finer levels' time interpolation: the opening pieces taken back out.
     hierarchy_->save_old_state(l);
-    if (gravity_) unkick_old_state(l, 0.5 * dt);
+    if (gravity_) unkick_old_state(l, 0.5 * dt, bg.a_open);
+    if (cosmology_) expand(l, -0.5 * dt, bg.h_open, true);
     registers_[ul + 1]->reset();
   }
   {
@@ -313,20 +412,21 @@ void Simulation::level_step(int l, double dt, double t_new) {
       if (geometry_.active(d)) order[static_cast<std::size_t>(n++)] = d;
     if (level_steps_[ul] % 2 == 1) std::reverse(order.begin(), order.begin() + n);
     const std::array<double, 3> dx{level.dx(0), level.dx(1), level.dx(2)};
+    const double dt_flux = cosmology_ ? dt / bg.a_mid : dt;  // the fluxes' 1/a
     FluxRegister* as_fine = l > 0 ? registers_[ul].get() : nullptr;
     FluxRegister* as_coarse = has_child ? registers_[ul + 1].get() : nullptr;
     for (int p : level.local_patches()) {
       const bool fine_faces = as_fine && as_fine->has_fine_faces(p);
       const bool coarse_faces = as_coarse && as_coarse->has_coarse_faces(p);
       if (!fine_faces && !coarse_faces) {
-        hydro_->advance(level.data(p), order, n, dt, dx, scratch_);
+        hydro_->advance(level.data(p), order, n, dt_flux, dx, scratch_);
         continue;
       }
       // The fluxes through coarse-fine faces go to the flux registers (refluxing).
-      hydro_->advance(level.data(p), order, n, dt, dx, scratch_,
+      hydro_->advance(level.data(p), order, n, dt_flux, dx, scratch_,
                       [&](int dir, const Box& faces, const std::vector<double>& flux) {
-                        if (fine_faces) as_fine->add_fine(p, dir, faces, flux.data(), dt);
-                        if (coarse_faces) as_coarse->add_coarse(p, dir, faces, flux.data(), dt);
+                        if (fine_faces) as_fine->add_fine(p, dir, faces, flux.data(), dt_flux);
+                        if (coarse_faces) as_coarse->add_coarse(p, dir, faces, flux.data(), dt_flux);
                       });
     }
   }
@@ -341,11 +441,13 @@ void Simulation::level_step(int l, double dt, double t_new) {
     }
   }
   if (gravity_) {  // drift, g^{n+1}, closing half-kick
-    if (l == 0) drift_particles(dt);
+    if (l == 0) drift_particles(dt, bg.a_mid);
     if (has_child) gravity_->save_old_state(l);  // φ at t^n for the finer levels' boundary values
-    update_gravity(l, l == 0 ? 1.0 : std::clamp((t_new - step_start_[ul - 1]) / (step_end_[ul - 1] - step_start_[ul - 1]), 0.0, 1.0));
-    gravity_kick(l, 0.5 * dt);
+    update_gravity(l, l == 0 ? 1.0 : std::clamp((t_new - step_start_[ul - 1]) / (step_end_[ul - 1] - step_start_[ul - 1]), 0.0, 1.0),
+                   scale_factor(t_new));
+    gravity_kick(l, 0.5 * dt, bg.a_close);
   }
+  if (cosmology_) expand(l, 0.5 * dt, bg.h_close);
   cell_updates_ += double(level.cells());
   ++level_steps_[ul];
   step_start_[ul] = level_time_[ul];
@@ -370,7 +472,7 @@ void Simulation::level_step(int l, double dt, double t_new) {
   if (particles_ && l == 0) {  // closing particle half-kick, every level's g at t^{n+1}
     if (max_level_ > 0) particles_->assign_to_hierarchy(*hierarchy_);  // the levels may have changed
     particle_accelerations();
-    particle_kick(0.5 * dt);
+    particle_kick(0.5 * dt, bg.a_close, bg.h_close);
   }
 }
 
@@ -418,7 +520,7 @@ void Simulation::evolve_level(int l, double t_end) {
     double rate;
     {
       ScopedTimer t(timers_, "timestep");
-      rate = level_rate(l);
+      rate = level_rate(l) / scale_factor(level_time_[ul]);
       if (gravity_) rate = std::max(rate, cfl_ / gravity_timestep(l));
     }
     // Equal sub-steps to the parent's time, each within the CFL limit.
@@ -459,10 +561,19 @@ std::vector<Box> Simulation::refined_boxes(int k) {
   for (int d = 0; d < 3; ++d)
     if (geometry_.active(d)) ctx.root_cell_volume *= root().dx(d);
   ctx.ratio = double(ratio[0] > 1 ? ratio[0] : (ratio[1] > 1 ? ratio[1] : ratio[2]));
+  ctx.mean_particle_density = mean_particle_density_;
+  // The particle criterion reads the particles' CIC density on this level's cells (ENZO's).
+  std::unique_ptr<Level> particle_density;
+  if (particles_ && !criteria_.particle_overdensity.empty()) {
+    particle_density = std::make_unique<Level>(geometry_, k, level.ratio_to_root(), level.boxes(), level.owner(),
+                                               IntVect{0, 0, 0}, std::vector<FieldInfo>{{"particle_density", -1}}, comm_);
+    gravity::deposit(*particle_density, 0, *particles_, gravity::DepositKernel::CIC, gravity::DepositMode::Replace);
+  }
   std::vector<std::int64_t> mine;
   for (int p : level.local_patches()) {
     FlagField flags(level.box(p));
-    flag_cells(level.data(p), level.box(p), hydro_config_, criteria_, ctx, flags);
+    flag_cells(level.data(p), level.box(p), hydro_config_, criteria_, ctx, flags,
+               particle_density ? &particle_density->data(p) : nullptr);
     const std::uint8_t* f = flags.data();
     Index at = 0;
     for_each_cell(level.box(p), [&](Index i, Index j, Index kk) {
@@ -639,6 +750,21 @@ io::SnapshotInfo Simulation::snapshot_info() const {
   info.length_unit_cm = params_.get_real("units.length_cm");
   info.mass_unit_g = params_.get_real("units.mass_g");
   info.time_unit_s = params_.get_real("units.time_s");
+  if (cosmology_) {
+    const CosmologyContext& c = *cosmology_;
+    info.scale_factor = scale_factor(time_);
+    info.redshift = 1.0 / info.scale_factor - 1.0;
+    info.length_unit_cm = c.units.length;
+    info.mass_unit_g = c.units.mass;
+    info.time_unit_s = c.units.time;
+    info.cosmology = true;
+    info.omega_matter = c.model.omega_m();
+    info.omega_lambda = c.model.omega_lambda();
+    info.omega_baryon = c.model.omega_b();
+    info.hubble = c.model.h();
+    info.box_size_mpc_h = c.box_mpc_h;
+    info.mean_molecular_weight = c.mean_molecular_weight;
+  }
   info.geometry = geometry_;
   info.refinement_ratio = static_cast<int>(params_.get_int("amr.refinement_ratio"));
   return info;
@@ -659,11 +785,18 @@ std::vector<io::OutputVariable> Simulation::output_variables() const {
     vars.push_back({names[d], [each, d](const FieldSet& u, double* out) {
                       each(u, out, [&](Index n) { return u.field(momentum(d))[n] / u.field(kDensity)[n]; });
                     }});
-  vars.push_back({"pressure", [each, cfg](const FieldSet& u, double* out) {
-                    each(u, out, [&](Index n) { return pressure_of(u, cfg, n); });
+  // With dual energy the thermal state written is the separately evolved ρe (as ENZO's gas energy
+  // field): where E was trusted it equals E − ρv²/2 (synchronised each step), elsewhere it is the
+  // adiabatic value that E's kinetic part would swamp.
+  const int ie = cfg.fields.dual_energy ? cfg.fields.internal_energy() : -1;
+  vars.push_back({"pressure", [each, cfg, ie](const FieldSet& u, double* out) {
+                    each(u, out, [&](Index n) { return ie >= 0 ? (cfg.gamma - 1.0) * u.field(ie)[n] : pressure_of(u, cfg, n); });
                   }});
-  vars.push_back({"internal_energy", [each, cfg](const FieldSet& u, double* out) {
-                    each(u, out, [&](Index n) { return pressure_of(u, cfg, n) / ((cfg.gamma - 1.0) * u.field(kDensity)[n]); });
+  vars.push_back({"internal_energy", [each, cfg, ie](const FieldSet& u, double* out) {
+                    each(u, out, [&](Index n) {
+                      return ie >= 0 ? u.field(ie)[n] / u.field(kDensity)[n]
+                                     : pressure_of(u, cfg, n) / ((cfg.gamma - 1.0) * u.field(kDensity)[n]);
+                    });
                   }});
   for (std::size_t q = 0; q < cfg.fields.scalars.size(); ++q) {
     const int f = cfg.fields.first_scalar() + static_cast<int>(q);
@@ -709,7 +842,8 @@ void Simulation::write_checkpoint() {
                            {"fallback_faces", double(comm_.sum(static_cast<std::int64_t>(scratch_.fallback_faces)))},
                            {"cell_updates", cell_updates_},
                            {"regrids", double(regrids_)},
-                           {"mean_density", mean_density_}};
+                           {"mean_density", mean_density_},
+                           {"mean_particle_density", mean_particle_density_}};
   for (int l = 0; l < num_levels(); ++l)
     info.checkpoint_state["level_steps_" + std::to_string(l)] = double(level_steps_[static_cast<std::size_t>(l)]);
   std::vector<io::OutputVariable> vars = output_variables();
@@ -787,6 +921,7 @@ void Simulation::restart(const std::string& checkpoint) {
   cell_updates_ = get("cell_updates");
   regrids_ = static_cast<long long>(get("regrids"));
   mean_density_ = get("mean_density");
+  mean_particle_density_ = get("mean_particle_density");
   const std::size_t n = static_cast<std::size_t>(num_levels());
   level_time_.assign(n, time_);
   step_start_.assign(n, time_);
@@ -795,6 +930,7 @@ void Simulation::restart(const std::string& checkpoint) {
   for (std::size_t l = 0; l < n; ++l) level_steps_[l] = static_cast<long long>(get(("level_steps_" + std::to_string(l)).c_str()));
   rebuild_registers(1);
   if (gravity_) restore_gravity(data, checkpoint);
+  start_time_ = time_;
   log::info(log::format("restarted from ", checkpoint, " at t = ", time_, ", cycle ", cycle_));
 }
 

@@ -110,6 +110,25 @@ void HydroSolver::advance(FieldSet& u, const std::array<int, 3>& order, int ndir
   // Sweep s updates cells interior along the directions already swept and along its own, and
   // the ghost zones along the directions still to come, which those later sweeps read.
   std::vector<double> faces_flux;
+  const bool eta2 = config_.fields.dual_energy && config_.dual_energy_eta2 > 0.0;
+  if (eta2) {
+    // The largest E over each interior cell and its face neighbours along the swept directions,
+    // before the step (the ghosts are filled, so this is the same whatever the tiling).
+    const ArrayLayout& L = u.layout();
+    const double* en = u.field(kEnergy);
+    scratch.neighbour_energy.assign(static_cast<std::size_t>(u.field_size()), 0.0);
+    double* m = scratch.neighbour_energy.data();
+    const Box& b = u.interior();
+    for (Index k = b.lo[2]; k <= b.hi[2]; ++k)
+      for (Index j = b.lo[1]; j <= b.hi[1]; ++j) {
+        const Index n0 = L.index(b.lo[0], j, k);
+        for (Index n = n0; n < n0 + b.length(0); ++n) m[n] = en[n];
+        for (int s = 0; s < ndirs; ++s) {
+          const Index st = L.stride[order[static_cast<std::size_t>(s)]];
+          for (Index n = n0; n < n0 + b.length(0); ++n) m[n] = std::max(m[n], std::max(en[n - st], en[n + st]));
+        }
+      }
+  }
   Box region = u.grown();
   for (int s = 0; s < ndirs; ++s) {
     const int d = order[static_cast<std::size_t>(s)];
@@ -125,7 +144,7 @@ void HydroSolver::advance(FieldSet& u, const std::array<int, 3>& order, int ndir
     scratch.capture = nullptr;
     if (on_fluxes) on_fluxes(d, scratch.capture_faces, faces_flux);
   }
-  synchronise_internal_energy(u, config_);
+  synchronise_internal_energy(u, config_, eta2 ? scratch.neighbour_energy.data() : nullptr);
 }
 
 double HydroSolver::signal_rate(const FieldSet& u, const std::array<bool, 3>& active,
@@ -174,9 +193,9 @@ double pressure_of(const FieldSet& u, const HydroConfig& config, Index n) {
   return (config.gamma - 1.0) * d * e;
 }
 
-void synchronise_internal_energy(FieldSet& u, const HydroConfig& config) {
+void synchronise_internal_energy(FieldSet& u, const HydroConfig& config, const double* neighbour_energy) {
   if (!config.fields.dual_energy) return;
-  const double eta = config.dual_energy_eta;
+  const double eta = config.dual_energy_eta, eta2 = config.dual_energy_eta2;
   double* rho = u.field(kDensity);
   double* mx = u.field(kMomentumX);
   double* my = u.field(kMomentumY);
@@ -191,7 +210,8 @@ void synchronise_internal_energy(FieldSet& u, const HydroConfig& config) {
       for (Index n = n0; n < n0 + b.length(0); ++n) {
         const double kinetic = 0.5 * (mx[n] * mx[n] + my[n] * my[n] + mz[n] * mz[n]) / rho[n];
         const double thermal = en[n] - kinetic;
-        ei[n] = thermal > eta * en[n] ? thermal : ei[n];
+        const bool trusted = thermal > eta * en[n] && (!neighbour_energy || thermal >= eta2 * neighbour_energy[n]);
+        ei[n] = trusted ? thermal : ei[n];
       }
     }
 }

@@ -26,6 +26,9 @@ struct RefineCriteria {
   // Gas mass in the cell above overdensity × ρ̄ × (root cell volume) × r^(l · mass_exponent)
   // (ENZO's MinimumOverDensityForRefinement with MinimumMassForRefinementLevelExponent).
   std::vector<double> overdensity;
+  // The same for the particle mass of the cell (a CIC deposit onto the level), against the mean
+  // particle density: ENZO's dark-matter mass criterion.
+  std::vector<double> particle_overdensity;
   double mass_exponent = 0.0;
   // Fewer than jeans_cells cells per Jeans length λ_J = sqrt(π c_s² / (G ρ)).
   std::vector<double> jeans_cells;
@@ -49,13 +52,15 @@ struct FlagContext {
   std::array<double, 3> dx{1, 1, 1};
   std::array<double, 3> lo{0, 0, 0};  // domain's lower corner (cell centres lo + (i + 1/2) dx)
   double mean_density = 1.0;          // ρ̄ of the whole box (the overdensity criterion)
+  double mean_particle_density = 1.0; // the particles' mean density (particle overdensity criterion)
   double root_cell_volume = 1.0;
   double ratio = 2.0;                 // refinement ratio between levels
 };
 
 // Flag the cells of `box` (the patch interior; u must have its ghost cells filled) that the
-// criteria select, in `flags` (whose box contains `box`).
+// criteria select, in `flags` (whose box contains `box`). `particle_density`, needed when the
+// particle criterion is on, holds the particles' deposited density in its field 0 on `box`.
 void flag_cells(const FieldSet& u, const Box& box, const hydro::HydroConfig& config, const RefineCriteria& criteria,
-                const FlagContext& context, FlagField& flags);
+                const FlagContext& context, FlagField& flags, const FieldSet* particle_density = nullptr);
 
 }  // namespace strata

@@ -84,11 +84,28 @@ class Simulation {
   const Level* gravity_level(int l = 0) const { return gravity_ && l < gravity_->num_levels() ? &gravity_->level(l) : nullptr; }
   const Particles* particles() const { return particles_.get(); }
 
+  // Comoving runs (cosmology.enabled): the background and its code units; null otherwise (then
+  // a = 1, ȧ = 0 and no expansion term is computed anywhere).
+  const CosmologyContext* cosmology() const { return cosmology_.get(); }
+  double scale_factor(double t) const;  // a at code time t (1 without cosmology)
+  double hubble_rate(double t) const;   // H = ȧ/a in code units (0 without cosmology)
+  double scale_factor() const { return scale_factor(time_); }
+
  private:
   double compute_dt();
   double level_rate(int l);  // max signal rate of level l (checks the state when it is not finite)
   void initialise();
   void set_initial_state(Level& level);
+  // The background over one step of a level from t to t + dt: a at the middle of the opening half
+  // (t + dt/4), of the whole step (t + dt/2) and of the closing half (t + 3dt/4), where each split
+  // piece of the step takes it (second order), and the mean expansion rates H of the two halves
+  // (all 1 and 0 without cosmology).
+  struct StepBackground {
+    double a_open = 1, a_mid = 1, a_close = 1, h_open = 0, h_close = 0;
+  };
+  StepBackground step_background(double t, double dt) const;
+  void expand(int l, double dt, double hubble, bool old_state = false);  // expansion sources of level l
+  void create_particles();  // the problem's particles, assigned to the hierarchy
   void check_state();
   // One step of level l by dt to t_new, then (W-cycle) the finer levels up to t_new, restriction
   // and refluxing, and a regrid of the finer levels when due.
@@ -112,13 +129,13 @@ class Simulation {
   void sync_gravity_levels(int from);   // gravity levels from, from+1, ... on the hydro levels' boxes
   // Deposit, Poisson solve, accelerations of level l at its current state; a refined level takes
   // its Dirichlet values from the parent potential at time fraction alpha of the parent's step.
-  void update_gravity(int l = 0, double alpha = 1.0);
+  void update_gravity(int l = 0, double alpha = 1.0, double a = 1.0);
   void coarse_fine_second_order(const Level& level, int p, const std::array<double, 3>& dx, const std::array<bool, 3>& active);
-  void gravity_kick(int l, double dt);  // gas momentum and energy of level l by g·dt
-  void unkick_old_state(int l, double dt);  // the same, backwards, on level l's saved old state
+  void gravity_kick(int l, double dt, double a = 1.0);  // gas momentum and energy of level l by g·dt/a
+  void unkick_old_state(int l, double dt, double a = 1.0);  // the same, backwards, on level l's saved old state
   void particle_accelerations();        // g at every particle from the level that owns it
-  void particle_kick(double dt);        // particle velocities by g·dt
-  void drift_particles(double dt);      // particle positions by v·dt, then migration
+  void particle_kick(double dt, double a = 1.0, double hubble = 0.0);  // velocities by g·dt/a, with the drag −Hv
+  void drift_particles(double dt, double a = 1.0);  // particle positions by v·dt/a, then migration
   double gravity_timestep(int l = 0) const;  // gravity and particle limits of a step of level l
   void restore_gravity(const io::SnapshotData& data, const std::string& checkpoint);
   io::SnapshotInfo snapshot_info() const;  // the attributes of a snapshot of the current state
@@ -128,6 +145,8 @@ class Simulation {
   Geometry geometry_;
   hydro::HydroConfig hydro_config_;
   std::unique_ptr<hydro::HydroSolver> hydro_;
+  std::unique_ptr<CosmologyContext> cosmology_;  // before problem_: the problem keeps a pointer to it
+  double max_expansion_ = 0.01;
   std::unique_ptr<Problem> problem_;
   std::unique_ptr<Hierarchy> hierarchy_;
   std::vector<std::unique_ptr<FluxRegister>> registers_;  // [l]: between levels l-1 and l (l >= 1)
@@ -142,6 +161,7 @@ class Simulation {
   double efficiency_ = 0.7;
   RefineCriteria criteria_;
   double mean_density_ = 1.0;
+  double mean_particle_density_ = 1.0;  // the particle overdensity criterion's mean (total mass / volume)
   long long regrids_ = 0;
   long long prolong_fallbacks_ = 0;
   long long reflux_skips_ = 0;
@@ -162,6 +182,7 @@ class Simulation {
   bool gas_gravity_ = true;
 
   double time_ = 0.0;
+  double start_time_ = 0.0;  // where this run (or restart) began: the progress line's estimate
   long long cycle_ = 0;
   double stop_time_ = 0.0;
   long long max_cycles_ = 0;

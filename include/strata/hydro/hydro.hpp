@@ -32,8 +32,14 @@ struct HydroConfig {
   RiemannSolver riemann = RiemannSolver::HLL;
   Limiter limiter = Limiter::MC;   // PLM slope limiter
   bool characteristic = true;       // PLM: limit and trace in characteristic fields (else primitive MUSCL–Hancock)
+  bool ppm_flattening = true;       // PPM: flatten the parabolae near strong shocks (CW84 appendix)
   FieldMap fields;                 // fields.dual_energy switches the dual-energy formalism on
   double dual_energy_eta = 1e-3;   // Bryan et al. 1995: use ρe where e_from_E < η E/ρ
+  // Bryan et al. 1995 (ENZO's η2): ρe is reset from E only where the thermal energy from E is also
+  // at least this fraction of the largest total energy among the cell and its neighbours (at the
+  // start of the step), so kinetic energy a converging flow dissipates numerically is not taken
+  // for heat where the flow is hypersonic nearby. 0 switches the neighbour test off.
+  double dual_energy_eta2 = 0.1;
   double density_floor = 0.0;      // 0: off
   double pressure_floor = 0.0;     // 0: off
 };
@@ -47,6 +53,7 @@ struct SweepScratch {
   std::vector<double>* capture = nullptr;
   Box capture_faces;
   std::vector<unsigned char> flags;
+  std::vector<double> neighbour_energy;  // dual energy: max E over each cell and its neighbours
   long long fallback_faces = 0;  // faces whose flux fell back to first order (reported, never silent)
 };
 
@@ -101,8 +108,10 @@ inline double specific_internal_energy(double density, double mx, double my, dou
 // Pressure of a conserved state (from E, or from ρe when dual energy selects it).
 double pressure_of(const FieldSet& u, const HydroConfig& config, Index n);
 
-// After a step: with dual energy, reset ρe from E where E is trusted (e_from_E ≥ η E/ρ).
-void synchronise_internal_energy(FieldSet& u, const HydroConfig& config);
+// After a step: with dual energy, reset ρe from E where E is trusted: e_from_E ≥ η E/ρ and, when
+// `neighbour_energy` is given (one value per cell of u's array, see HydroConfig::dual_energy_eta2),
+// ρ e_from_E ≥ η2 · neighbour_energy.
+void synchronise_internal_energy(FieldSet& u, const HydroConfig& config, const double* neighbour_energy = nullptr);
 
 // Comoving expansion sources of DESIGN.md §1 over dt at a constant Hubble rate H = ȧ/a, integrated
 // exactly: ρv ∝ e^{−H dt}, the kinetic energy ∝ e^{−2H dt}, the thermal energy and ρe ∝

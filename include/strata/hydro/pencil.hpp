@@ -21,6 +21,7 @@ struct PencilView {
 struct ReconContext {
   double gamma = 1.4;
   double dtdx = 0.0;
+  bool flattening = true;  // PPM: CW84's flattening near strong shocks
 };
 
 // Owns the storage behind the views; reused across pencils and patches (no per-pencil allocation).

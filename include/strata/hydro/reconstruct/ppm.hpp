@@ -76,6 +76,11 @@ struct ReconPPM {
       const double upwind = dp < 0.0 ? s.shock[k + 2] : (dp > 0.0 ? s.shock[k] : 0.0);
       s.flat[k] = std::max(s.shock[k + 1], upwind);
     }
+    // Off (ENZO's default for cosmology, PPMFlatteningParameter = 0): CW84's shock test fires at
+    // every symmetric pressure maximum of a converging flow (p_{j+2} − p_{j−2} → 0 there), so a
+    // smooth collapse would be flattened to first order at its centre.
+    if (!ctx.flattening)
+      for (int k = 0; k < n; ++k) s.flat[k] = 0.0;
     // Contact detection (CW84 eqs. 1.16–1.17 on a uniform grid, δ²a_j = (a_{j+1} − 2a_j + a_{j−1})/6Δx²):
     // η̃_j = −(δ²ρ_{j+1} − δ²ρ_{j−1}) Δx² / (ρ_{j+1} − ρ_{j−1}) where the second derivative changes
     // sign and the jump is not negligible, |Δρ| > ε min(ρ_{j±1}); η_j = max(0, min(η1 (η̃_j − η2), 1)).
