@@ -12,6 +12,7 @@
         for patch in snap.field("pressure", 1):  # the patches of level 1: patch.lo, patch.hi (i, j, k), patch.data [nz, ny, nx]
             ...
         fine = snap.composite("density")         # the finest data everywhere, at the finest level's resolution
+        leaves = snap.leaf_cells(["density"])    # the uncovered cells of every level: centre, dx, volume, level, density
         image, extent = snap.slice("density", normal="z")   # a plane of the composite (2D array, [x0, x1, y0, y1])
         centres, values = snap.line("density", axis="x")    # a line-out of the composite through the domain centre
 
@@ -341,6 +342,40 @@ class Snapshot:
         data, top = self._assemble(name, max_level, {b: point[b] for b in range(3) if b != a})
         centres = self.cell_centres(top)[a]
         return centres, data.reshape(-1)
+
+    def leaf_cells(self, names, max_level=None):
+        """The leaf cells of levels 0..max_level (cells not covered by a finer level), each at its own
+        resolution: a dict with centre [n, 3], dx [n, 3], volume [n], level [n] and one array [n] per
+        field in `names`. Unlike composite(), memory grows with the stored cells, not the finest grid."""
+        top = self._finest(max_level)
+        parts = {key: [] for key in ("centre", "dx", "level", *names)}
+        for level in range(top + 1):
+            lv = self.levels[level]
+            covered = None
+            if level < top:
+                fine = self.levels[level + 1]
+                ratio = fine.dims // lv.dims
+                covered = np.zeros(tuple(int(n) for n in lv.dims[::-1]), dtype=bool)
+                for lo, hi in fine.boxes:
+                    covered[self._region(lo // ratio, hi // ratio, lv.dims, level)] = True
+            values = {n: self._dataset(n, level)[...] for n in names}
+            for p in range(lv.num_patches):
+                lo, hi = lv.boxes[p]
+                region = self._region(lo, hi, lv.dims, level)
+                shape = lv.patch_shape(p)
+                keep = np.ones(shape, dtype=bool) if covered is None else ~covered[region]
+                flat = np.flatnonzero(keep)
+                k, j, i = np.unravel_index(flat, shape)
+                index = np.stack([i, j, k], axis=1) + lo
+                parts["centre"].append(self.domain_lo + (index + 0.5) * lv.dx)
+                parts["dx"].append(np.broadcast_to(lv.dx, (flat.size, 3)))
+                parts["level"].append(np.full(flat.size, level))
+                start = lv.offsets[p]
+                for n in names:
+                    parts[n].append(values[n][start + flat])
+        out = {key: np.concatenate(v) if v else np.empty(0) for key, v in parts.items()}
+        out["volume"] = np.prod(out["dx"], axis=1)
+        return out
 
     @property
     def particles(self):
