@@ -1,0 +1,974 @@
+#!/usr/bin/python3
+# Cosmology analysis of Strata snapshots (and GADGET HDF5 snapshots) to PNG/CSV: projection, P(k), rho-T phase,
+# FOF halos (Davis et al. 1985), radial profiles, temperature history, the SPH comparison. Snapshot format: DESIGN.md §4.
+"""Cosmology analysis tools for Strata snapshots (and GADGET-4 HDF5 snapshots for comparison).
+
+Run with Debian's /usr/bin/python3 (numpy, scipy, h5py, matplotlib):
+
+    tools/cosmology.py project out/snapshot_0010.h5 -o proj.png [--field density|temperature] [--axis z]
+    tools/cosmology.py power   out/snapshot_0010.h5 -o pk.png [--csv pk.csv] [--grid 64] [--reference DIR]
+    tools/cosmology.py phase   out/snapshot_0010.h5 -o phase.png [--csv phase.csv]
+    tools/cosmology.py halos   out/snapshot_0010.h5 -o hmf.png [--csv halos.csv] [--linking 0.2]
+    tools/cosmology.py profile out/snapshot_0010.h5 -o profile.png
+    tools/cosmology.py history out/snapshot_*.h5 -o history.png [--csv history.csv]
+    tools/cosmology.py compare-sph out/snapshot_z0.h5 [out/snapshot_*.h5 ...] --reference DIR -o OUTDIR
+    tools/cosmology.py mainjob OUTDIR          # OUTDIR/projection.png and OUTDIR/power_spectrum.png
+
+Every SNAP argument may also be a GADGET HDF5 snapshot (Header, PartType0 gas, PartType1 dark matter).
+
+Conventions (those of the GADGET reference in shared/reference/sph/lcdm_gas, README.md there):
+- Positions are fractions of the periodic box; lengths are printed in comoving Mpc/h, masses in Msun/h.
+- Overdensity delta = rho / <rho> per species. Strata's `density` is in units of the mean total matter
+  density, so <rho_gas> = Omega_b/Omega_m; it is computed here as (total gas mass)/(box volume).
+- T = (gamma - 1) mu m_H e / k_B. Strata: mu = the `mean_molecular_weight` attribute and m_H (as the C++
+  code); GADGET: mu = 4/(3 + 5X) = 0.58824 (X = 0.76) and m_p (as the reference's README). The two masses differ by 0.05 %.
+- P(k): an N^3 grid (N = 64 by default) with nodes at j L/N (the reference's choice: with nodes at
+  (j + 1/2) L/N instead its P(k) near k_Ny differs by up to 9 % at z = 0 and 2x at z = 10, where the
+  particles are still on a lattice); delta_k = (1/N^3) sum_x delta(x) exp(-i k.x); P = L^3 <|delta_k / W(k)|^2> in bins of width k_f = 2 pi/L centred on
+  n k_f (n = 1..N/2; the bin of a mode is round(|k|/k_f)), k in h/Mpc, P in (Mpc/h)^3, no shot-noise
+  subtraction. Particles (dark matter, SPH gas) are deposited with cloud-in-cell (Hockney & Eastwood
+  1981), W = prod_i sinc^2(k_i L/2N) per axis.
+- Gas from the grid (the documented equivalent of CIC for a finite-volume field): a Strata cell value
+  is the average of the density over the cell, so each leaf cell's mass is assigned to the analysis
+  cell that contains it (a leaf no larger than an analysis cell lies inside exactly one when N is a
+  multiple of the root grid) and a leaf larger than an analysis cell is spread evenly over the r^3
+  analysis cells it covers. The mass is conserved exactly. The window is that of the cell average
+  at the coarser of the two resolutions: W = prod_i sinc(k_i D/2) sin(k_i D/2) / (r sin(k_i L/2N)),
+  D = r L/N the root cell, r = max(1, N / root cells); for r = 1 this is the top-hat sinc(k_i L/2N).
+  A sinusoidal density stored as exact cell averages is then recovered exactly (tools/test_tools.py).
+  The analysis cells are centred on (j + 1/2) L/N, so delta_k is multiplied by exp(-i k.(1,1,1) L/2N) to
+  refer it to the same origin as the particle grid (this matters only for the total-matter cross term).
+  When N and the root grid are not commensurate, leaf centres are deposited with CIC instead.
+  Total matter: delta_k = f_gas delta_gas,k + f_dm delta_dm,k (mass fractions), each window-corrected.
+- FOF: friends-of-friends (Davis, Efstathiou, Frenk & White 1985, ApJ 292, 371) with periodic wrap,
+  linking length b times the mean interparticle spacing (box / N_p^(1/3)), at least 20 particles.
+"""
+
+import argparse
+import glob
+import math
+import os
+import re
+import sys
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+
+try:
+    import h5py
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.colors as mcolors  # noqa: E402
+    import matplotlib.pyplot as plt  # noqa: E402
+    from scipy.sparse import coo_matrix  # noqa: E402
+    from scipy.sparse.csgraph import connected_components  # noqa: E402
+    from scipy.spatial import cKDTree  # noqa: E402
+except ImportError as err:  # pragma: no cover - depends on the interpreter
+    sys.exit(f"cosmology.py: {err}; run the tools with Debian's /usr/bin/python3")
+
+from strata_snapshot import Snapshot, SnapshotError  # noqa: E402
+
+# cgs constants (CODATA 2018; IAU 2015 nominal solar mass)
+K_B = 1.380649e-16
+M_H = 1.6735575e-24
+M_P = 1.67262192e-24
+MSUN_G = 1.98841e33
+MPC_CM = 3.0856775814913673e24
+GADGET_MU = 4.0 / (3.0 + 5.0 * 0.76)  # 0.58824, fully ionised primordial gas with X = 0.76 (the reference)
+MIN_HALO = 20
+
+
+class CosmologyError(Exception):
+    """A bad input; the message is one line naming the file."""
+
+
+# --- data sets --------------------------------------------------------------------------------------------
+class Data:
+    """What the statistics need, in box units (positions are fractions of the periodic box)."""
+
+    source = ""
+    path = ""
+    redshift = 0.0
+    scale_factor = 1.0
+    box = 1.0                 # comoving box side in Mpc/h
+    mass_msun_h = 1.0         # one mass unit of `dm_mass` / `gas_mass` in Msun/h
+    dm_pos = dm_mass = None   # [n, 3], [n]
+    gas_pos = gas_mass = gas_temperature = gas_delta = None  # [n, 3], [n], [n] in K, [n] rho / <rho_gas>
+
+    @property
+    def has_gas(self):
+        return self.gas_mass is not None and self.gas_mass.size > 0 and float(self.gas_mass.sum()) > 0
+
+    @property
+    def has_dm(self):
+        return self.dm_mass is not None and self.dm_mass.size > 0
+
+    def gas_delta_k(self, n):
+        """(delta_k, window): the FFT (divided by n^3) of the gas overdensity on the n^3 grid, and its window."""
+        return cic_delta_k(self.gas_pos, self.gas_mass, n)
+
+
+class StrataData(Data):
+    source = "Strata"
+
+    def __init__(self, path):
+        self.path = path
+        try:
+            with Snapshot(path) as snap:
+                self._read(snap)
+        except SnapshotError as err:
+            raise CosmologyError(str(err)) from None
+        except KeyError as err:
+            raise CosmologyError(f"{path}: missing {err}") from None
+
+    def _read(self, snap):
+        f = snap._file
+        self.redshift, self.scale_factor, self.gamma = snap.redshift, snap.scale_factor, snap.gamma
+        extent = snap.domain_hi - snap.domain_lo
+        if not np.allclose(extent, extent[0]):
+            raise CosmologyError(f"{self.path}: the domain is not a cube ({list(extent)})")
+        self.dimensionality = snap.dimensionality
+        self.root_dims = snap.root_dims.copy()
+        self.hubble = float(f.attrs["hubble"]) if "hubble" in f.attrs else None
+        self.cosmological = "omega_matter" in f.attrs
+        for key in ("omega_matter", "omega_lambda", "omega_baryon"):
+            setattr(self, key, float(f.attrs[key]) if key in f.attrs else None)
+        length_box = snap.units["length_unit_cm"] * extent[0]
+        if "box_size_mpc_h" in f.attrs:
+            self.box = float(f.attrs["box_size_mpc_h"])
+        elif self.hubble:
+            self.box = length_box * self.hubble / MPC_CM
+        else:
+            raise CosmologyError(f"{self.path}: not a cosmological snapshot (no box_size_mpc_h or hubble attribute)")
+        h = self.hubble if self.hubble else self.box * MPC_CM / length_box
+        self.mass_msun_h = snap.units["mass_unit_g"] * h / MSUN_G
+        self.mu = float(f.attrs["mean_molecular_weight"]) if "mean_molecular_weight" in f.attrs else 0.6
+        energy_unit = snap.units["specific_energy_unit_erg_g"]
+        names = ["density"] + (["internal_energy"] if "internal_energy" in snap.levels[0].field_names else [])
+        leaves = snap.leaf_cells(names)
+        lo, side = snap.domain_lo, extent[0]
+        self.gas_pos = np.mod((leaves["centre"] - lo) / side, 1.0)
+        self.gas_volume = leaves["volume"] / side**3              # fraction of the box
+        self.gas_dx = leaves["dx"] / side
+        self.gas_level = leaves["level"]
+        rho = leaves["density"]
+        self.gas_density = rho                                     # code units: the mean matter density
+        self.gas_mass = rho * leaves["volume"]                     # code mass units
+        total = float(self.gas_mass.sum())
+        mean = total / float(leaves["volume"].sum()) if total > 0 else 1.0
+        self.gas_delta = rho / mean
+        if "internal_energy" in leaves:
+            self.gas_temperature = ((self.gamma - 1.0) * self.mu * M_H * leaves["internal_energy"] * energy_unit
+                                    / K_B)
+        else:
+            self.gas_temperature = np.full(rho.shape, np.nan)
+        parts = snap.particles
+        if parts and "position" in parts and len(parts["position"]):
+            self.dm_pos = np.mod((np.asarray(parts["position"], float).reshape(-1, 3) - lo) / side, 1.0)
+            self.dm_mass = np.asarray(parts["mass"], float).reshape(-1)
+        self.levels = len(snap.levels)
+
+    def gas_delta_k(self, n):
+        if self.dimensionality != 3:
+            raise CosmologyError(f"{self.path}: a power spectrum needs a 3D snapshot (this one is "
+                                 f"{self.dimensionality}D)")
+        root = int(self.root_dims[0])
+        if not np.all(self.root_dims == root):
+            return cic_delta_k(self.gas_pos, self.gas_mass, n)
+        if n % root == 0:
+            r = n // root
+        elif root % n == 0:
+            r = 1
+        else:
+            return cic_delta_k(self.gas_pos, self.gas_mass, n)
+        rho = np.zeros(n**3)
+        cell = np.floor(self.gas_pos * n + 1e-9).astype(np.int64) % n      # the analysis cell of the leaf centre
+        leaf_cells = np.rint(self.gas_dx[:, 0] * n).astype(np.int64)        # analysis cells per leaf side
+        small = leaf_cells <= 1
+        flat = (cell[small, 2] * n + cell[small, 1]) * n + cell[small, 0]
+        rho += np.bincount(flat, weights=self.gas_mass[small], minlength=n**3)
+        for size in np.unique(leaf_cells[~small]):
+            pick = leaf_cells == size
+            first = np.floor(self.gas_pos[pick] * n - size / 2.0 + 0.5).astype(np.int64)
+            share = self.gas_mass[pick] / size**3
+            for dz in range(size):
+                for dy in range(size):
+                    for dx in range(size):
+                        c = (first + np.array([dx, dy, dz])) % n
+                        rho += np.bincount((c[:, 2] * n + c[:, 1]) * n + c[:, 0], weights=share, minlength=n**3)
+        rho = rho.reshape(n, n, n)
+        delta_k = np.fft.fftn(rho / rho.mean() - 1.0) / n**3
+        m = mode_numbers(n)
+        mz, my, mx = np.meshgrid(m, m, m, indexing="ij")
+        delta_k *= np.exp(-1j * np.pi * (mx + my + mz) / n)     # cell centres (j + 1/2)/n -> origin of the nodes
+        window = np.ones((n, n, n))
+        for axis, mi in enumerate(np.meshgrid(m, m, m, indexing="ij")):
+            s = np.pi * mi / n                       # k_i L / 2N
+            if r == 1:
+                w = np.sinc(mi / n)
+            else:
+                big = r * s                          # k_i D / 2
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    w = np.where(mi == 0, 1.0, np.sinc(r * mi / n) * np.sin(big) / (r * np.sin(s)))
+            window *= w
+        return delta_k, window
+
+
+class GadgetData(Data):
+    """A GADGET-2/3/4 HDF5 snapshot (SnapFormat 3): Header, PartType0 (gas), PartType1 (dark matter).
+    Units as in the reference README: kpc/h, 1e10 Msun/h, km/s; `Density` is comoving SPH density."""
+
+    source = "GADGET"
+
+    def __init__(self, path):
+        self.path = path
+        try:
+            with h5py.File(path, "r") as f:
+                if "Header" not in f:
+                    raise CosmologyError(f"{path}: not a GADGET snapshot (no Header group)")
+                head = f["Header"].attrs
+                box = float(head["BoxSize"])
+                self.scale_factor = float(head["Time"])
+                self.redshift = float(head["Redshift"])
+                masstable = np.asarray(head["MassTable"], float)
+                length_mpc_h = 1e-3  # kpc/h
+                if "Parameters" in f and "UnitLength_in_cm" in f["Parameters"].attrs:
+                    length_mpc_h = float(f["Parameters"].attrs["UnitLength_in_cm"]) / MPC_CM
+                self.box = box * length_mpc_h
+                self.mass_msun_h = 1e10
+                self.gamma = 5.0 / 3.0
+                self.mu = GADGET_MU
+
+                def masses(group, ptype):
+                    if "Masses" in f[group]:
+                        return np.asarray(f[group]["Masses"][...], float)
+                    return np.full(f[group]["Coordinates"].shape[0], masstable[ptype])
+
+                if "PartType1" in f:
+                    self.dm_pos = np.mod(np.asarray(f["PartType1/Coordinates"][...], float) / box, 1.0)
+                    self.dm_mass = masses("PartType1", 1)
+                if "PartType0" in f:
+                    g = f["PartType0"]
+                    self.gas_pos = np.mod(np.asarray(g["Coordinates"][...], float) / box, 1.0)
+                    self.gas_mass = masses("PartType0", 0)
+                    u = np.asarray(g["InternalEnergy"][...], float) * 1e10  # (km/s)^2 -> (cm/s)^2
+                    self.gas_temperature = (self.gamma - 1.0) * self.mu * M_P * u / K_B
+                    if "Density" in g:
+                        mean = self.gas_mass.sum() / box**3
+                        self.gas_delta = np.asarray(g["Density"][...], float) / mean
+        except OSError as err:
+            raise CosmologyError(f"{path}: not a readable HDF5 file ({str(err).splitlines()[0]})") from None
+        except KeyError as err:
+            raise CosmologyError(f"{path}: malformed GADGET snapshot (missing {err})") from None
+
+
+def load(path):
+    """A Strata or GADGET snapshot as a Data."""
+    if not os.path.exists(path):
+        raise CosmologyError(f"{path}: no such file")
+    if os.path.isdir(path):
+        raise CosmologyError(f"{path}: is a directory, not a snapshot file")
+    try:
+        with h5py.File(path, "r") as f:
+            gadget = "Header" in f and "code" not in f.attrs
+    except OSError as err:
+        raise CosmologyError(f"{path}: not a readable HDF5 file ({str(err).splitlines()[0]})") from None
+    return GadgetData(path) if gadget else StrataData(path)
+
+
+# --- power spectrum ---------------------------------------------------------------------------------------
+def mode_numbers(n):
+    """Integer wave numbers of an n-point FFT axis, -n/2..n/2-1 in FFT order."""
+    return np.rint(np.fft.fftfreq(n) * n).astype(np.int64)
+
+
+def cic_weights(pos, n):
+    """CIC onto nodes at j/n (as the reference): for each of the 8 corners, (flat node index [np], weight [np])."""
+    u = pos * n
+    base = np.floor(u).astype(np.int64)
+    frac = u - base
+    out = []
+    for corner in range(8):
+        offset = np.array([(corner >> a) & 1 for a in range(3)])
+        idx = (base + offset) % n
+        w = np.prod(np.where(offset == 1, frac, 1.0 - frac), axis=1)
+        out.append(((idx[:, 2] * n + idx[:, 1]) * n + idx[:, 0], w))
+    return out
+
+
+def cic_deposit(pos, mass, n):
+    """Mass per node [n, n, n] ([z][y][x]) from CIC deposit of point masses at `pos` (box units)."""
+    rho = np.zeros(n**3)
+    for flat, w in cic_weights(pos, n):
+        rho += np.bincount(flat, weights=w * mass, minlength=n**3)
+    return rho.reshape(n, n, n)
+
+
+def cic_window(n):
+    m = mode_numbers(n)
+    wz, wy, wx = (np.sinc(a / n) ** 2 for a in np.meshgrid(m, m, m, indexing="ij"))
+    return wx * wy * wz
+
+
+def cic_delta_k(pos, mass, n):
+    rho = cic_deposit(pos, mass, n)
+    return np.fft.fftn(rho / rho.mean() - 1.0) / n**3, cic_window(n)
+
+
+def bin_spectrum(power, n, box):
+    """Bin a P(k) array [n, n, n] (FFT order) into bins of width k_f centred on j k_f, j = 1..n/2.
+    Returns dict k_centre, k_mean, P, n_modes (each [n/2])."""
+    m = mode_numbers(n)
+    mz, my, mx = np.meshgrid(m, m, m, indexing="ij")
+    mod = np.sqrt(mx**2 + my**2 + mz**2).ravel()
+    index = np.rint(mod).astype(np.int64)
+    nbins = n // 2
+    keep = (index >= 1) & (index <= nbins)
+    counts = np.bincount(index[keep], minlength=nbins + 1)[1:]
+    psum = np.bincount(index[keep], weights=power.ravel()[keep], minlength=nbins + 1)[1:]
+    ksum = np.bincount(index[keep], weights=mod[keep], minlength=nbins + 1)[1:]
+    kf = 2.0 * np.pi / box
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return {"k_centre": kf * np.arange(1, nbins + 1), "k_mean": kf * ksum / counts, "P": psum / counts,
+                "n_modes": counts}
+
+
+def power_spectra(data, n=64):
+    """Gas, dark-matter and total-matter P(k) of a Data: dict k_centre, k_mean, n_modes, P_gas, P_dm, P_total
+    (missing species give NaN), plus the shot-noise levels L^3 sum m^2 / (sum m)^2."""
+    box3 = data.box**3
+    out, fields, weights = {}, [], []
+    for name, have, get, mass in (("gas", data.has_gas, lambda: data.gas_delta_k(n), data.gas_mass),
+                                  ("dm", data.has_dm, lambda: cic_delta_k(data.dm_pos, data.dm_mass, n),
+                                   data.dm_mass)):
+        if not have:
+            continue
+        delta_k, window = get()
+        corrected = delta_k / window
+        spec = bin_spectrum(box3 * np.abs(corrected) ** 2, n, data.box)
+        out.update({k: v for k, v in spec.items() if k != "P"})
+        out[f"P_{name}"] = spec["P"]
+        fields.append(corrected)
+        weights.append(float(mass.sum()))
+        if name == "dm" or isinstance(data, GadgetData):
+            out[f"shot_{name}"] = box3 * float((mass**2).sum()) / float(mass.sum()) ** 2
+    if not fields:
+        raise CosmologyError(f"{data.path}: neither gas nor particles to measure a power spectrum from")
+    total = sum(w * f for w, f in zip(weights, fields)) / sum(weights)
+    out["P_total"] = bin_spectrum(box3 * np.abs(total) ** 2, n, data.box)["P"]
+    for name in ("gas", "dm"):
+        out.setdefault(f"P_{name}", np.full(n // 2, np.nan))
+    return out
+
+
+def write_power_csv(path, spec, data):
+    header = (f"{data.source} {data.path}, z={data.redshift:.4f}; box {data.box:g} Mpc/h; P = L^3 <|delta_k/W|^2>, "
+              "no shot-noise subtraction (tools/cosmology.py)\n"
+              "k_centre_h_per_Mpc,k_mean_h_per_Mpc,P_gas_Mpc3_h3,P_dm_Mpc3_h3,P_total_Mpc3_h3,n_modes")
+    table = np.column_stack([spec["k_centre"], spec["k_mean"], spec["P_gas"], spec["P_dm"], spec["P_total"],
+                             spec["n_modes"]])
+    np.savetxt(path, table, delimiter=",", header=header, fmt=["%.6e"] * 5 + ["%d"])
+
+
+def read_reference_power(path):
+    """A reference powerspec_z*.csv: dict of columns."""
+    with open(path) as f:
+        lines = [line for line in f if line.strip() and not line.startswith("#")]
+    names = lines[0].strip().split(",")
+    table = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+    return {name: table[:, i] for i, name in enumerate(names)}
+
+
+def reference_file(directory, pattern, redshift):
+    """The file in `directory` matching pattern (with one {z} float) closest in redshift, or None if none is
+    within 0.05 (1 + z)."""
+    best, best_dz = None, None
+    regex = re.compile(re.escape(pattern).replace(r"\{z\}", r"([0-9.]+?)") + "$")
+    for path in glob.glob(os.path.join(directory, "*")):
+        match = regex.match(os.path.basename(path))
+        if match:
+            dz = abs(float(match.group(1)) - redshift)
+            if best is None or dz < best_dz:
+                best, best_dz = path, dz
+    if best is None or best_dz > 0.05 * (1.0 + redshift):
+        return None
+    return best
+
+
+# --- gas statistics ---------------------------------------------------------------------------------------
+def weighted_median(values, weights):
+    order = np.argsort(values)
+    v, w = values[order], weights[order]
+    c = np.cumsum(w)
+    half = 0.5 * c[-1]
+    i = int(np.searchsorted(c, half))
+    if i + 1 < v.size and abs(c[i] - half) <= 1e-12 * c[-1]:
+        return 0.5 * (v[i] + v[i + 1])  # exactly between two samples (equal masses, even count)
+    return float(v[i])
+
+
+def temperature_stats(data):
+    m, t = data.gas_mass, data.gas_temperature
+    if not np.all(np.isfinite(t)):
+        raise CosmologyError(f"{data.path}: the gas has no internal_energy (no temperatures)")
+    out = {"T_mean": float((m * t).sum() / m.sum()), "T_median": weighted_median(t, m),
+           "T_geo": float(np.exp((m * np.log(np.maximum(t, 1e-300))).sum() / m.sum()))}
+    if data.gas_delta is not None:
+        low = data.gas_delta < 10
+        out["T_mean_delta_lt10"] = float((m[low] * t[low]).sum() / m[low].sum()) if low.any() else float("nan")
+        out["f_delta_gt100"] = float(m[data.gas_delta > 100].sum() / m.sum())
+        out["max_delta"] = float(data.gas_delta.max())
+    out["max_T"] = float(t.max())
+    return out
+
+
+PHASE_DELTA = (-2.0, 4.5)
+PHASE_T = (-1.0, 8.0)
+PHASE_STEP = 0.1
+
+
+def phase_histogram(data):
+    """Gas mass fraction per 0.1-dex cell of log10(delta) x log10(T/K) (delta 1e-2..10^4.5, T 0.1 K..1e8 K).
+    Returns (hist [n_delta, n_T], delta_edges, T_edges, mass fraction outside the grid)."""
+    if not data.has_gas:
+        raise CosmologyError(f"{data.path}: no gas")
+    temperature_stats(data)  # checks temperatures
+    de = np.round(np.arange(PHASE_DELTA[0], PHASE_DELTA[1] + 0.5 * PHASE_STEP, PHASE_STEP), 10)
+    te = np.round(np.arange(PHASE_T[0], PHASE_T[1] + 0.5 * PHASE_STEP, PHASE_STEP), 10)
+    with np.errstate(divide="ignore"):
+        x, y = np.log10(data.gas_delta), np.log10(data.gas_temperature)
+    m = data.gas_mass / data.gas_mass.sum()
+    hist, _, _ = np.histogram2d(x, y, bins=[de, te], weights=m)
+    return hist, de, te, float(1.0 - hist.sum())
+
+
+def write_phase_csv(path, hist, de, te, outside, data):
+    i, j = np.nonzero(hist)
+    header = (f"{data.source} {data.path}, z={data.redshift:.4f}: gas mass fraction per cell of "
+              f"log10(rho/<rho_gas>) x log10(T/K); 0.1 dex cells; only non-empty cells listed; gas mass outside "
+              f"the grid: {outside:.3e}\nlog10_delta_lo,log10_delta_hi,log10_T_lo,log10_T_hi,mass_fraction")
+    np.savetxt(path, np.column_stack([de[i], de[i + 1], te[j], te[j + 1], hist[i, j]]), delimiter=",",
+               header=header, fmt=["%.2f"] * 4 + ["%.6e"])
+
+
+def read_phase_csv(path):
+    """A rho_T_hist csv back onto the phase grid: hist [n_delta, n_T]."""
+    de = np.round(np.arange(PHASE_DELTA[0], PHASE_DELTA[1] + 0.5 * PHASE_STEP, PHASE_STEP), 10)
+    te = np.round(np.arange(PHASE_T[0], PHASE_T[1] + 0.5 * PHASE_STEP, PHASE_STEP), 10)
+    hist = np.zeros((de.size - 1, te.size - 1))
+    table = np.loadtxt(path, delimiter=",", comments="#", skiprows=1, ndmin=2)
+    for dlo, _, tlo, _, frac in table:
+        i, j = int(round((dlo - de[0]) / PHASE_STEP)), int(round((tlo - te[0]) / PHASE_STEP))
+        if 0 <= i < hist.shape[0] and 0 <= j < hist.shape[1]:
+            hist[i, j] += frac
+    return hist, de, te
+
+
+# --- friends of friends -----------------------------------------------------------------------------------
+def fof(pos, mass, linking=0.2, min_members=MIN_HALO):
+    """Friends-of-friends groups (Davis et al. 1985) of particles at `pos` (box units, periodic), linking length
+    `linking` times the mean interparticle spacing. Returns (halos sorted by mass, descending: dict mass [h],
+    n [h], centre [h, 3] (periodic centre of mass, box units)) and labels [n] (halo index or -1)."""
+    npart = len(pos)
+    if npart == 0:
+        return {"mass": np.empty(0), "n": np.empty(0, int), "centre": np.empty((0, 3))}, np.empty(0, int)
+    pos = np.mod(pos, 1.0)
+    pos[pos >= 1.0] = 0.0
+    tree = cKDTree(pos, boxsize=1.0)
+    pairs = tree.query_pairs(linking / npart ** (1.0 / 3.0), output_type="ndarray")
+    graph = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(npart, npart))
+    _, groups = connected_components(graph, directed=False)
+    sizes = np.bincount(groups)
+    big = np.flatnonzero(sizes >= min_members)
+    masses = np.bincount(groups, weights=mass)[big]
+    order = np.argsort(-masses, kind="stable")
+    big, masses = big[order], masses[order]
+    relabel = np.full(sizes.size, -1)
+    relabel[big] = np.arange(big.size)
+    labels = relabel[groups]
+    centres = np.empty((big.size, 3))
+    member = labels >= 0
+    idx = np.flatnonzero(member)
+    lab = labels[idx]
+    first = np.full(big.size, -1)
+    first[lab[::-1]] = idx[::-1]                           # one member of each halo as the reference point
+    d = pos[idx] - pos[first[lab]]
+    d -= np.rint(d)                                        # nearest periodic image of the reference
+    for a in range(3):
+        centres[:, a] = pos[first, a] + np.bincount(lab, weights=mass[idx] * d[:, a], minlength=big.size) / masses
+    return {"mass": masses, "n": sizes[big], "centre": np.mod(centres, 1.0)}, labels
+
+
+def halos_of(data, linking=0.2):
+    if not data.has_dm:
+        raise CosmologyError(f"{data.path}: no dark-matter particles for the halo finder")
+    halos, labels = fof(data.dm_pos, data.dm_mass, linking)
+    halos["mass_msun_h"] = halos["mass"] * data.mass_msun_h
+    return halos, labels
+
+
+def mass_function(masses_msun_h, box):
+    """Cumulative n(>M) in (Mpc/h)^-3 at each halo mass (sorted descending)."""
+    m = np.sort(np.asarray(masses_msun_h))[::-1]
+    return m, np.arange(1, m.size + 1) / box**3
+
+
+# --- profiles ---------------------------------------------------------------------------------------------
+def radial_profiles(data, centre, bins=20, rmin=None, rmax=None):
+    """Gas and DM density (in units of the mean total matter density) and mass-weighted gas temperature in
+    spherical shells about `centre` (box units); radii in comoving Mpc/h."""
+    total_mass = (data.gas_mass.sum() if data.has_gas else 0.0) + (data.dm_mass.sum() if data.has_dm else 0.0)
+    if rmin is None:
+        rmin = 0.5 / (data.dm_pos.shape[0] ** (1 / 3) if data.has_dm else 64) / 4
+    rmax = 0.25 if rmax is None else rmax
+    edges = np.geomspace(rmin, rmax, bins + 1)
+    shell = 4.0 / 3.0 * np.pi * np.diff(edges**3)
+    out = {"r_lo": edges[:-1] * data.box, "r_hi": edges[1:] * data.box,
+           "r": np.sqrt(edges[:-1] * edges[1:]) * data.box}
+
+    def distance(pos):
+        d = pos - centre
+        d -= np.rint(d)
+        return np.sqrt((d**2).sum(axis=1))
+
+    for name, have, pos, mass in (("gas", data.has_gas, data.gas_pos, data.gas_mass),
+                                  ("dm", data.has_dm, data.dm_pos, data.dm_mass)):
+        if not have:
+            out[f"rho_{name}"] = np.full(bins, np.nan)
+            continue
+        r = distance(pos)
+        out[f"rho_{name}"] = np.histogram(r, edges, weights=mass)[0] / shell / total_mass
+        if name == "gas":
+            m = np.histogram(r, edges, weights=mass)[0]
+            mt = np.histogram(r, edges, weights=mass * data.gas_temperature)[0]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                out["T_gas"] = np.where(m > 0, mt / m, np.nan)
+    out.setdefault("T_gas", np.full(bins, np.nan))
+    return out
+
+
+# --- projection -------------------------------------------------------------------------------------------
+def projection(path, field="density", axis="z", max_pixels=1024):
+    """Projected gas along `axis` from the leaf cells: column density in units of its mean, or the mass-weighted
+    temperature in K. Returns (image[row][col], extent in Mpc/h (or box units), axis labels, Data)."""
+    data = StrataData(path) if not isinstance(path, Data) else path
+    a = "xyz".index(axis)
+    first, second = [b for b in range(3) if b != a]
+    dims = np.rint(1.0 / data.gas_dx.min(axis=0)).astype(np.int64)
+    shape = (int(min(dims[second], max_pixels)), int(min(dims[first], max_pixels)))
+    column = np.zeros(shape)
+    weighted = np.zeros(shape)
+    depth = data.gas_dx[:, a]
+    sigma = data.gas_density * depth
+    if field == "temperature":
+        temperature_stats(data)
+    for level in np.unique(data.gas_level):
+        pick = data.gas_level == level
+        ld = np.rint(1.0 / data.gas_dx[pick][0]).astype(np.int64)
+        lshape = (int(ld[second]), int(ld[first]))
+        ij = np.floor(data.gas_pos[pick][:, [second, first]] * np.array(lshape) + 1e-9).astype(np.int64)
+        ij %= np.array(lshape)
+        for target, values in ((column, sigma[pick]),
+                               (weighted, sigma[pick] * (data.gas_temperature[pick] if field == "temperature" else 0))):
+            if field != "temperature" and target is weighted:
+                continue
+            img = np.zeros(lshape)
+            np.add.at(img, (ij[:, 0], ij[:, 1]), values)
+            for dim in (0, 1):
+                if lshape[dim] <= shape[dim]:
+                    img = np.repeat(img, shape[dim] // lshape[dim], axis=dim)
+                else:
+                    r = lshape[dim] // shape[dim]
+                    img = img.reshape(img.shape[:dim] + (shape[dim], r) + img.shape[dim + 1:]).mean(axis=dim + 1)
+            target += img
+    if field == "temperature":
+        image = weighted / column
+    else:
+        image = column / column.mean()
+    labels = ("xyz"[first], "xyz"[second])
+    return image, [0, data.box, 0, data.box], labels, data
+
+
+# --- plots ------------------------------------------------------------------------------------------------
+def _title(data, what):
+    return f"{what}   {data.source}   z = {data.redshift:.3g}"
+
+
+def _save(fig, path):
+    os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_projection(path, out, field="density", axis="z"):
+    image, extent, labels, data = projection(path, field, axis)
+    fig, ax = plt.subplots(figsize=(6.4, 5.4))
+    finite = image[np.isfinite(image) & (image > 0)]
+    lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (1.0, 10.0)
+    if hi <= lo * (1 + 1e-9):
+        lo, hi = lo / 1.1, hi * 1.1
+    im = ax.imshow(image, origin="lower", extent=extent, norm=mcolors.LogNorm(lo, hi),
+                   cmap="inferno" if field == "density" else "magma", interpolation="nearest")
+    fig.colorbar(im, ax=ax, label="projected gas density / mean" if field == "density"
+                 else "mass-weighted temperature [K]")
+    ax.set_xlabel(f"{labels[0]} [Mpc/h]")
+    ax.set_ylabel(f"{labels[1]} [Mpc/h]")
+    ax.set_title(_title(data, f"gas {field}, projected along {axis}"))
+    fig.tight_layout()
+    return _save(fig, out), image
+
+
+def plot_power(spec, data, out, reference=None):
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    for name, colour in (("gas", "C0"), ("dm", "C1"), ("total", "k")):
+        p = spec[f"P_{name}"]
+        if np.all(~np.isfinite(p)):
+            continue
+        ax.loglog(spec["k_mean"], p, "-o", ms=3, color=colour, label=f"{data.source} {name}")
+    if reference is not None:
+        ref = read_reference_power(reference)
+        for name, colour in (("gas", "C0"), ("dm", "C1"), ("total", "k")):
+            key = f"P_{name}_Mpc3_h3"
+            if key in ref:
+                ax.loglog(ref["k_mean_h_per_Mpc"], ref[key], "--", color=colour, alpha=0.7,
+                          label=f"GADGET {name} ({os.path.basename(reference)})")
+    if "shot_dm" in spec:
+        ax.axhline(spec["shot_dm"], color="grey", lw=0.8, ls=":", label="DM shot noise")
+    ax.set_xlabel("k [h/Mpc]")
+    ax.set_ylabel("P(k) [(Mpc/h)$^3$]")
+    ax.set_title(_title(data, "power spectrum"))
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    return _save(fig, out)
+
+
+def _phase_axes(ax, hist, de, te, title):
+    masked = np.ma.masked_where(hist <= 0, hist)
+    im = ax.pcolormesh(de, te, masked.T, norm=mcolors.LogNorm(1e-6, max(1e-5, float(hist.max()))), cmap="viridis")
+    ax.set_xlabel(r"log$_{10}$ $\rho/\langle\rho_{gas}\rangle$")
+    ax.set_ylabel(r"log$_{10}$ T [K]")
+    ax.set_title(title, fontsize=9)
+    return im
+
+
+def plot_phase(data, out):
+    hist, de, te, outside = phase_histogram(data)
+    fig, ax = plt.subplots(figsize=(6.4, 5))
+    im = _phase_axes(ax, hist, de, te, _title(data, "gas mass fraction per 0.1 dex$^2$"))
+    fig.colorbar(im, ax=ax, label="gas mass fraction")
+    fig.tight_layout()
+    return _save(fig, out), (hist, de, te, outside)
+
+
+def plot_halos(halos, data, out):
+    m, n = mass_function(halos["mass_msun_h"], data.box)
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    if m.size:
+        ax.step(m, n, where="post", label=f"{data.source} FOF ({m.size} halos, >= {MIN_HALO} particles)")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+    ax.set_xlabel(r"M [M$_\odot$/h]")
+    ax.set_ylabel(r"n(>M) [(Mpc/h)$^{-3}$]")
+    ax.set_title(_title(data, "cumulative halo mass function"))
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, out)
+
+
+def write_halo_csv(path, halos, data):
+    header = (f"{data.source} {data.path}, z={data.redshift:.4f}: FOF halos (>= {MIN_HALO} particles), sorted by mass;"
+              f" centre of mass in comoving Mpc/h\nmass_Msun_h,n_particles,x_Mpc_h,y_Mpc_h,z_Mpc_h")
+    table = np.column_stack([halos["mass_msun_h"], halos["n"], halos["centre"] * data.box])
+    np.savetxt(path, table, delimiter=",", header=header, fmt=["%.6e", "%d", "%.5f", "%.5f", "%.5f"])
+
+
+def plot_profile(prof, data, halo_mass, out):
+    fig, (ax, bx) = plt.subplots(2, 1, figsize=(6.4, 7), sharex=True)
+    ax.loglog(prof["r"], prof["rho_gas"], "-o", ms=3, label="gas")
+    ax.loglog(prof["r"], prof["rho_dm"], "-s", ms=3, label="dark matter")
+    ax.set_ylabel(r"$\rho / \langle\rho_m\rangle$")
+    ax.legend()
+    ax.set_title(_title(data, f"profile of the most massive halo ({halo_mass:.3g} Msun/h)"), fontsize=9)
+    bx.loglog(prof["r"], prof["T_gas"], "-o", ms=3, color="C3")
+    bx.set_ylabel("mass-weighted gas T [K]")
+    bx.set_xlabel("comoving r [Mpc/h]")
+    fig.tight_layout()
+    return _save(fig, out)
+
+
+def history_rows(paths):
+    rows = []
+    for path in paths:
+        data = load(path)
+        if not data.has_gas:
+            raise CosmologyError(f"{path}: no gas")
+        stats = temperature_stats(data)
+        rows.append((data.redshift, data.scale_factor, stats["T_mean"], stats["T_median"],
+                     stats.get("f_delta_gt100", np.nan)))
+    rows.sort(key=lambda r: -r[0])
+    return np.array(rows)
+
+
+def read_gadget_history(directory):
+    path = os.path.join(directory, "gas_temperature_vs_z.csv")
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        lines = [line for line in f if line.strip() and not line.startswith("#")]
+    names = lines[0].strip().split(",")
+    table = np.array([[float(v) for v in line.split(",")] for line in lines[1:]])
+    return {name: table[:, i] for i, name in enumerate(names)}
+
+
+def plot_history(rows, out, gadget=None, label="Strata"):
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    if len(rows):
+        ax.semilogy(1 + rows[:, 0], rows[:, 2], "-o", color="C0", label=f"{label} mass-weighted mean")
+        ax.semilogy(1 + rows[:, 0], rows[:, 3], "-s", color="C1", label=f"{label} median")
+    if gadget is not None:
+        ax.semilogy(1 + gadget["z"], gadget["T_mw_mean_K"], "--", color="C0", label="GADGET mean")
+        ax.semilogy(1 + gadget["z"], gadget["T_median_K"], "--", color="C1", label="GADGET median")
+    ax.set_xscale("log")
+    ax.set_xlabel("1 + z")
+    ax.set_ylabel("gas temperature [K]")
+    ax.set_title("gas temperature history")
+    ax.invert_xaxis()
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, out)
+
+
+# --- the SPH comparison -----------------------------------------------------------------------------------
+def _bin_value(spec, key, k):
+    i = int(np.argmin(np.abs(spec["k_centre"] - k)))
+    return float(spec[key][i]), float(spec["k_centre"][i])
+
+
+def compare_sph(z0, others, reference, outdir, linking=0.2, grid=64):
+    os.makedirs(outdir, exist_ok=True)
+    gadget_path = os.path.join(reference, "snapshot_z0.hdf5")
+    if not os.path.exists(gadget_path):
+        raise CosmologyError(f"{gadget_path}: no such file (--reference must be the lcdm_gas reference folder)")
+    strata, gadget = load(z0), GadgetData(gadget_path)
+    ps, pg = power_spectra(strata, grid), power_spectra(gadget, grid)
+    ref_pk = reference_file(reference, "powerspec_z{z}.csv", 0.0)
+    files = {}
+    # P(k)
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    for col, name in enumerate(("gas", "dm")):
+        ax, rx = axes[0, col], axes[1, col]
+        ax.loglog(pg["k_mean"], pg[f"P_{name}"], "k-", label="GADGET-4 SPH (this reader)")
+        ax.loglog(ps["k_mean"], ps[f"P_{name}"], "C0-o", ms=3, label="Strata")
+        if "shot_dm" in pg:
+            ax.axhline(pg["shot_dm"], color="grey", ls=":", lw=0.8, label="GADGET shot noise")
+        ax.set_title(f"{'gas' if name == 'gas' else 'dark matter'} P(k), z = {strata.redshift:.2f}")
+        ax.set_ylabel("P(k) [(Mpc/h)$^3$]")
+        ax.legend(fontsize=8)
+        rx.semilogx(ps["k_mean"], ps[f"P_{name}"] / pg[f"P_{name}"], "C0-o", ms=3)
+        rx.axhline(1, color="k", lw=0.8)
+        rx.set_ylabel("Strata / GADGET")
+        rx.set_xlabel("k [h/Mpc]")
+    fig.tight_layout()
+    files["power"] = _save(fig, os.path.join(outdir, "power_spectrum_sph.png"))
+    write_power_csv(os.path.join(outdir, "power_spectrum_strata.csv"), ps, strata)
+    # rho-T
+    hs = phase_histogram(strata)
+    hg = phase_histogram(gadget)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), sharey=True)
+    im = _phase_axes(axes[0], hg[0], hg[1], hg[2], f"GADGET-4 SPH, z = {gadget.redshift:.2f}")
+    _phase_axes(axes[1], hs[0], hs[1], hs[2], f"Strata, z = {strata.redshift:.2f}")
+    fig.colorbar(im, ax=axes, label="gas mass fraction per 0.1 dex$^2$")
+    files["phase"] = _save(fig, os.path.join(outdir, "rho_T_sph.png"))
+    # temperature history
+    rows = history_rows([z0] + list(others))
+    hist_g = read_gadget_history(reference)
+    files["history"] = plot_history(rows, os.path.join(outdir, "temperature_history_sph.png"), hist_g)
+    # halos
+    halos_s, _ = halos_of(strata, linking)
+    halos_g, _ = halos_of(gadget, linking)
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    for halos, data, style in ((halos_g, gadget, "k-"), (halos_s, strata, "C0-")):
+        m, n = mass_function(halos["mass_msun_h"], data.box)
+        if m.size:
+            ax.step(m, n, style, where="post", label=f"{data.source} ({m.size} FOF halos)")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"M$_{FOF}$ [M$_\odot$/h]")
+    ax.set_ylabel(r"n(>M) [(Mpc/h)$^{-3}$]")
+    ax.set_title(f"cumulative FOF mass function (b = {linking}, >= {MIN_HALO} particles)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    files["halos"] = _save(fig, os.path.join(outdir, "halo_mass_function_sph.png"))
+    # table
+    ts, tg = temperature_stats(strata), temperature_stats(gadget)
+    rows_md = []
+
+    def row(what, g, s, fmt="{:.4g}"):
+        ratio = s / g if g not in (0, None) and np.isfinite(g) and np.isfinite(s) else float("nan")
+        rows_md.append(f"| {what} | {fmt.format(g)} | {fmt.format(s)} | {ratio:.3f} |")
+
+    for k in (0.126, 0.503, 1.005, 2.011):
+        for name in ("dm", "gas"):
+            g, kc = _bin_value(pg, f"P_{name}", k)
+            s, _ = _bin_value(ps, f"P_{name}", k)
+            row(f"P_{name}(k = {kc:.3f} h/Mpc) [(Mpc/h)^3]", g, s)
+    row("gas mass-weighted mean T [K]", tg["T_mean"], ts["T_mean"])
+    row("gas median T [K]", tg["T_median"], ts["T_median"])
+    row("gas mass fraction with delta > 100", tg["f_delta_gt100"], ts["f_delta_gt100"])
+    row("maximum gas delta", tg["max_delta"], ts["max_delta"])
+    row(f"FOF halos with >= {MIN_HALO} particles", len(halos_g["n"]), len(halos_s["n"]), "{:d}")
+    row("most massive FOF halo [Msun/h]", float(halos_g["mass_msun_h"][0]) if len(halos_g["n"]) else np.nan,
+        float(halos_s["mass_msun_h"][0]) if len(halos_s["n"]) else np.nan, "{:.4g}")
+    for mcut in (1e13, 1e14):
+        row(f"n(> {mcut:.0e} Msun/h) [(Mpc/h)^-3]", float((halos_g["mass_msun_h"] > mcut).sum()) / gadget.box**3,
+            float((halos_s["mass_msun_h"] > mcut).sum()) / strata.box**3, "{:.3e}")
+    text = [f"Strata `{z0}` (z = {strata.redshift:.3f}) against GADGET-4 SPH `{gadget_path}` (z = "
+            f"{gadget.redshift:.3f}), both measured by tools/cosmology.py with the same conventions "
+            f"(P(k): {grid}^3 grid, window divided out, no shot-noise subtraction; GADGET T with mu = {GADGET_MU}).",
+            "", "| quantity | GADGET-4 SPH | Strata | Strata / GADGET |", "|---|---|---|---|", *rows_md, ""]
+    if ref_pk:
+        text.append(f"GADGET P(k) reference file: `{ref_pk}`.")
+    if len(rows):
+        text += ["", "| z | Strata T_mean [K] | Strata T_median [K] | Strata f(delta > 100) |", "|---|---|---|---|"]
+        text += [f"| {r[0]:.3f} | {r[2]:.4g} | {r[3]:.4g} | {r[4]:.4g} |" for r in rows]
+    table_path = os.path.join(outdir, "comparison_table.md")
+    with open(table_path, "w") as f:
+        f.write("\n".join(text) + "\n")
+    files["table"] = table_path
+    return files
+
+
+# --- command line -----------------------------------------------------------------------------------------
+def latest_snapshot(outdir):
+    if not os.path.isdir(outdir):
+        raise CosmologyError(f"{outdir}: no such directory")
+    snaps = sorted(glob.glob(os.path.join(outdir, "snapshot_[0-9]*.h5")))
+    if not snaps:
+        raise CosmologyError(f"{outdir}: no snapshot_NNNN.h5 files")
+    return snaps[-1]
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(prog="cosmology.py", description=__doc__.split("\n\n")[0],
+                                     epilog="See the module docstring (pydoc tools/cosmology.py) for the conventions.")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    def add(name, help_text, many=False):
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.add_argument("snapshot", nargs="+" if many else None, help="Strata (or GADGET HDF5) snapshot" +
+                       ("s" if many else ""))
+        p.add_argument("-o", "--output", required=True, help="output PNG")
+        return p
+
+    p = add("project", "projected gas density (column / mean) or mass-weighted temperature, log colour scale")
+    p.add_argument("--field", choices=("density", "temperature"), default="density")
+    p.add_argument("--axis", choices=("x", "y", "z"), default="z")
+    p = add("power", "gas, dark-matter and total-matter P(k) (CIC, window divided out, bins of k_f)")
+    p.add_argument("--csv", help="also write the spectra to this CSV")
+    p.add_argument("--grid", type=int, default=64, help="FFT grid per axis (default 64, even)")
+    p.add_argument("--reference", help="folder with GADGET powerspec_z*.csv files to overplot (matching z)")
+    p = add("phase", "gas-mass-weighted log10(rho/<rho_gas>) x log10(T/K) distribution, 0.1-dex cells")
+    p.add_argument("--csv", help="also write the non-empty cells to this CSV")
+    p = add("halos", "friends-of-friends halos of the dark matter and the cumulative mass function n(>M)")
+    p.add_argument("--csv", help="also write the halo catalogue to this CSV")
+    p.add_argument("--linking", type=float, default=0.2, help="b in units of the mean interparticle spacing")
+    add("profile", "radial gas/DM density and gas temperature about the most massive FOF halo")
+    p = add("history", "mass-weighted mean and median gas temperature against redshift", many=True)
+    p.add_argument("--csv", help="also write the table to this CSV")
+    p.add_argument("--reference", help="folder with GADGET's gas_temperature_vs_z.csv to overplot")
+    p = sub.add_parser("compare-sph", help="figures and table comparing with the GADGET-4 SPH reference",
+                       description="figures and comparison_table.md against the GADGET-4 lcdm_gas reference")
+    p.add_argument("snapshot", help="Strata snapshot at z = 0")
+    p.add_argument("others", nargs="*", help="further Strata snapshots for the temperature history")
+    p.add_argument("--reference", required=True, help="the reference folder (shared/reference/sph/lcdm_gas)")
+    p.add_argument("-o", "--output", required=True, help="output folder")
+    p.add_argument("--linking", type=float, default=0.2)
+    p = sub.add_parser("mainjob", help="OUTDIR/projection.png and OUTDIR/power_spectrum.png from the last snapshot",
+                       description="from the last snapshot_NNNN.h5 in OUTDIR, write projection.png and "
+                                   "power_spectrum.png there")
+    p.add_argument("outdir")
+    args = parser.parse_args(argv)
+    try:
+        return run(args)
+    except CosmologyError as err:
+        print(f"cosmology.py: {err}", file=sys.stderr)
+        return 2
+
+
+def run(args):
+    c = args.command
+    if c == "project":
+        png, image = plot_projection(args.snapshot, args.output, args.field, args.axis)
+        print(f"{png}: {image.shape[1]} x {image.shape[0]} pixels, range {np.nanmin(image):.4g} .. {np.nanmax(image):.4g}")
+    elif c == "power":
+        if args.grid < 4 or args.grid % 2:
+            raise CosmologyError(f"--grid must be an even number >= 4 (got {args.grid})")
+        data = load(args.snapshot)
+        spec = power_spectra(data, args.grid)
+        ref = None
+        if args.reference:
+            if not os.path.isdir(args.reference):
+                raise CosmologyError(f"{args.reference}: no such directory")
+            ref = reference_file(args.reference, "powerspec_z{z}.csv", data.redshift)
+            if ref is None:
+                print(f"cosmology.py: {args.reference}: no powerspec_z*.csv near z = {data.redshift:.3g}; not overplotted",
+                      file=sys.stderr)
+        plot_power(spec, data, args.output, ref)
+        if args.csv:
+            write_power_csv(args.csv, spec, data)
+        i = int(np.argmin(np.abs(spec["k_centre"] - 0.5)))
+        print(f"{args.output}: P_dm, P_gas at k = {spec['k_centre'][i]:.4g} h/Mpc: {spec['P_dm'][i]:.4g}, "
+              f"{spec['P_gas'][i]:.4g} (Mpc/h)^3")
+    elif c == "phase":
+        data = load(args.snapshot)
+        _, (hist, de, te, outside) = plot_phase(data, args.output)
+        if args.csv:
+            write_phase_csv(args.csv, hist, de, te, outside, data)
+        print(f"{args.output}: {np.count_nonzero(hist)} cells, mass outside the grid {outside:.3g}")
+    elif c == "halos":
+        data = load(args.snapshot)
+        halos, _ = halos_of(data, args.linking)
+        plot_halos(halos, data, args.output)
+        if args.csv:
+            write_halo_csv(args.csv, halos, data)
+        top = f", most massive {halos['mass_msun_h'][0]:.4g} Msun/h ({halos['n'][0]} particles)" if len(halos["n"]) else ""
+        print(f"{args.output}: {len(halos['n'])} FOF halos with >= {MIN_HALO} particles{top}")
+    elif c == "profile":
+        data = load(args.snapshot)
+        halos, _ = halos_of(data)
+        if not len(halos["n"]):
+            raise CosmologyError(f"{args.snapshot}: no FOF halo with >= {MIN_HALO} particles")
+        prof = radial_profiles(data, halos["centre"][0])
+        plot_profile(prof, data, halos["mass_msun_h"][0], args.output)
+        print(f"{args.output}: centre {np.round(halos['centre'][0] * data.box, 4)} Mpc/h")
+    elif c == "history":
+        rows = history_rows(args.snapshot)
+        gadget = read_gadget_history(args.reference) if args.reference else None
+        plot_history(rows, args.output, gadget)
+        if args.csv:
+            np.savetxt(args.csv, rows, delimiter=",", fmt="%.6e",
+                       header="z,a,T_mw_mean_K,T_median_K,f_mass_delta_gt100")
+        print(f"{args.output}: {len(rows)} snapshots")
+    elif c == "compare-sph":
+        files = compare_sph(args.snapshot, args.others, args.reference, args.output, args.linking)
+        for path in files.values():
+            print(path)
+    elif c == "mainjob":
+        snap = latest_snapshot(args.outdir)
+        data = load(snap)
+        plot_projection(data, os.path.join(args.outdir, "projection.png"))
+        print(os.path.join(args.outdir, "projection.png"))
+        if data.dimensionality == 3 if isinstance(data, StrataData) else True:
+            plot_power(power_spectra(data), data, os.path.join(args.outdir, "power_spectrum.png"))
+            print(os.path.join(args.outdir, "power_spectrum.png"))
+        else:
+            print(f"cosmology.py: {snap}: {data.dimensionality}D, no power spectrum", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
