@@ -38,7 +38,8 @@ Conventions (those of the GADGET reference in shared/reference/sph/lcdm_gas, REA
   A sinusoidal density stored as exact cell averages is then recovered exactly (tools/test_tools.py).
   The analysis cells are centred on (j + 1/2) L/N, so delta_k is multiplied by exp(-i k.(1,1,1) L/2N) to
   refer it to the same origin as the particle grid (this matters only for the total-matter cross term).
-  When N and the root grid are not commensurate, leaf centres are deposited with CIC instead.
+  When N and the root grid are not commensurate, leaf centres are deposited with CIC instead. With a
+  root grid coarser than N, the gas bins beyond the root Nyquist wave number are NaN (only images).
   Total matter: delta_k = f_gas delta_gas,k + f_dm delta_dm,k (mass fractions), each window-corrected.
 - FOF: friends-of-friends (Davis, Efstathiou, Frenk & White 1985, ApJ 292, 371) with periodic wrap,
   linking length b times the mean interparticle spacing (box / N_p^(1/3)), at least 20 particles.
@@ -201,6 +202,7 @@ class StrataData(Data):
                         rho += np.bincount((c[:, 2] * n + c[:, 1]) * n + c[:, 0], weights=share, minlength=n**3)
         rho = rho.reshape(n, n, n)
         delta_k = np.fft.fftn(rho / rho.mean() - 1.0) / n**3
+        self.gas_valid_bins = n // 2 if r == 1 else root // 2
         m = mode_numbers(n)
         mz, my, mx = np.meshgrid(m, m, m, indexing="ij")
         delta_k *= np.exp(-1j * np.pi * (mx + my + mz) / n)     # cell centres (j + 1/2)/n -> origin of the nodes
@@ -234,9 +236,9 @@ class GadgetData(Data):
                 self.scale_factor = float(head["Time"])
                 self.redshift = float(head["Redshift"])
                 masstable = np.asarray(head["MassTable"], float)
-                length_mpc_h = 1e-3  # kpc/h
+                length_mpc_h = 1e-3  # kpc/h (GADGET's own kpc, 3.085678e21 cm, so the reference box is 50 Mpc/h)
                 if "Parameters" in f and "UnitLength_in_cm" in f["Parameters"].attrs:
-                    length_mpc_h = float(f["Parameters"].attrs["UnitLength_in_cm"]) / MPC_CM
+                    length_mpc_h = 1e-3 * float(f["Parameters"].attrs["UnitLength_in_cm"]) / 3.085678e21
                 self.box = box * length_mpc_h
                 self.mass_msun_h = 1e10
                 self.gamma = 5.0 / 3.0
@@ -349,6 +351,10 @@ def power_spectra(data, n=64):
         delta_k, window = get()
         corrected = delta_k / window
         spec = bin_spectrum(box3 * np.abs(corrected) ** 2, n, data.box)
+        if name == "gas" and getattr(data, "gas_valid_bins", n // 2) < n // 2:
+            # A root grid coarser than the FFT grid: bins beyond its Nyquist hold only the images of the
+            # piecewise-constant cells, so they are not reported (NaN), for the gas and the total.
+            spec["P"][data.gas_valid_bins:] = np.nan
         out.update({k: v for k, v in spec.items() if k != "P"})
         out[f"P_{name}"] = spec["P"]
         fields.append(corrected)
@@ -359,6 +365,7 @@ def power_spectra(data, n=64):
         raise CosmologyError(f"{data.path}: neither gas nor particles to measure a power spectrum from")
     total = sum(w * f for w, f in zip(weights, fields)) / sum(weights)
     out["P_total"] = bin_spectrum(box3 * np.abs(total) ** 2, n, data.box)["P"]
+    out["P_total"][~np.isfinite(out.get("P_gas", out["P_total"]))] = np.nan
     for name in ("gas", "dm"):
         out.setdefault(f"P_{name}", np.full(n // 2, np.nan))
     return out
@@ -459,8 +466,9 @@ def read_phase_csv(path):
     de = np.round(np.arange(PHASE_DELTA[0], PHASE_DELTA[1] + 0.5 * PHASE_STEP, PHASE_STEP), 10)
     te = np.round(np.arange(PHASE_T[0], PHASE_T[1] + 0.5 * PHASE_STEP, PHASE_STEP), 10)
     hist = np.zeros((de.size - 1, te.size - 1))
-    table = np.loadtxt(path, delimiter=",", comments="#", skiprows=1, ndmin=2)
-    for dlo, _, tlo, _, frac in table:
+    with open(path) as f:
+        rows = [line.split(",") for line in f if line.strip() and not line.startswith("#")]
+    for dlo, _, tlo, _, frac in ([float(v) for v in r] for r in rows if not r[0].strip()[0].isalpha()):
         i, j = int(round((dlo - de[0]) / PHASE_STEP)), int(round((tlo - te[0]) / PHASE_STEP))
         if 0 <= i < hist.shape[0] and 0 <= j < hist.shape[1]:
             hist[i, j] += frac

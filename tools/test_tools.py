@@ -1,6 +1,8 @@
 #!/usr/bin/python3
 # Self-contained test of the Python tools: writes small format-v1 snapshots with h5py in a temporary folder and
-# checks strata_snapshot.composite(), plot.py's PNGs (profile, slice with patch outlines, 3D slice) and strata_yt.
+# checks strata_snapshot.composite(), plot.py's PNGs (profile, slice with patch outlines, 3D slice), strata_yt and
+# the cosmology statistics of cosmology.py (P(k), FOF, phase histogram, projection) against analytic answers and the
+# GADGET-4 reference's own P(k) (shared/reference/sph/lcdm_gas, skipped when absent).
 """Run as ``/usr/bin/python3 tools/test_tools.py`` (unittest; add -v for names). Takes well under a minute.
 
 The snapshots hold density = 7 + x + 2y + 3z sampled at cell centres (a linear field, so every cell value
@@ -28,6 +30,7 @@ import matplotlib  # noqa: E402
 matplotlib.use("Agg")
 import matplotlib.image as mimage  # noqa: E402
 
+import cosmology  # noqa: E402
 import plot  # noqa: E402
 from strata_snapshot import Snapshot  # noqa: E402
 
@@ -323,6 +326,360 @@ class YtTest(SnapshotCase):
         with contextlib.redirect_stdout(io.StringIO()) as text, self.assertRaises(SystemExit):
             self.strata_yt.main(["--help"])
         self.assertIn("--projection", text.getvalue())
+
+
+# --- cosmology.py ------------------------------------------------------------------------------------------
+REFERENCE = os.environ.get("STRATA_SPH_REFERENCE", "/work/shared/reference/sph/lcdm_gas")
+COSMO = dict(omega_matter=0.3, omega_lambda=0.7, omega_baryon=0.04, hubble=0.7, box_size_mpc_h=50.0,
+             mean_molecular_weight=0.6)
+BOX_CM = 50.0 * cosmology.MPC_CM / 0.7
+
+
+def write_cosmo_snapshot(path, root, levels, density, energy=None, particles=None, redshift=0.0, mass_unit_g=1e48,
+                         time_unit_s=4e17):
+    """A 3D cosmological format-v1 snapshot on the unit cube with `root`^3 root cells. `levels` lists the
+    (lo, hi) boxes of each level (level 0 first; refinement ratio 2); density(lo, hi) and energy(lo, hi)
+    give the cell averages of a cell with corners lo, hi (arrays [..., 3]); particles: dict of arrays."""
+    with h5py.File(path, "w") as f:
+        attrs = dict(code="strata", format_version=1, time=1.0, cycle=7, scale_factor=1.0 / (1.0 + redshift),
+                     redshift=redshift, dimensionality=3, gamma=5.0 / 3.0, problem="cosmotest",
+                     parameters="", domain_lo=np.zeros(3), domain_hi=np.ones(3),
+                     root_dims=np.full(3, root, np.int64), periodic=np.ones(3, np.int64),
+                     length_unit_cm=BOX_CM, mass_unit_g=mass_unit_g, time_unit_s=time_unit_s, **COSMO)
+        for key, value in attrs.items():
+            f.attrs[key] = value
+        group = f.create_group("levels")
+        group.attrs["count"] = len(levels)
+        group.attrs["refinement_ratio"] = 2
+        for level, boxes in enumerate(levels):
+            dx = 1.0 / (root * 2**level)
+            g = group.create_group(str(level))
+            g.attrs["dx"] = np.full(3, dx)
+            boxes = np.asarray(boxes, np.int64).reshape(-1, 2, 3)
+            g["boxes"] = boxes
+            g["offsets"] = np.concatenate([[0], np.cumsum(np.prod(boxes[:, 1] - boxes[:, 0] + 1, axis=1))])
+            rho, e = [], []
+            for b_lo, b_hi in boxes:
+                k, j, i = np.meshgrid(*[np.arange(b_lo[a], b_hi[a] + 1) for a in (2, 1, 0)], indexing="ij")
+                lo = np.stack([i, j, k], axis=-1) * dx
+                rho.append(density(lo, lo + dx).ravel())
+                e.append((np.ones_like(rho[-1]) if energy is None else energy(lo, lo + dx)).ravel())
+            rho, e = np.concatenate(rho), np.concatenate(e)
+            g["density"] = rho
+            g["internal_energy"] = e
+            g["pressure"] = (2.0 / 3.0) * rho * e
+            for name in ("velocity_x", "velocity_y", "velocity_z"):
+                g[name] = np.zeros_like(rho)
+        if particles is not None:
+            p = f.create_group("particles")
+            n = len(particles["mass"])
+            p["id"] = np.arange(n, dtype=np.int64)
+            p["mass"] = np.asarray(particles["mass"], float)
+            p["position"] = np.asarray(particles["position"], float)
+            p["velocity"] = np.zeros((n, 3))
+    return path
+
+
+def sine_average(m, amplitude, mean):
+    """Exact cell average of mean (1 + amplitude cos(2 pi m x)) over [lo, hi] (x component)."""
+    def density(lo, hi):
+        k = 2 * np.pi * m
+        return mean * (1 + amplitude * (np.sin(k * hi[..., 0]) - np.sin(k * lo[..., 0])) / (k * (hi[..., 0] - lo[..., 0])))
+    return density
+
+
+def energy_for(temperature, mu=0.6, gamma=5.0 / 3.0, time_unit_s=4e17):
+    """Code specific energy of a temperature (the inverse of cosmology.py's T)."""
+    return temperature * cosmology.K_B / ((gamma - 1) * mu * cosmology.M_H * (BOX_CM / time_unit_s) ** 2)
+
+
+def whole(root):
+    return [((0, 0, 0), (root - 1,) * 3)]
+
+
+class CosmologyTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.keep = os.environ.get("STRATA_TEST_KEEP")
+        cls.dir = cls.keep or tempfile.mkdtemp(prefix="strata_cosmo_")
+        os.makedirs(cls.dir, exist_ok=True)
+
+    @classmethod
+    def tearDownClass(cls):
+        if not cls.keep:
+            shutil.rmtree(cls.dir, ignore_errors=True)
+
+    def out(self, name):
+        return os.path.join(self.dir, name)
+
+    def cli(self, *argv):
+        with contextlib.redirect_stdout(io.StringIO()) as text:
+            status = cosmology.main([str(a) for a in argv])
+        self.assertEqual(status, 0, " ".join(map(str, argv)))
+        png = argv[argv.index("-o") + 1] if "-o" in argv else None
+        if png and png.endswith(".png"):
+            with open(png, "rb") as f:
+                self.assertEqual(f.read(8), b"\x89PNG\r\n\x1a\n")
+        return text.getvalue()
+
+    def test_power_grid_sine(self):
+        """A sinusoid stored as exact cell averages: its power is recovered in bin m with the window of the
+        cell average divided out (root = N, root = N/2 and an AMR root + finer patch); every other bin is empty."""
+        fb = 0.04 / 0.3
+        box3 = 50.0**3
+        for root, m, levels, name in ((64, 5, [whole(64)], "sine64"), (32, 12, [whole(32)], "sine32"),
+                                      (64, 7, [whole(64), [((0, 0, 0), (63, 63, 63))]], "sine64amr")):
+            path = write_cosmo_snapshot(self.out(f"{name}.h5"), root, levels, sine_average(m, 0.3, fb))
+            data = cosmology.load(path)
+            spec = cosmology.power_spectra(data, 64)
+            expected = 2 * box3 * 0.15**2 / spec["n_modes"][m - 1]      # two modes (+-m) of amplitude A/2
+            self.assertAlmostEqual(spec["P_gas"][m - 1] / expected, 1.0, places=10, msg=name)
+            others = np.delete(spec["P_gas"], m - 1)
+            self.assertEqual(int(np.count_nonzero(np.isfinite(others))), root // 2 - 1, name)  # NaN beyond root k_Ny
+            self.assertLess(float(np.nanmax(others)), 1e-20 * expected, name)
+            self.assertTrue(np.all(np.isnan(spec["P_dm"])))
+            np.testing.assert_allclose(spec["P_total"], spec["P_gas"], rtol=1e-12)
+            # The window matters: without it the amplitude is short by the cell-average factor.
+            delta_k, window = data.gas_delta_k(64)
+            raw = box3 * abs(delta_k[0, 0, m]) ** 2 * 2 / spec["n_modes"][m - 1]
+            self.assertLess(raw / expected, 0.99 if root == 64 else 0.8, name)
+
+    def test_power_particles_sine_cic(self):
+        """Random particles with masses 1 + A cos(2 pi m x): the CIC-deconvolved P(k) recovers (A/2)^2 L^3 per mode
+        at m = 20 of 64 (where the CIC window is 0.51 in P), the deconvolution is checked against no correction."""
+        rng = np.random.default_rng(3)
+        pos = rng.random((400000, 3))
+        m, amplitude, n = 20, 0.5, 64
+        mass = 1 + amplitude * np.cos(2 * np.pi * m * pos[:, 0])
+        delta_k, window = cosmology.cic_delta_k(pos, mass, n)
+        spec = cosmology.bin_spectrum(np.abs(delta_k / window) ** 2, n, 1.0)
+        measured = abs(delta_k[0, 0, m] / window[0, 0, m]) ** 2
+        self.assertAlmostEqual(measured / (amplitude / 2) ** 2, 1.0, delta=0.03)
+        # The bin of the mode stands out: the rest of its modes only hold the shot noise (~ 1.1 / N_p / W^2).
+        excess = (spec["P"] - np.median(spec["P"][m + 2:])) * spec["n_modes"]
+        self.assertEqual(int(np.argmax(excess[2:])) + 3, m)
+        self.assertAlmostEqual(excess[m - 1] / (2 * (amplitude / 2) ** 2), 1.0, delta=0.1)
+        self.__class__.sine_figure = measured / (amplitude / 2) ** 2
+        raw = abs(delta_k[0, 0, m]) ** 2 / (amplitude / 2) ** 2
+        self.assertAlmostEqual(float(window[0, 0, m]) ** 2, np.sinc(m / n) ** 4, places=12)
+        self.assertAlmostEqual(raw / np.sinc(m / n) ** 4, 1.0, delta=0.03)
+
+    def test_power_poisson_shot_noise(self):
+        """Poisson particles (DM-only snapshot): P(k) = L^3/N_p at low k and, at every k, the aliased CIC shot noise
+        (L^3/N) prod_i [1 - (2/3) sin^2(pi m_i/N)] / W^2 (Jing 2005, ApJ 620, 559, eq. 20) mode-averaged per bin."""
+        rng = np.random.default_rng(11)
+        npart = 32768
+        path = write_cosmo_snapshot(self.out("poisson.h5"), 8, [whole(8)], lambda lo, hi: 0.0 * lo[..., 0],
+                                    particles={"mass": np.full(npart, 1.0 / npart), "position": rng.random((npart, 3))})
+        data = cosmology.load(path)
+        self.assertFalse(data.has_gas)
+        spec = cosmology.power_spectra(data, 64)
+        shot = 50.0**3 / npart
+        self.assertAlmostEqual(spec["shot_dm"] / shot, 1.0, places=12)
+        n = 64
+        mz, my, mx = np.meshgrid(*[cosmology.mode_numbers(n)] * 3, indexing="ij")
+        alias = np.prod([1 - 2 / 3 * np.sin(np.pi * a / n) ** 2 for a in (mx, my, mz)], axis=0)
+        expected = cosmology.bin_spectrum(shot * alias / cosmology.cic_window(n) ** 2, n, 50.0)["P"]
+        ratio = spec["P_dm"] / expected
+        sigma = 1 / np.sqrt(spec["n_modes"] / 2)                       # independent modes: half of +-k
+        self.assertLess(float(np.max(np.abs(ratio - 1) / sigma)), 4.5)
+        low = slice(1, 8)                                              # k < 0.1 k_Ny: the window is 1 to 2 %
+        low_mean = np.average(spec["P_dm"][low], weights=spec["n_modes"][low]) / shot
+        self.assertAlmostEqual(low_mean, 1.0, delta=0.05)
+        self.assertAlmostEqual(float(np.average(ratio, weights=spec["n_modes"])), 1.0, delta=0.01)
+        self.__class__.poisson_figures = (low_mean, float(np.max(np.abs(ratio - 1) / sigma)))
+
+    def test_fof_planted_clumps(self):
+        """Three planted clumps of 200, 50 and 19 particles, the first across the corner of the periodic box, in a
+        sparse background: FOF finds exactly the members of the first two (19 < 20 is dropped), their masses,
+        periodic centres of mass and n(>M)."""
+        rng = np.random.default_rng(5)
+        background = rng.random((3000, 3))
+        centres = np.array([[0.0, 0.0, 0.0], [0.5, 0.4, 0.6], [0.25, 0.75, 0.25]])
+        d = background - centres[:, None, :]
+        d -= np.rint(d)
+        background = background[np.all(np.sqrt((d**2).sum(-1)) > 0.1, axis=0)]
+        sizes = (200, 50, 19)
+        clumps = [np.mod(c + 0.002 * rng.standard_normal((k, 3)), 1.0) for c, k in zip(centres, sizes)]
+        pos = np.concatenate(clumps + [background])
+        owner = np.concatenate([np.full(k, i) for i, k in enumerate(sizes)] + [np.full(len(background), -1)])
+        mass = np.full(len(pos), 1.0 / len(pos))
+        self.assertGreater(float(np.ptp(clumps[0][:, 0])), 0.9)   # the first clump really straddles the boundary
+        path = write_cosmo_snapshot(self.out("fof.h5"), 8, [whole(8)], lambda lo, hi: 0.1 + 0 * lo[..., 0],
+                                    particles={"mass": mass, "position": pos}, mass_unit_g=3e48)
+        data = cosmology.load(path)
+        halos, labels = cosmology.halos_of(data, 0.2)
+        self.assertEqual(list(halos["n"]), [200, 50])
+        np.testing.assert_array_equal(labels, np.where(owner < 2, owner, -1))
+        unit = 3e48 * 0.7 / cosmology.MSUN_G
+        np.testing.assert_allclose(halos["mass_msun_h"], np.array([200, 50]) / len(pos) * unit, rtol=1e-12)
+        for h in range(2):
+            truth = centres[h] + np.mean(np.mod(clumps[h] - centres[h] + 0.5, 1.0) - 0.5, axis=0)
+            err = halos["centre"][h] - np.mod(truth, 1.0)
+            self.assertLess(float(np.abs(err - np.rint(err)).max()), 1e-12)
+        m, n = cosmology.mass_function(halos["mass_msun_h"], data.box)
+        np.testing.assert_allclose(n, np.array([1, 2]) / 50.0**3)
+        csv = self.out("halos.csv")
+        text = self.cli("halos", path, "-o", self.out("halos.png"), "--csv", csv)
+        self.assertIn("2 FOF halos", text)
+        self.assertEqual(np.loadtxt(csv, delimiter=",", ndmin=2).shape, (2, 5))
+        self.cli("profile", path, "-o", self.out("profile.png"))
+
+    def test_phase_histogram_and_projection(self):
+        """AMR snapshot (8^3 root, a refined octant): the phase histogram sums to 1 with the analytic mass fractions
+        per cell; a uniform field projects to a uniform image (density and mass-weighted T) and the projection of a
+        field varying along the line of sight only is its mean."""
+        fb = 0.04 / 0.3
+        levels = [whole(8), [((0, 0, 0), (7, 7, 7))]]
+        inside = lambda lo: np.all(lo < 0.5 - 1e-12, axis=-1)  # noqa: E731  the refined octant
+        rho = lambda lo, hi: fb * np.where(inside(lo), 10.0**1.55, 10.0**-0.45)  # noqa: E731
+        e = lambda lo, hi: energy_for(np.where(inside(lo), 10.0**6.25, 10.0**3.65))  # noqa: E731
+        path = write_cosmo_snapshot(self.out("phase.h5"), 8, levels, rho, e)
+        data = cosmology.load(path)
+        self.assertEqual(len(data.gas_mass), 8**3 - 4**3 + 8**3)
+        self.assertAlmostEqual(float(data.gas_volume.sum()), 1.0, places=12)
+        hist, de, te, outside = cosmology.phase_histogram(data)
+        self.assertAlmostEqual(float(hist.sum()), 1.0, places=12)
+        self.assertAlmostEqual(outside, 0.0, places=12)
+        mean = (10.0**1.55 + 7 * 10.0**-0.45) / 8
+        i_hi, j_hi = int(round((np.log10(10.0**1.55 / mean) - 0.05 - de[0]) / 0.1)), int(round((6.2 - te[0]) / 0.1))
+        self.assertAlmostEqual(float(hist[i_hi, j_hi]), 10.0**1.55 / 8 / mean, places=12)
+        self.assertEqual(np.count_nonzero(hist), 2)
+        csv = self.out("phase.csv")
+        self.cli("phase", path, "-o", self.out("phase.png"), "--csv", csv)
+        back, _, _ = cosmology.read_phase_csv(csv)
+        np.testing.assert_allclose(back, hist, rtol=1e-6, atol=1e-12)
+        stats = cosmology.temperature_stats(data)
+        f_hi = 10.0**1.55 / 8 / mean
+        self.assertAlmostEqual(stats["T_mean"], f_hi * 10**6.25 + (1 - f_hi) * 10**3.65, delta=1e-9 * 10**6.25)
+        self.assertAlmostEqual(stats["T_median"], 10**6.25 if f_hi > 0.5 else 10**3.65, delta=1e-6)
+        # Uniform gas on the same AMR mesh: uniform projections.
+        uni = write_cosmo_snapshot(self.out("uniform.h5"), 8, levels, lambda lo, hi: fb + 0 * lo[..., 0],
+                                   lambda lo, hi: energy_for(2e4) + 0 * lo[..., 0])
+        for axis in "xyz":
+            image, extent, _, _ = cosmology.projection(uni, "density", axis)
+            self.assertEqual(image.shape, (16, 16))
+            np.testing.assert_allclose(image, 1.0, rtol=1e-13)
+            self.assertEqual(extent, [0, 50.0, 0, 50.0])
+        image = cosmology.projection(uni, "temperature", "y")[0]
+        np.testing.assert_allclose(image, 2e4, rtol=1e-10)
+        # Density varying along z only (exact cell averages of 1 + 0.5 sin(2 pi z)): every column has the mean.
+        wave = lambda lo, hi: fb * (1 + 0.5 * (np.cos(2 * np.pi * lo[..., 2]) - np.cos(2 * np.pi * hi[..., 2]))  # noqa
+                                    / (2 * np.pi * (hi[..., 2] - lo[..., 2])))
+        zs = write_cosmo_snapshot(self.out("zwave.h5"), 8, levels, wave)
+        np.testing.assert_allclose(cosmology.projection(zs, "density", "z")[0], 1.0, rtol=1e-12)
+        self.assertGreater(float(np.ptp(cosmology.projection(zs, "density", "x")[0])), 0.5)
+        self.cli("project", path, "-o", self.out("project.png"))
+        self.cli("project", path, "-o", self.out("project_t.png"), "--field", "temperature", "--axis", "x")
+        hist_csv = self.out("history.csv")
+        self.cli("history", path, uni, "-o", self.out("history.png"), "--csv", hist_csv)
+        self.assertEqual(np.loadtxt(hist_csv, delimiter=",", ndmin=2).shape, (2, 5))
+
+    def test_command_line_errors_and_mainjob(self):
+        with contextlib.redirect_stderr(io.StringIO()) as text:
+            self.assertEqual(cosmology.main(["power", self.out("missing.h5"), "-o", self.out("x.png")]), 2)
+            bad = self.out("bad.h5")
+            with open(bad, "w") as f:
+                f.write("not hdf5")
+            self.assertEqual(cosmology.main(["phase", bad, "-o", self.out("x.png")]), 2)
+            self.assertEqual(cosmology.main(["mainjob", self.out("nowhere")]), 2)
+        lines = text.getvalue().strip().splitlines()
+        self.assertEqual(len(lines), 3)
+        self.assertIn("missing.h5: no such file", lines[0])
+        self.assertIn("bad.h5: not a readable HDF5 file", lines[1])
+        run = self.out("mainjob")
+        os.makedirs(run, exist_ok=True)
+        rng = np.random.default_rng(2)
+        for i, amp in ((0, 0.1), (3, 0.3)):
+            write_cosmo_snapshot(os.path.join(run, f"snapshot_{i:04d}.h5"), 16, [whole(16)],
+                                 sine_average(2, amp, 0.04 / 0.3),
+                                 particles={"mass": np.full(4096, 0.26 / 0.3 / 4096), "position": rng.random((4096, 3))})
+        out = self.cli("mainjob", run)
+        self.assertIn("power_spectrum.png", out)
+        for name in ("projection.png", "power_spectrum.png"):
+            self.assertGreater(os.path.getsize(os.path.join(run, name)), 1000)
+        with contextlib.redirect_stdout(io.StringIO()) as text, self.assertRaises(SystemExit):
+            cosmology.main(["--help"])
+        self.assertIn("compare-sph", text.getvalue())
+
+
+@unittest.skipUnless(os.path.exists(os.path.join(REFERENCE, "snapshot_z0.hdf5")),
+                     f"the GADGET-4 reference {REFERENCE} is absent")
+class GadgetReferenceTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.gadget = cosmology.GadgetData(os.path.join(REFERENCE, "snapshot_z0.hdf5"))
+
+    def test_power_matches_reference(self):
+        """The reader + P(k) on the GADGET z = 0 snapshot reproduce the reference's powerspec_z0.00.csv (same
+        conventions) in every bin: gas, DM, total, k_mean and n_modes."""
+        spec = cosmology.power_spectra(self.gadget, 64)
+        ref = cosmology.read_reference_power(os.path.join(REFERENCE, "powerspec_z0.00.csv"))
+        np.testing.assert_array_equal(spec["n_modes"], ref["n_modes"].astype(int))
+        np.testing.assert_allclose(spec["k_mean"], ref["k_mean_h_per_Mpc"], rtol=1e-5)
+        for name in ("gas", "dm", "total"):
+            np.testing.assert_allclose(spec[f"P_{name}"], ref[f"P_{name}_Mpc3_h3"], rtol=0.01, err_msg=name)
+        self.assertAlmostEqual(spec["shot_dm"], 3.8147, places=3)
+
+    def test_gas_statistics_match_reference(self):
+        """T statistics and the mass fraction above delta = 100 (SPH Density) against gas_temperature_vs_z.csv,
+        the rho-T histogram against rho_T_hist_z0.00.csv."""
+        stats = cosmology.temperature_stats(self.gadget)
+        ref = cosmology.read_gadget_history(REFERENCE)
+        z0 = int(np.argmin(ref["z"]))
+        self.assertAlmostEqual(stats["T_mean"] / ref["T_mw_mean_K"][z0], 1.0, delta=1e-4)
+        self.assertAlmostEqual(stats["T_median"] / ref["T_median_K"][z0], 1.0, delta=1e-4)
+        self.assertAlmostEqual(stats["f_delta_gt100"], ref["f_mass_delta_gt100"][z0], delta=1e-6)
+        self.assertAlmostEqual(stats["max_delta"] / ref["max_delta_gas"][z0], 1.0, delta=1e-4)
+        hist, _, _, outside = cosmology.phase_histogram(self.gadget)
+        back, _, _ = cosmology.read_phase_csv(os.path.join(REFERENCE, "rho_T_hist_z0.00.csv"))
+        self.assertAlmostEqual(float(back.sum()), 1.0, places=4)
+        self.assertLess(float(np.abs(hist - back).sum()), 0.01)
+        halos, _ = cosmology.halos_of(self.gadget)
+        self.assertGreater(len(halos["n"]), 10)
+        self.assertGreaterEqual(int(halos["n"].min()), cosmology.MIN_HALO)
+
+    def test_compare_sph(self):
+        """compare-sph with a Strata snapshot made from the GADGET z = 0 data (DM particles as they are, the gas
+        mass and energy CIC-free binned onto a 64^3 grid): the DM P(k) and the halos agree exactly, and every
+        figure and the table are written."""
+        g = self.gadget
+        n = 64
+        cell = np.floor(g.gas_pos * n).astype(int) % n
+        flat = (cell[:, 2] * n + cell[:, 1]) * n + cell[:, 0]
+        total = float(g.gas_mass.sum() + g.dm_mass.sum())
+        gas = np.bincount(flat, weights=g.gas_mass, minlength=n**3) / total * n**3
+        u = np.bincount(flat, weights=g.gas_mass * g.gas_temperature, minlength=n**3)
+        temperature = np.where(gas > 0, u / np.maximum(np.bincount(flat, weights=g.gas_mass, minlength=n**3), 1e-300), 1e4)
+        floor = 1e-6 * gas.max()
+        gas = np.maximum(gas, floor)
+
+        def index(lo):
+            i = np.rint(lo * n).astype(int)
+            return (i[..., 2] * n + i[..., 1]) * n + i[..., 0]
+
+        mass_unit = total * 1e10 * cosmology.MSUN_G / 0.7
+        path = write_cosmo_snapshot(os.path.join(tempfile.gettempdir(), f"strata_from_gadget_{os.getpid()}.h5"), n,
+                                    [whole(n)], lambda lo, hi: gas[index(lo)],
+                                    lambda lo, hi: energy_for(temperature[index(lo)]), mass_unit_g=mass_unit,
+                                    particles={"mass": g.dm_mass / total, "position": g.dm_pos})
+        outdir = tempfile.mkdtemp(prefix="strata_compare_")
+        try:
+            files = cosmology.compare_sph(path, [], REFERENCE, outdir)
+            for key in ("power", "phase", "history", "halos", "table"):
+                self.assertGreater(os.path.getsize(files[key]), 500, key)
+            strata = cosmology.load(path)
+            np.testing.assert_allclose(cosmology.power_spectra(strata)["P_dm"], cosmology.power_spectra(g)["P_dm"],
+                                       rtol=1e-9)
+            hs, hg = cosmology.halos_of(strata)[0], cosmology.halos_of(g)[0]
+            np.testing.assert_array_equal(hs["n"], hg["n"])
+            np.testing.assert_allclose(hs["mass_msun_h"], hg["mass_msun_h"], rtol=1e-6)
+            with open(files["table"]) as f:
+                table = f.read()
+            self.assertIn("| FOF halos with >= 20 particles | 86 | 86 | 1.000 |", table)
+        finally:
+            shutil.rmtree(outdir, ignore_errors=True)
+            os.remove(path)
 
 
 if __name__ == "__main__":
