@@ -836,7 +836,7 @@ def compare_sph(z0, others, reference, outdir, linking=0.2, grid=64):
             float((halos_s["mass_msun_h"] > mcut).sum()) / strata.box**3, "{:.3e}")
     text = [f"Strata `{z0}` (z = {strata.redshift:.3f}) against GADGET-4 SPH `{gadget_path}` (z = "
             f"{gadget.redshift:.3f}), both measured by tools/cosmology.py with the same conventions "
-            f"(P(k): {grid}^3 grid, window divided out, no shot-noise subtraction; GADGET T with mu = {GADGET_MU}).",
+            f"(P(k): {grid}^3 grid, window divided out, no shot-noise subtraction; GADGET T with mu = {GADGET_MU:.5f}).",
             "", "| quantity | GADGET-4 SPH | Strata | Strata / GADGET |", "|---|---|---|---|", *rows_md, ""]
     if ref_pk:
         text.append(f"GADGET P(k) reference file: `{ref_pk}`.")

@@ -618,7 +618,7 @@ class GadgetReferenceTest(unittest.TestCase):
         np.testing.assert_array_equal(spec["n_modes"], ref["n_modes"].astype(int))
         np.testing.assert_allclose(spec["k_mean"], ref["k_mean_h_per_Mpc"], rtol=1e-5)
         for name in ("gas", "dm", "total"):
-            np.testing.assert_allclose(spec[f"P_{name}"], ref[f"P_{name}_Mpc3_h3"], rtol=0.01, err_msg=name)
+            np.testing.assert_allclose(spec[f"P_{name}"], ref[f"P_{name}_Mpc3_h3"], rtol=1e-5, err_msg=name)  # measured 4e-7
         self.assertAlmostEqual(spec["shot_dm"], 3.8147, places=3)
 
     def test_gas_statistics_match_reference(self):
@@ -634,7 +634,7 @@ class GadgetReferenceTest(unittest.TestCase):
         hist, _, _, outside = cosmology.phase_histogram(self.gadget)
         back, _, _ = cosmology.read_phase_csv(os.path.join(REFERENCE, "rho_T_hist_z0.00.csv"))
         self.assertAlmostEqual(float(back.sum()), 1.0, places=4)
-        self.assertLess(float(np.abs(hist - back).sum()), 0.01)
+        self.assertLess(float(np.abs(hist - back).sum()), 1e-5)  # measured 1.2e-7 (CSV rounding)
         halos, _ = cosmology.halos_of(self.gadget)
         self.assertGreater(len(halos["n"]), 10)
         self.assertGreaterEqual(int(halos["n"].min()), cosmology.MIN_HALO)
@@ -671,6 +671,11 @@ class GadgetReferenceTest(unittest.TestCase):
             strata = cosmology.load(path)
             np.testing.assert_allclose(cosmology.power_spectra(strata)["P_dm"], cosmology.power_spectra(g)["P_dm"],
                                        rtol=1e-9)
+            # The gas mass binned into cells (a top-hat cell average) with its window divided out, and the total with
+            # the half-cell phase shift, reproduce GADGET's CIC spectra up to k_Ny/2 (measured: 0.45 % gas, 0.09 % total).
+            ps, pg = cosmology.power_spectra(strata), cosmology.power_spectra(g)
+            for name in ("gas", "total"):
+                np.testing.assert_allclose(ps[f"P_{name}"][:16], pg[f"P_{name}"][:16], rtol=0.015, err_msg=name)
             hs, hg = cosmology.halos_of(strata)[0], cosmology.halos_of(g)[0]
             np.testing.assert_array_equal(hs["n"], hg["n"])
             np.testing.assert_allclose(hs["mass_msun_h"], hg["mass_msun_h"], rtol=1e-6)
