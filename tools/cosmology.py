@@ -548,7 +548,10 @@ def radial_profiles(data, centre, bins=20, rmin=None, rmax=None):
             out[f"rho_{name}"] = np.full(bins, np.nan)
             continue
         r = distance(pos)
-        out[f"rho_{name}"] = np.histogram(r, edges, weights=mass)[0] / shell / total_mass
+        count = np.histogram(r, edges)[0]
+        with np.errstate(invalid="ignore", divide="ignore"):   # shells holding no cell centre / particle: NaN
+            out[f"rho_{name}"] = np.where(count > 0, np.histogram(r, edges, weights=mass)[0] / shell / total_mass,
+                                          np.nan)
         if name == "gas":
             m = np.histogram(r, edges, weights=mass)[0]
             mt = np.histogram(r, edges, weights=mass * data.gas_temperature)[0]
@@ -562,9 +565,11 @@ def radial_profiles(data, centre, bins=20, rmin=None, rmax=None):
 def projection(path, field="density", axis="z", max_pixels=1024):
     """Projected gas along `axis` from the leaf cells: column density in units of its mean, or the mass-weighted
     temperature in K. Returns (image[row][col], extent in Mpc/h (or box units), axis labels, Data)."""
-    data = StrataData(path) if not isinstance(path, Data) else path
+    data = load(path) if not isinstance(path, Data) else path
     a = "xyz".index(axis)
     first, second = [b for b in range(3) if b != a]
+    if isinstance(data, GadgetData):
+        return _particle_projection(data, field, a, first, second)
     dims = np.rint(1.0 / data.gas_dx.min(axis=0)).astype(np.int64)
     shape = (int(min(dims[second], max_pixels)), int(min(dims[first], max_pixels)))
     column = np.zeros(shape)
@@ -598,6 +603,23 @@ def projection(path, field="density", axis="z", max_pixels=1024):
         image = column / column.mean()
     labels = ("xyz"[first], "xyz"[second])
     return image, [0, data.box, 0, data.box], labels, data
+
+
+def _particle_projection(data, field, a, first, second, pixels=None):
+    """SPH gas of a GADGET snapshot projected by binning particle masses into pixels (nearest grid point)."""
+    if not data.has_gas:
+        raise CosmologyError(f"{data.path}: no gas particles to project")
+    if pixels is None:  # two pixels per mean interparticle spacing
+        pixels = 2 * max(1, int(round(len(data.gas_mass) ** (1.0 / 3.0))))
+    edges = np.linspace(0.0, 1.0, pixels + 1)
+    xy = (data.gas_pos[:, second], data.gas_pos[:, first])
+    column = np.histogram2d(*xy, bins=[edges, edges], weights=data.gas_mass)[0]
+    if field == "temperature":
+        with np.errstate(invalid="ignore", divide="ignore"):
+            image = np.histogram2d(*xy, bins=[edges, edges], weights=data.gas_mass * data.gas_temperature)[0] / column
+    else:
+        image = column / column.mean()
+    return image, [0, data.box, 0, data.box], ("xyz"[first], "xyz"[second]), data
 
 
 # --- plots ------------------------------------------------------------------------------------------------
@@ -799,7 +821,7 @@ def compare_sph(z0, others, reference, outdir, linking=0.2, grid=64):
     halos_s, _ = halos_of(strata, linking)
     halos_g, _ = halos_of(gadget, linking)
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
-    for halos, data, style in ((halos_g, gadget, "k-"), (halos_s, strata, "C0-")):
+    for halos, data, style in ((halos_g, gadget, "k-"), (halos_s, strata, "C0--")):
         m, n = mass_function(halos["mass_msun_h"], data.box)
         if m.size:
             ax.step(m, n, style, where="post", label=f"{data.source} ({m.size} FOF halos)")
@@ -970,7 +992,7 @@ def run(args):
         data = load(snap)
         plot_projection(data, os.path.join(args.outdir, "projection.png"))
         print(os.path.join(args.outdir, "projection.png"))
-        if data.dimensionality == 3 if isinstance(data, StrataData) else True:
+        if getattr(data, "dimensionality", 3) == 3:
             plot_power(power_spectra(data), data, os.path.join(args.outdir, "power_spectrum.png"))
             print(os.path.join(args.outdir, "power_spectrum.png"))
         else:
