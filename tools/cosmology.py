@@ -47,7 +47,6 @@ Conventions (those of the GADGET reference in shared/reference/sph/lcdm_gas, REA
 
 import argparse
 import glob
-import math
 import os
 import re
 import sys

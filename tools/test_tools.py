@@ -167,6 +167,18 @@ class ToolsTest(SnapshotCase):
             self.assertEqual(extent, [-1.0, 1.0, -1.0, 1.0])
             self.assertAlmostEqual(float(image[8, 8]), density_of(0.0625, 0.0625, 0.0625), places=12)
 
+    def test_leaf_cells(self):
+        """leaf_cells(): the uncovered cells tile the domain once (volumes sum to it), each with its own level's value."""
+        for path, count, volume in ((self.amr2, 16 * 16 - 8 * 8 + 16 * 16 - 8 * 8 + 16 * 16, 1.0),
+                                    (self.amr3, 8**3 - 4**3 + 8**3, 8.0), (self.one, 32 - 8 + 16, 1.0)):
+            with Snapshot(path) as snap:
+                leaves = snap.leaf_cells(["density", "tag"])
+                self.assertEqual(leaves["density"].size, count, path)
+                self.assertAlmostEqual(float(leaves["volume"].sum()), volume, places=12)
+                np.testing.assert_array_equal(leaves["tag"], leaves["level"])
+                c = leaves["centre"]
+                np.testing.assert_allclose(leaves["density"], density_of(c[:, 0], c[:, 1], c[:, 2]), rtol=1e-14)
+
     # --- plot.py -------------------------------------------------------------------------------
     def run_plot(self, *argv):
         with contextlib.redirect_stdout(io.StringIO()):
