@@ -700,4 +700,7 @@ class GadgetReferenceTest(unittest.TestCase):
 
 
 if __name__ == "__main__":
+    if not os.path.exists(os.path.join(REFERENCE, "snapshot_z0.hdf5")):
+        print(f"test_tools.py: skipping GadgetReferenceTest: the GADGET-4 reference {REFERENCE} is absent "
+              "(set STRATA_SPH_REFERENCE to its folder)", file=sys.stderr)
     unittest.main()
