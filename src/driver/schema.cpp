@@ -63,9 +63,9 @@ ParamSchema build_schema() {
                  "evolve ρe beside E and take the pressure from it where E is dominated by kinetic energy"));
   s.declare(spec("hydro.dual_energy_eta", T::Real, V{1e-3},
                  "dual energy: use ρe where (E − ρv²/2) < η E (Bryan et al. 1995)", -1, {}, check_range(0.0, 1.0)));
-  s.declare(spec("hydro.dual_energy_eta2", T::Real, V{0.1},
+  s.declare(spec("hydro.dual_energy_eta2", T::Real, V{0.0},
                  "dual energy: reset ρe from E only where ρe_from_E >= η2 × the largest E of the cell and its neighbours "
-                 "(Bryan et al. 1995; 0: off)", -1, {}, check_range(0.0, 1.0)));
+                 "(Bryan et al. 1995, ENZO: 0.1, as the cosmology problems use; 0: off)", -1, {}, check_range(0.0, 1.0)));
   s.declare(spec("hydro.density_floor", T::Real, V{0.0}, "smallest density allowed (0: off); every use is counted",
                  -1, {}, check_at_least(0.0)));
   s.declare(spec("hydro.pressure_floor", T::Real, V{0.0}, "smallest pressure allowed (0: off); every use is counted",

@@ -210,7 +210,8 @@ void synchronise_internal_energy(FieldSet& u, const HydroConfig& config, const d
       for (Index n = n0; n < n0 + b.length(0); ++n) {
         const double kinetic = 0.5 * (mx[n] * mx[n] + my[n] * my[n] + mz[n] * mz[n]) / rho[n];
         const double thermal = en[n] - kinetic;
-        const bool trusted = thermal > eta * en[n] && (!neighbour_energy || thermal >= eta2 * neighbour_energy[n]);
+        const bool trusted =
+            thermal > eta * en[n] && (!neighbour_energy || thermal >= eta2 * neighbour_energy[n] || !(ei[n] > 0.0));
         ei[n] = trusted ? thermal : ei[n];
       }
     }

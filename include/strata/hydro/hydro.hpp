@@ -38,8 +38,9 @@ struct HydroConfig {
   // Bryan et al. 1995 (ENZO's η2): ρe is reset from E only where the thermal energy from E is also
   // at least this fraction of the largest total energy among the cell and its neighbours (at the
   // start of the step), so kinetic energy a converging flow dissipates numerically is not taken
-  // for heat where the flow is hypersonic nearby. 0 switches the neighbour test off.
-  double dual_energy_eta2 = 0.1;
+  // for heat where the flow is hypersonic nearby. 0 (the default) switches the neighbour test off;
+  // the cosmological problems use ENZO's 0.1. A non-positive ρe is always reset.
+  double dual_energy_eta2 = 0.0;
   double density_floor = 0.0;      // 0: off
   double pressure_floor = 0.0;     // 0: off
 };
