@@ -143,7 +143,8 @@ class GadgetIC final : public Problem {
     if (empty > 0)
       throw InputError(file_ + ": " + std::to_string(empty) + " of " + std::to_string(cells) +
                        " root cells receive no gas mass: the grid is finer than the gas particles can fill (use a "
-                       "coarser root grid or problem.gadget_ic.deposit = \"tsc\")");
+                       "coarser root grid" +
+                       (kernel_ == gravity::DepositKernel::CIC ? std::string(" or problem.gadget_ic.deposit = \"tsc\")") : ")"));
   }
 
   // Deposits gas particles (code units; positions in [0, 1)) onto this rank's root patches.
