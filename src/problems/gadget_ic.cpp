@@ -269,7 +269,7 @@ class GadgetIC final : public Problem {
 
 const RegisterProblem registration({
     "gadget_ic",
-    "a cosmological box from a GADGET snapshot / IC file (format 1, 2 or HDF5): gas deposited with TSC, collisionless "
+    "a cosmological box from a GADGET snapshot / IC file (format 1, 2 or HDF5): gas deposited with TSC or CIC, collisionless "
     "particles as dark matter",
     [](ParamSchema& s, const std::string& p) {
       s.declare({p + "file", ParamType::String, ParamValue{std::string()},
