@@ -767,6 +767,7 @@ TEST_F(Gadget, ReferenceProblemFiles) {
     const std::string toml_path = std::string(STRATA_SOURCE_DIR) + "/problems/cosmology/" + name;
     std::ifstream in(toml_path);
     const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_NO_THROW(load_parameters(toml_path, {}));  // the driver's own checks of the file
     const GenSetup s = setup(text, toml_path);
     auto p = create(s);
     const int n = int(s.geometry.root_dims[0]);
@@ -778,4 +779,73 @@ TEST_F(Gadget, ReferenceProblemFiles) {
     p->local_particles(dm);
     EXPECT_EQ(Comm::world().sum(std::int64_t(dm.size())), 32768);
   }
+}
+
+// Placement: a lattice of unit-mass gas particles at the cell centres (TSC's partition of unity
+// gives every cell mass 1) plus one particle of mass 2 at a chosen off-centre point near the low
+// z face, moving along x: each cell's mass, velocity and pressure against TSC weights computed
+// here independently (W(d) = 3/4 − d² for d < 1/2, (3/2 − d)²/2 for d < 3/2, minimum image).
+TEST_F(Gadget, GeneratorPlacesGasWhereTheParticlesAre) {
+  const int n = 8;
+  const double cell = 50000.0 / n;
+  const std::array<double, 3> at = {2.3, 5.6, 0.2};  // in cells
+  Synthetic s;
+  s.count = {std::uint64_t(n * n * n + 1), 1, 0, 0, 0, 0};
+  s.total = s.count;
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        for (double c : {i + 0.5, j + 0.5, k + 0.5}) s.pos.push_back(c * cell);
+        for (int d = 0; d < 3; ++d) s.vel.push_back(0.0);
+        s.masses.push_back(1.0);
+        s.u.push_back(10.0);
+      }
+  for (double c : at) s.pos.push_back(float(c * cell));
+  s.vel.insert(s.vel.end(), {100.0, 0.0, 0.0});
+  s.masses.push_back(2.0);
+  s.u.push_back(1000.0);
+  const double gas = double(n * n * n) + 2.0;
+  s.mass_table = {0.0, gas * (0.3 - 0.04) / 0.04, 0, 0, 0, 0};  // gas fraction Ω_b/Ω_m
+  for (int d = 0; d < 3; ++d) {
+    s.pos.push_back(100.0);
+    s.vel.push_back(0.0);
+  }
+  for (std::uint64_t i = 0; i < s.count[0] + 1; ++i) s.ids.push_back(std::int64_t(i) + 1);
+  write_hdf5(path("lattice.hdf5"), s, {false, 2, false, false});
+
+  const GenSetup g = setup(toml_for(path("lattice.hdf5"), "", "", n), path("lattice.toml"));
+  auto problem = create(g);
+  std::vector<GasState> cells;
+  run_deposit(g, *problem, 4, &cells);
+  if (Comm::world().size() != 1) GTEST_SKIP() << "the per-cell comparison runs on one rank";
+
+  GadgetHeader h = read_gadget_header(path("lattice.hdf5"));
+  const GadgetConversion c = code_conversion(h, g.cosmology.units);
+  const double position[3] = {double(float(at[0] * cell)) / cell, double(float(at[1] * cell)) / cell,
+                              double(float(at[2] * cell)) / cell};
+  auto tsc = [&](int d, int index) {
+    double dist = std::fabs(index + 0.5 - position[d]);
+    dist = std::min(dist, n - dist);
+    return dist < 0.5 ? 0.75 - dist * dist : dist < 1.5 ? 0.5 * (1.5 - dist) * (1.5 - dist) : 0.0;
+  };
+  const double volume = 1.0 / (n * n * n), vx = 100.0 * c.velocity;
+  int touched = 0;
+  for (int k = 0; k < n; ++k)
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i) {
+        const double w = tsc(0, i) * tsc(1, j) * tsc(2, k);
+        touched += w > 0.0;
+        const GasState& got = cells[std::size_t(i + n * (j + n * k))];
+        const double mass = (1.0 + 2.0 * w) * c.mass;
+        ASSERT_NEAR(got.density, mass / volume, 1e-12 * mass / volume) << i << " " << j << " " << k;
+        ASSERT_NEAR(got.velocity[0], 2.0 * w * vx / (1.0 + 2.0 * w), 1e-12 * std::fabs(vx)) << i << " " << j << " " << k;
+        ASSERT_EQ(got.velocity[1], 0.0);
+        ASSERT_EQ(got.velocity[2], 0.0);
+        const double thermal = (10.0 + 2.0 * w * 1000.0) * c.mass * c.energy;
+        ASSERT_NEAR(got.pressure, (2.0 / 3.0) * thermal / volume, 1e-12 * thermal / volume) << i << " " << j << " " << k;
+      }
+  EXPECT_EQ(touched, 27);
+  // The cell holding the particle, and its periodic neighbour across the low z face.
+  EXPECT_GT(cells[std::size_t(2 + n * (5 + n * 0))].density, cells[std::size_t(2 + n * (5 + n * 7))].density);
+  EXPECT_GT(cells[std::size_t(2 + n * (5 + n * 7))].density, 1.0 * c.mass / volume * (1 + 1e-3));
 }
