@@ -7,8 +7,11 @@
 // the grid's total mass, momentum and thermal energy equal the particles' to round-off, and the
 // result does not depend on how the root level is tiled (each cell sums its particles in file
 // order). u is the file's InternalEnergy, or that of problem.gadget_ic.temperature (K, with
-// cosmology.mean_molecular_weight) when that is >= 0. A root cell that receives no gas mass is an
-// error (the grid is finer than the gas particles can fill): no rule would invent that gas.
+// cosmology.mean_molecular_weight) when that is >= 0. On a grid finer than the gas particles,
+// problem.gadget_ic.smoothing = h > 1 stretches the kernel to h cells (sampled at the cell centres
+// and normalised per particle, so conservation stays exact; h ≈ the mean particle spacing in
+// cells, like the SPH kernel's own smoothing). A root cell that still receives no gas mass is an
+// error (the grid is finer than the gas particles can fill): no rule here invents that gas.
 // Collisionless particles (types 1–5, merged: the dark matter) become Strata particles with
 // their own masses. A file without gas gives a uniform gas background of density Ω_b/Ω_m at the
 // temperature of `temperature` (100 K when −1), at rest; the particles keep the masses of the
@@ -56,6 +59,9 @@ std::string number(double v) { return log::format(std::setprecision(10), v); }
 
 bool close(double a, double b, double rel) { return std::fabs(a - b) <= rel * std::max(std::fabs(a), std::fabs(b)); }
 
+// Cells of one dimension of the widest deposit stencil (TSC stretched to smoothing 4: ±6 cells).
+constexpr int kMaxStencil = 16;
+
 class GadgetIC final : public Problem {
  public:
   explicit GadgetIC(const ProblemContext& c) : gamma_(c.gamma) {
@@ -72,6 +78,7 @@ class GadgetIC final : public Problem {
     file_ = resolve(given, P.source());
     kernel_ = P.get_string(p + "deposit") == "cic" ? gravity::DepositKernel::CIC : gravity::DepositKernel::TSC;
     temperature_ = P.get_real(p + "temperature");
+    smoothing_ = P.get_real(p + "smoothing");
     units_ = c.cosmology->units;
     mu_ = c.cosmology->mean_molecular_weight;
     omega_m_ = P.get_real("cosmology.omega_matter");
@@ -143,8 +150,8 @@ class GadgetIC final : public Problem {
     if (empty > 0)
       throw InputError(file_ + ": " + std::to_string(empty) + " of " + std::to_string(cells) +
                        " root cells receive no gas mass: the grid is finer than the gas particles can fill (use a "
-                       "coarser root grid" +
-                       (kernel_ == gravity::DepositKernel::CIC ? std::string(" or problem.gadget_ic.deposit = \"tsc\")") : ")"));
+                       "coarser root grid or a wider problem.gadget_ic.smoothing" +
+                       (kernel_ == gravity::DepositKernel::CIC ? std::string(", or deposit = \"tsc\")") : ")"));
   }
 
   // Deposits gas particles (code units; positions in [0, 1)) onto this rank's root patches.
@@ -152,28 +159,22 @@ class GadgetIC final : public Problem {
                    const std::vector<double>& u) {
     const std::size_t n = m.size();
     for (std::size_t q = 0; q < n; ++q) {
-      gravity::KernelWeights1D k[3];
-      Index cell[3][3];
-      for (int d = 0; d < 3; ++d) {
-        const Index cells = domain_.length(d);
-        const double s = (x[3 * q + std::size_t(d)] - lo_[std::size_t(d)]) / root_dx_[std::size_t(d)];
-        const Index c = std::clamp<Index>(Index(std::floor(s)), 0, cells - 1);
-        k[d] = gravity::kernel_weights(kernel_, s, c);
-        for (int a = 0; a < k[d].count; ++a) cell[d][a] = ((k[d].first + a) % cells + cells) % cells;
-      }
+      Stencil k[3];
+      for (int d = 0; d < 3; ++d)
+        k[d] = stencil((x[3 * q + std::size_t(d)] - lo_[std::size_t(d)]) / root_dx_[std::size_t(d)], domain_.length(d));
       const double mq = m[q], ex = mq * u[q];
       const double px = mq * v[3 * q], py = mq * v[3 * q + 1], pz = mq * v[3 * q + 2];
       for (Deposit& dep : patches_) {
         const Box& b = dep.box;
         for (int c2 = 0; c2 < k[2].count; ++c2) {
-          const Index kk = cell[2][c2];
+          const Index kk = k[2].cell[c2];
           if (kk < b.lo[2] || kk > b.hi[2]) continue;
           for (int c1 = 0; c1 < k[1].count; ++c1) {
-            const Index jj = cell[1][c1];
+            const Index jj = k[1].cell[c1];
             if (jj < b.lo[1] || jj > b.hi[1]) continue;
             const double w21 = k[2].w[c2] * k[1].w[c1];
             for (int c0 = 0; c0 < k[0].count; ++c0) {
-              const Index ii = cell[0][c0];
+              const Index ii = k[0].cell[c0];
               if (ii < b.lo[0] || ii > b.hi[0]) continue;
               const double w = w21 * k[0].w[c0];
               const std::size_t at = dep.index(ii, jj, kk);
@@ -240,6 +241,46 @@ class GadgetIC final : public Problem {
     }
   };
 
+  // One dimension of the deposit kernel at cell coordinate s (cells from the domain's lo) on a
+  // periodic axis of `cells` cells: the cells (wrapped) and their weights, which sum to 1.
+  // smoothing 1: exactly the particle deposit's TSC/CIC (gravity/deposit.hpp). smoothing h > 1:
+  // the same kernel shape stretched to h cells (support ±1.5h for TSC, ±h for CIC) sampled at the
+  // cell centres, W((c − s)/h), and normalised to sum 1 (so conservation stays exact).
+  struct Stencil {
+    int count = 0;
+    Index cell[kMaxStencil];
+    double w[kMaxStencil];
+  };
+  Stencil stencil(double s, Index cells) const {
+    Stencil out;
+    auto wrap = [cells](Index i) { return ((i % cells) + cells) % cells; };
+    if (smoothing_ == 1.0) {
+      const Index c = std::clamp<Index>(Index(std::floor(s)), 0, cells - 1);
+      const gravity::KernelWeights1D k = gravity::kernel_weights(kernel_, s, c);
+      out.count = k.count;
+      for (int a = 0; a < k.count; ++a) {
+        out.cell[a] = wrap(k.first + a);
+        out.w[a] = k.w[a];
+      }
+      return out;
+    }
+    const bool tsc = kernel_ == gravity::DepositKernel::TSC;
+    const double reach = (tsc ? 1.5 : 1.0) * smoothing_;
+    const Index first = Index(std::floor(s - reach - 0.5)), last = Index(std::floor(s + reach - 0.5)) + 1;
+    double sum = 0.0;
+    for (Index j = first; j <= last && out.count < kMaxStencil; ++j) {
+      const double d = std::fabs(double(j) + 0.5 - s) / smoothing_;
+      const double w = tsc ? (d < 0.5 ? 0.75 - d * d : d < 1.5 ? 0.5 * (1.5 - d) * (1.5 - d) : 0.0)
+                           : std::max(0.0, 1.0 - d);
+      if (w <= 0.0) continue;
+      out.cell[out.count] = wrap(j);
+      out.w[out.count++] = w;
+      sum += w;
+    }
+    for (int a = 0; a < out.count; ++a) out.w[a] /= sum;
+    return out;
+  }
+
   static ParticleInit particle(const GadgetSnapshot& s, std::size_t i) {
     ParticleInit q;
     q.id = s.collisionless.id[i];
@@ -255,6 +296,7 @@ class GadgetIC final : public Problem {
   std::string file_;
   gravity::DepositKernel kernel_ = gravity::DepositKernel::TSC;
   double temperature_ = -1;
+  double smoothing_ = 1.0;
   cosmology::CodeUnits units_;
   double mu_ = 0.6, omega_m_ = 0.3, omega_b_ = 0.04;
   std::string baryon_where_;
@@ -278,6 +320,10 @@ const RegisterProblem registration({
       s.declare({p + "deposit", ParamType::String, ParamValue{std::string("tsc")},
                  "kernel that puts the gas particles' mass, momentum and energy on the root grid", -1, {"tsc", "cic"},
                  {}});
+      s.declare({p + "smoothing", ParamType::Real, ParamValue{1.0},
+                 "width of the gas deposit kernel in root cells (1: plain TSC/CIC; on a grid finer than the gas "
+                 "particles, about their mean spacing in cells, e.g. 2 for 32^3 particles on 64^3 cells)", -1, {},
+                 check_range(1.0, 4.0)});
       s.declare({p + "temperature", ParamType::Real, ParamValue{-1.0},
                  "gas temperature in K (with cosmology.mean_molecular_weight); -1: the file's InternalEnergy (100 K "
                  "for a file without gas)", -1, {},

@@ -633,9 +633,10 @@ TEST_F(Gadget, GeneratorDepositConservesAndIsTilingIndependent) {
     want.pz += m * snap.gas.velocity[3 * q + 2];
     want.thermal += m * snap.gas.internal_energy[q];
   }
-  for (const char* kernel : {"tsc", "cic"}) {
+  for (const std::string kernel : {"tsc", "cic", "tsc smoothing = 2.5", "cic smoothing = 1.5"}) {
     SCOPED_TRACE(kernel);
-    const GenSetup s = setup(toml_for(path("box.hdf5"), std::string("deposit = \"") + kernel + "\"\n", "", 8),
+    const std::string name = kernel.substr(0, 3), smoothing = kernel.size() > 3 ? kernel.substr(4) + "\n" : "";
+    const GenSetup s = setup(toml_for(path("box.hdf5"), "deposit = \"" + name + "\"\n" + smoothing, "", 8),
                           path("box.toml"));
     std::vector<GasState> a, b;
     auto pa = create(s);
@@ -646,7 +647,7 @@ TEST_F(Gadget, GeneratorDepositConservesAndIsTilingIndependent) {
     for (auto [got, ref] : {std::pair{t.mass, want.mass}, {t.px, want.px}, {t.py, want.py}, {t.pz, want.pz},
                             {t.thermal, want.thermal}})
       worst = std::max(worst, std::fabs(got - ref) / std::max(std::fabs(ref), 1e-300));
-    std::printf("%s deposit: relative conservation error (mass, momentum, thermal energy) <= %.2e\n", kernel, worst);
+    std::printf("%s deposit: relative conservation error (mass, momentum, thermal energy) <= %.2e\n", kernel.c_str(), worst);
     EXPECT_LT(worst, 1e-12);
     EXPECT_GT(std::fabs(want.px), 1e-6 * want.mass);  // a non-trivial momentum was tested
     if (Comm::world().size() == 1) {
@@ -770,9 +771,7 @@ TEST_F(Gadget, ReferenceProblemFiles) {
     EXPECT_NO_THROW(load_parameters(toml_path, {}));  // the driver's own checks of the file
     const GenSetup s = setup(text, toml_path);
     auto p = create(s);
-    const int n = int(s.geometry.root_dims[0]);
-    if (n != 32) continue;  // the 64^3 set-up: header checks only (its deposit is the same code)
-    const DepositTotals t = run_deposit(s, *p, 16);
+    const DepositTotals t = run_deposit(s, *p, 16);  // no empty cells: 64^3 needs smoothing = 2
     std::printf("%s: gas mass on the grid %.10f (code units)\n", name, t.mass);
     EXPECT_NEAR(t.mass, 0.04 / 0.3, 1e-3);
     std::vector<ParticleInit> dm;
@@ -813,39 +812,49 @@ TEST_F(Gadget, GeneratorPlacesGasWhereTheParticlesAre) {
   for (std::uint64_t i = 0; i < s.count[0] + 1; ++i) s.ids.push_back(std::int64_t(i) + 1);
   write_hdf5(path("lattice.hdf5"), s, {false, 2, false, false});
 
-  const GenSetup g = setup(toml_for(path("lattice.hdf5"), "", "", n), path("lattice.toml"));
-  auto problem = create(g);
-  std::vector<GasState> cells;
-  run_deposit(g, *problem, 4, &cells);
-  if (Comm::world().size() != 1) GTEST_SKIP() << "the per-cell comparison runs on one rank";
+  for (const double smoothing : {1.0, 2.0}) {
+    SCOPED_TRACE("smoothing " + std::to_string(smoothing));
+    const GenSetup g = setup(toml_for(path("lattice.hdf5"), "smoothing = " + std::to_string(smoothing) + "\n", "", n),
+                             path("lattice.toml"));
+    auto problem = create(g);
+    std::vector<GasState> cells;
+    run_deposit(g, *problem, 4, &cells);
+    if (Comm::world().size() != 1) GTEST_SKIP() << "the per-cell comparison runs on one rank";
 
-  GadgetHeader h = read_gadget_header(path("lattice.hdf5"));
-  const GadgetConversion c = code_conversion(h, g.cosmology.units);
-  const double position[3] = {double(float(at[0] * cell)) / cell, double(float(at[1] * cell)) / cell,
-                              double(float(at[2] * cell)) / cell};
-  auto tsc = [&](int d, int index) {
-    double dist = std::fabs(index + 0.5 - position[d]);
-    dist = std::min(dist, n - dist);
-    return dist < 0.5 ? 0.75 - dist * dist : dist < 1.5 ? 0.5 * (1.5 - dist) * (1.5 - dist) : 0.0;
-  };
-  const double volume = 1.0 / (n * n * n), vx = 100.0 * c.velocity;
-  int touched = 0;
-  for (int k = 0; k < n; ++k)
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i) {
-        const double w = tsc(0, i) * tsc(1, j) * tsc(2, k);
-        touched += w > 0.0;
-        const GasState& got = cells[std::size_t(i + n * (j + n * k))];
-        const double mass = (1.0 + 2.0 * w) * c.mass;
-        ASSERT_NEAR(got.density, mass / volume, 1e-12 * mass / volume) << i << " " << j << " " << k;
-        ASSERT_NEAR(got.velocity[0], 2.0 * w * vx / (1.0 + 2.0 * w), 1e-12 * std::fabs(vx)) << i << " " << j << " " << k;
-        ASSERT_EQ(got.velocity[1], 0.0);
-        ASSERT_EQ(got.velocity[2], 0.0);
-        const double thermal = (10.0 + 2.0 * w * 1000.0) * c.mass * c.energy;
-        ASSERT_NEAR(got.pressure, (2.0 / 3.0) * thermal / volume, 1e-12 * thermal / volume) << i << " " << j << " " << k;
-      }
-  EXPECT_EQ(touched, 27);
-  // The cell holding the particle, and its periodic neighbour across the low z face.
-  EXPECT_GT(cells[std::size_t(2 + n * (5 + n * 0))].density, cells[std::size_t(2 + n * (5 + n * 7))].density);
-  EXPECT_GT(cells[std::size_t(2 + n * (5 + n * 7))].density, 1.0 * c.mass / volume * (1 + 1e-3));
+    GadgetHeader h = read_gadget_header(path("lattice.hdf5"));
+    const GadgetConversion c = code_conversion(h, g.cosmology.units);
+    const double position[3] = {double(float(at[0] * cell)) / cell, double(float(at[1] * cell)) / cell,
+                                double(float(at[2] * cell)) / cell};
+    // TSC of width `smoothing` at the cell centres, normalised over the axis (n > the support).
+    auto raw = [&](int d, int index) {
+      double dist = std::fabs(index + 0.5 - position[d]);
+      dist = std::min(dist, n - dist) / smoothing;
+      return dist < 0.5 ? 0.75 - dist * dist : dist < 1.5 ? 0.5 * (1.5 - dist) * (1.5 - dist) : 0.0;
+    };
+    auto tsc = [&](int d, int index) {
+      double sum = 0;
+      for (int i = 0; i < n; ++i) sum += raw(d, i);
+      return raw(d, index) / sum;
+    };
+    const double volume = 1.0 / (n * n * n), vx = 100.0 * c.velocity;
+    int touched = 0;
+    for (int k = 0; k < n; ++k)
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+          const double w = tsc(0, i) * tsc(1, j) * tsc(2, k);
+          touched += w > 0.0;
+          const GasState& got = cells[std::size_t(i + n * (j + n * k))];
+          const double mass = (1.0 + 2.0 * w) * c.mass;
+          ASSERT_NEAR(got.density, mass / volume, 1e-12 * mass / volume) << i << " " << j << " " << k;
+          ASSERT_NEAR(got.velocity[0], 2.0 * w * vx / (1.0 + 2.0 * w), 1e-12 * std::fabs(vx)) << i << " " << j << " " << k;
+          ASSERT_EQ(got.velocity[1], 0.0);
+          ASSERT_EQ(got.velocity[2], 0.0);
+          const double thermal = (10.0 + 2.0 * w * 1000.0) * c.mass * c.energy;
+          ASSERT_NEAR(got.pressure, (2.0 / 3.0) * thermal / volume, 1e-12 * thermal / volume) << i << " " << j << " " << k;
+        }
+    EXPECT_EQ(touched, smoothing == 1.0 ? 27 : 216);
+    // The cell holding the particle, and its periodic neighbour across the low z face.
+    EXPECT_GT(cells[std::size_t(2 + n * (5 + n * 0))].density, cells[std::size_t(2 + n * (5 + n * 7))].density);
+    EXPECT_GT(cells[std::size_t(2 + n * (5 + n * 7))].density, 1.0 * c.mass / volume * (1 + 1e-3));
+  }
 }
