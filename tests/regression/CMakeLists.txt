@@ -77,6 +77,12 @@ add_test(NAME mpi.poisson
          COMMAND bash -c "mpirun --oversubscribe -n 2 $<TARGET_FILE:unit_poisson_mpi> && mpirun --oversubscribe -n 4 $<TARGET_FILE:unit_poisson_mpi> && mpirun --oversubscribe -n 3 $<TARGET_FILE:unit_poisson>")
 set_tests_properties(mpi.poisson PROPERTIES LABELS mpi ENVIRONMENT "${STRATA_MPI_ENV}" PROCESSORS 2)
 
+# The cosmological initial conditions are bit-identical on 1, 2, 3 and 4 ranks
+# (tests/unit/test_initial_conditions.cpp: groups of the world compare with a one-rank field).
+add_test(NAME mpi.initial_conditions
+         COMMAND bash -c "mpirun --oversubscribe -n 2 $<TARGET_FILE:unit_initial_conditions> && mpirun --oversubscribe -n 4 $<TARGET_FILE:unit_initial_conditions>")
+set_tests_properties(mpi.initial_conditions PROPERTIES LABELS mpi ENVIRONMENT "${STRATA_MPI_ENV}" PROCESSORS 2)
+
 # Gravity + particles: checkpoint/restart bit for bit, 1 against 2 ranks to FFT round-off.
 add_test(NAME mpi.gravity_restart
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gravity_restart.sh $<TARGET_FILE:strata> ${PROJECT_SOURCE_DIR}/problems/gravity/two_body.toml
