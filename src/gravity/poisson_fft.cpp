@@ -12,6 +12,7 @@
 #include <string>
 
 #include "strata/mesh/level.hpp"
+#include "strata/mesh/slab_transfer.hpp"
 
 namespace strata {
 
@@ -22,26 +23,6 @@ fftw_plan as_plan(void* p) { return static_cast<fftw_plan>(p); }
 void init_fftw_mpi() {
   static std::once_flag once;
   std::call_once(once, [] { fftw_mpi_init(); });
-}
-
-// Pack the cells `region` of a field array with layout `a` into a buffer (x fastest), row by row,
-// and the reverse.
-void pack_region(const ArrayLayout& a, const double* field, const Box& region, double* buffer) {
-  const Index nx = region.length(0);
-  for (Index k = region.lo[2]; k <= region.hi[2]; ++k)
-    for (Index j = region.lo[1]; j <= region.hi[1]; ++j, buffer += nx)
-      std::memcpy(buffer, field + a.index(region.lo[0], j, k), static_cast<std::size_t>(nx) * sizeof(double));
-}
-void unpack_region(const ArrayLayout& a, double* field, const Box& region, const double* buffer) {
-  const Index nx = region.length(0);
-  for (Index k = region.lo[2]; k <= region.hi[2]; ++k)
-    for (Index j = region.lo[1]; j <= region.hi[1]; ++j, buffer += nx)
-      std::memcpy(field + a.index(region.lo[0], j, k), buffer, static_cast<std::size_t>(nx) * sizeof(double));
-}
-
-int as_count(Index n) {
-  if (n > Index(2147483647)) throw std::length_error("PoissonFFT: message too large for MPI counts");
-  return static_cast<int>(n);
 }
 
 }  // namespace
@@ -121,69 +102,9 @@ PoissonFFT::PoissonFFT(const Level& root, Boundaries boundaries)
   if (plan_forward_ == nullptr || plan_backward_ == nullptr)
     throw std::runtime_error("PoissonFFT: FFTW planning failed");
 
-  // Redistribution plan. Every rank knows every slab: gather (start, count) along slab_dim_.
-  const int nranks = comm_.size();
-  std::vector<long long> mine{static_cast<long long>(local_0_start), static_cast<long long>(local_n0)};
-  std::vector<long long> all(static_cast<std::size_t>(2 * nranks));
-  MPI_Allgather(mine.data(), 2, MPI_LONG_LONG, all.data(), 2, MPI_LONG_LONG, comm_.raw());
-  auto slab_of = [&](int r) {
-    const long long count = all[static_cast<std::size_t>(2 * r + 1)];
-    if (count == 0) return Box{};
-    Box b{{0, 0, 0}, {dims_[0] - 1, dims_[1] - 1, dims_[2] - 1}};
-    b.lo[slab_dim_] = all[static_cast<std::size_t>(2 * r)];
-    b.hi[slab_dim_] = all[static_cast<std::size_t>(2 * r)] + count - 1;
-    return b;
-  };
-  const std::vector<int>& local = root.local_patches();
-  for (int p : local) local_boxes_.push_back(root.box(p));
-  send_counts_.assign(static_cast<std::size_t>(nranks), 0);
-  recv_counts_.assign(static_cast<std::size_t>(nranks), 0);
-  const int me = comm_.rank();
-  for (int r = 0; r < nranks; ++r) {
-    // Both sides list the pieces between a patch and a slab in increasing patch number. Pieces
-    // between a local patch and this rank's own slab are copied directly, outside the messages.
-    const Box their_slab = slab_of(r);
-    Index count = 0;
-    for (std::size_t s = 0; s < local.size(); ++s) {
-      const Box region = intersect(local_boxes_[s], their_slab);
-      if (region.empty()) continue;
-      if (r == me) {
-        self_.push_back({static_cast<int>(s), r, region});
-        continue;
-      }
-      send_.push_back({static_cast<int>(s), r, region});
-      count += region.cells();
-    }
-    send_counts_[static_cast<std::size_t>(r)] = as_count(count);
-    count = 0;
-    for (int p = 0; p < root.num_patches(); ++p) {
-      if (root.owner()[static_cast<std::size_t>(p)] != r || r == me) continue;
-      const Box region = intersect(root.box(p), slab_);
-      if (region.empty()) continue;
-      recv_.push_back({p, r, region});
-      count += region.cells();
-    }
-    recv_counts_[static_cast<std::size_t>(r)] = as_count(count);
-  }
-  send_displs_.assign(static_cast<std::size_t>(nranks), 0);
-  recv_displs_.assign(static_cast<std::size_t>(nranks), 0);
-  for (int r = 1; r < nranks; ++r) {
-    const auto u = static_cast<std::size_t>(r);
-    send_displs_[u] = send_displs_[u - 1] + send_counts_[u - 1];
-    recv_displs_[u] = recv_displs_[u - 1] + recv_counts_[u - 1];
-  }
-  Index offset = 0;
-  for (Piece& piece : send_) {
-    piece.offset = offset;
-    offset += piece.region.cells();
-  }
-  offset = 0;
-  for (Piece& piece : recv_) {
-    piece.offset = offset;
-    offset += piece.region.cells();
-  }
-  send_buf_.resize(static_cast<std::size_t>(send_displs_.back() + send_counts_.back()));
-  recv_buf_.resize(static_cast<std::size_t>(recv_displs_.back() + recv_counts_.back()));
+  // Redistribution plan between the patches and the slabs (mesh/slab_transfer.hpp).
+  for (int p : root.local_patches()) local_boxes_.push_back(root.box(p));
+  transfer_ = std::make_unique<SlabTransfer>(root, slab_);
 
   if (boundaries == Boundaries::Periodic)
     build_green_periodic();
@@ -281,27 +202,13 @@ void PoissonFFT::solve(const std::vector<const FieldSet*>& rhs, int rhs_field, c
         rhs_field >= rhs[s]->num_fields() || phi_field < 0 || phi_field >= phi[s]->num_fields())
       throw std::invalid_argument("PoissonFFT::solve: a field set does not hold its patch or the field");
 
-  // Patches → slabs: pack the pieces for other ranks, exchange, unpack; copy this rank's own
-  // pieces directly. The isolated grid's padding must be zero again (the inverse transform of the
+  // Patches → slabs. The isolated grid's padding must be zero again (the inverse transform of the
   // previous solve filled it); FFTW's in-place row padding is never read.
-  for (const Piece& piece : send_) {
-    const FieldSet& f = *rhs[static_cast<std::size_t>(piece.patch)];
-    pack_region(f.layout(), f.field(rhs_field), piece.region, send_buf_.data() + piece.offset);
-  }
-  MPI_Alltoallv(send_buf_.data(), send_counts_.data(), send_displs_.data(), MPI_DOUBLE, recv_buf_.data(),
-                recv_counts_.data(), recv_displs_.data(), MPI_DOUBLE, comm_.raw());
+  const SlabView view{real_, slab_, slab_stride_[1], slab_stride_[2]};
   if (boundaries_ == Boundaries::Isolated) std::memset(real_, 0, sizeof(double) * buffer_doubles_);
-  for (const Piece& piece : recv_) slab_rows(piece.region, recv_buf_.data() + piece.offset, false);
-  for (const Piece& piece : self_) {
-    const FieldSet& f = *rhs[static_cast<std::size_t>(piece.patch)];
-    const ArrayLayout& a = f.layout();
-    const double* field = f.field(rhs_field);
-    const Index nx = piece.region.length(0);
-    for (Index k = piece.region.lo[2]; k <= piece.region.hi[2]; ++k)
-      for (Index j = piece.region.lo[1]; j <= piece.region.hi[1]; ++j)
-        std::memcpy(&slab_at(piece.region.lo[0], j, k), field + a.index(piece.region.lo[0], j, k),
-                    static_cast<std::size_t>(nx) * sizeof(double));
-  }
+  std::vector<ConstPatchArray> in;
+  for (const FieldSet* f : rhs) in.push_back({&f->layout(), f->field(rhs_field)});
+  transfer_->to_slab(in, view);
 
   fftw_execute(as_plan(plan_forward_));
   for (std::size_t n = 0; n < green_.size(); ++n) {
@@ -311,37 +218,9 @@ void PoissonFFT::solve(const std::vector<const FieldSet*>& rhs, int rhs_field, c
   fftw_execute(as_plan(plan_backward_));
 
   // Slabs → patches: the same pieces the other way.
-  for (const Piece& piece : recv_) slab_rows(piece.region, recv_buf_.data() + piece.offset, true);
-  MPI_Alltoallv(recv_buf_.data(), recv_counts_.data(), recv_displs_.data(), MPI_DOUBLE, send_buf_.data(),
-                send_counts_.data(), send_displs_.data(), MPI_DOUBLE, comm_.raw());
-  for (const Piece& piece : send_) {
-    FieldSet& f = *phi[static_cast<std::size_t>(piece.patch)];
-    unpack_region(f.layout(), f.field(phi_field), piece.region, send_buf_.data() + piece.offset);
-  }
-  for (const Piece& piece : self_) {
-    FieldSet& f = *phi[static_cast<std::size_t>(piece.patch)];
-    const ArrayLayout& a = f.layout();
-    double* field = f.field(phi_field);
-    const Index nx = piece.region.length(0);
-    for (Index k = piece.region.lo[2]; k <= piece.region.hi[2]; ++k)
-      for (Index j = piece.region.lo[1]; j <= piece.region.hi[1]; ++j)
-        std::memcpy(field + a.index(piece.region.lo[0], j, k), &slab_at(piece.region.lo[0], j, k),
-                    static_cast<std::size_t>(nx) * sizeof(double));
-  }
-}
-
-void PoissonFFT::slab_rows(const Box& region, double* buffer, bool to_buffer) {
-  const Index nx = region.length(0);
-  const auto row_bytes = static_cast<std::size_t>(nx) * sizeof(double);
-  for (Index k = region.lo[2]; k <= region.hi[2]; ++k)
-    for (Index j = region.lo[1]; j <= region.hi[1]; ++j) {
-      double* row = &slab_at(region.lo[0], j, k);
-      if (to_buffer)
-        std::memcpy(buffer, row, row_bytes);
-      else
-        std::memcpy(row, buffer, row_bytes);
-      buffer += nx;
-    }
+  std::vector<PatchArray> out;
+  for (FieldSet* f : phi) out.push_back({&f->layout(), f->field(phi_field)});
+  transfer_->to_patches(view, out);
 }
 
 }  // namespace strata

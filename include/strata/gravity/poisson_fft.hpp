@@ -38,6 +38,7 @@
 // Plans are FFTW_ESTIMATE (no timing-dependent choice of algorithm): the same rank count gives
 // the same bits run after run. Results on different rank counts agree to round-off.
 #include <array>
+#include <memory>
 #include <vector>
 
 #include "strata/core/box.hpp"
@@ -47,6 +48,7 @@
 namespace strata {
 
 class Level;
+class SlabTransfer;
 
 class PoissonFFT {
  public:
@@ -75,21 +77,10 @@ class PoissonFFT {
   const Box& local_slab() const { return slab_; }
 
  private:
-  // One piece of the redistribution: the cells `region` (root index space) of local patch slot
-  // `patch` go to / come from rank `rank`'s slab.
-  struct Piece {
-    int patch = 0;  // slot in local_patches order (send side) or patch number (receive side)
-    int rank = 0;
-    Box region;
-    Index offset = 0;  // of its cells in the packed buffer
-  };
-
   void build_green_periodic();
   void build_green_isolated();
   template <class F>
   void for_each_mode(F&& f) const;
-  // Copy the cells `region` of this rank's slab to (to_buffer) or from a packed buffer, x fastest.
-  void slab_rows(const Box& region, double* buffer, bool to_buffer);
   double& slab_at(Index i, Index j, Index k) {
     return real_[static_cast<std::size_t>((i - slab_.lo[0]) + slab_stride_[1] * (j - slab_.lo[1]) +
                                           slab_stride_[2] * (k - slab_.lo[2]))];
@@ -106,11 +97,7 @@ class PoissonFFT {
   Index slab_stride_[3] = {1, 0, 0};
   Index complex_n1_ = 0, complex_1_start_ = 0;  // this rank's part of the transposed complex array
   std::vector<Box> local_boxes_;                // boxes of the local patches, local_patches order
-  std::vector<Piece> send_;                     // patch → slab pieces leaving this rank, ordered by rank
-  std::vector<Piece> recv_;                     // patch → slab pieces arriving here, ordered by rank
-  std::vector<Piece> self_;                     // local patch ↔ own slab pieces, copied directly
-  std::vector<int> send_counts_, send_displs_, recv_counts_, recv_displs_;
-  std::vector<double> send_buf_, recv_buf_;
+  std::unique_ptr<SlabTransfer> transfer_;      // patches ↔ slabs
   double* real_ = nullptr;  // FFTW's in-place buffer (real view)
   std::size_t buffer_doubles_ = 0;
   std::vector<double> green_;     // per local complex element, normalisation included
