@@ -13,6 +13,8 @@
 #include <complex>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
+#include <regex>
 #include <memory>
 #include <numbers>
 #include <vector>
@@ -418,6 +420,47 @@ TEST_F(CosmologicalBoxSetup, NeedsCosmology) {
   const CosmologyContext cc{model, code_units(model, 50.0), 50.0, 1.0 / 51.0, 0.6};
   const ProblemContext ctx2{p, flat, 5.0 / 3.0, &cc};
   EXPECT_THROW(ProblemRegistry::instance().find("cosmological_box")->create(ctx2), InputError);
+}
+
+}  // namespace
+
+namespace {
+
+// The parameter files of problems/cosmology validate and set up the generator (the key
+// amr.criteria.overdensity.particles is dropped while the schema does not know it yet).
+TEST(CosmologyParameterFiles, ValidateAndSetUp) {
+  const std::string dir = std::string(STRATA_SOURCE_DIR) + "/problems/cosmology/";
+  const ParamSchema schema = build_schema();
+  const bool dm_key = schema.find("amr.criteria.overdensity.particles") != nullptr;
+  int files = 0;
+  for (const char* name : {"dm_only64.toml", "box32.toml", "box64.toml", "amr_cosmology.toml"}) {
+    std::ifstream in(dir + name);
+    ASSERT_TRUE(in.good()) << name;
+    std::string text, header;
+    bool opening = true;
+    for (std::string line; std::getline(in, line);) {
+      if (opening && line.rfind("#", 0) == 0) header += line;
+      else opening = false;
+      if (!dm_key && line.find("overdensity.particles") != std::string::npos) continue;
+      text += line + "\n";
+    }
+    EXPECT_TRUE(std::regex_search(header, std::regex("(19|20)[0-9][0-9]"))) << name << " cites no source";
+    const Params p = Params::parse(text, name, schema);
+    EXPECT_EQ(p.get_string("problem.name"), "cosmological_box");
+    EXPECT_TRUE(p.get_bool("cosmology.enabled") && p.get_bool("gravity.enabled") && p.get_bool("particles.enabled"));
+    const auto dims = p.get_int_list("domain.root_dims");
+    Geometry g;
+    g.root_dims = {dims[0], dims[1], dims[2]};
+    const Cosmology model(p.get_real("cosmology.omega_matter"), p.get_real("cosmology.omega_lambda"),
+                          p.get_real("cosmology.omega_baryon"), p.get_real("cosmology.hubble"));
+    const double box = p.get_real("cosmology.box_size");
+    const CosmologyContext cc{model, code_units(model, box), box, 1.0 / (1.0 + p.get_real("cosmology.initial_redshift")),
+                              p.get_real("cosmology.mean_molecular_weight")};
+    const ProblemContext ctx{p, g, p.get_real("hydro.gamma"), &cc};
+    EXPECT_NO_THROW(ProblemRegistry::instance().find("cosmological_box")->create(ctx)) << name;
+    ++files;
+  }
+  EXPECT_EQ(files, 4);
 }
 
 }  // namespace
