@@ -44,7 +44,8 @@ class SlabFft {
     if (line_ == nullptr) throw std::bad_alloc();
     forward_ = fftw_plan_dft_1d(int(n), line_, line_, FFTW_FORWARD, FFTW_ESTIMATE);
     backward_ = fftw_plan_dft_1d(int(n), line_, line_, FFTW_BACKWARD, FFTW_ESTIMATE);
-    if (forward_ == nullptr || backward_ == nullptr) throw std::runtime_error("initial conditions: FFTW planning failed");
+    if (forward_ == nullptr || backward_ == nullptr)
+      throw std::runtime_error("initial conditions: FFTW planning failed");
   }
   ~SlabFft() {
     fftw_destroy_plan(forward_);
@@ -104,7 +105,8 @@ class SlabFft {
     std::vector<int> sc(static_cast<std::size_t>(ranks_)), sd(sc.size()), rc(sc.size()), rd(sc.size());
     std::size_t pos = 0;
     auto as_int = [](std::int64_t v) {
-      if (v > std::numeric_limits<int>::max()) throw std::length_error("initial conditions: slab too large for MPI counts");
+      if (v > std::numeric_limits<int>::max())
+        throw std::length_error("initial conditions: slab too large for MPI counts");
       return static_cast<int>(v);
     };
     for (int r = 0; r < ranks_; ++r) {
@@ -183,7 +185,8 @@ std::array<double, 2> mode_gaussians(std::uint64_t seed, std::int64_t mx, std::i
 
 IcField lpt_fields(const Cosmology& cosmology, const IcOptions& o, const ModeFunction& modes, MPI_Comm comm) {
   const std::int64_t n = o.n;
-  if (n < 2 || n > (std::int64_t(1) << 20)) throw InputError("initial conditions: the grid needs 2 <= N <= 2^20 cells per side");
+  if (n < 2 || n > (std::int64_t(1) << 20))
+    throw InputError("initial conditions: the grid needs 2 <= N <= 2^20 cells per side");
   if (o.lpt_order != 1 && o.lpt_order != 2) throw InputError("initial conditions: lpt_order must be 1 or 2");
   if (!(o.scale_factor > 0.0)) throw InputError("initial conditions: the scale factor must be > 0");
   SlabFft fft(n, comm);

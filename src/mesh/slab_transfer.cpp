@@ -108,7 +108,8 @@ void SlabTransfer::slab_rows(const SlabView& slab, const Box& region, double* bu
 }
 
 void SlabTransfer::to_slab(const std::vector<ConstPatchArray>& patches, const SlabView& slab) {
-  if (patches.size() != local_boxes_.size()) throw std::invalid_argument("SlabTransfer::to_slab: one array per local patch");
+  if (patches.size() != local_boxes_.size())
+    throw std::invalid_argument("SlabTransfer::to_slab: one array per local patch");
   for (const Piece& piece : send_) {
     const ConstPatchArray& f = patches[static_cast<std::size_t>(piece.slot)];
     pack_region(*f.layout, f.data, piece.region, send_buf_.data() + piece.offset);
@@ -127,7 +128,8 @@ void SlabTransfer::to_slab(const std::vector<ConstPatchArray>& patches, const Sl
 }
 
 void SlabTransfer::to_patches(const SlabView& slab, const std::vector<PatchArray>& patches) {
-  if (patches.size() != local_boxes_.size()) throw std::invalid_argument("SlabTransfer::to_patches: one array per local patch");
+  if (patches.size() != local_boxes_.size())
+    throw std::invalid_argument("SlabTransfer::to_patches: one array per local patch");
   for (const Piece& piece : recv_) slab_rows(slab, piece.region, recv_buf_.data() + piece.offset, true);
   MPI_Alltoallv(recv_buf_.data(), recv_counts_.data(), recv_displs_.data(), MPI_DOUBLE, send_buf_.data(),
                 send_counts_.data(), send_displs_.data(), MPI_DOUBLE, comm_);

@@ -41,7 +41,8 @@ constexpr double kZDecoupling = 200.0;
 enum : int { kDelta = 0, kDispX = 1, kVelX = 4, kNumFields = 7 };
 
 const CosmologyContext& require_cosmology(const ProblemContext& c) {
-  if (c.cosmology == nullptr) c.params.fail("cosmology.enabled", "the cosmological_box problem needs cosmology.enabled = true");
+  if (c.cosmology == nullptr)
+    c.params.fail("cosmology.enabled", "the cosmological_box problem needs cosmology.enabled = true");
   return *c.cosmology;
 }
 
@@ -193,7 +194,8 @@ class CosmologicalBox final : public Problem {
         last_ = p;
         return p;
       }
-    throw std::logic_error("cosmological_box: state() asked for a cell outside this rank's root patches (or before prepare)");
+    throw std::logic_error(
+        "cosmological_box: state() asked for a cell outside this rank's root patches (or before prepare)");
   }
 
   CosmologyContext cosmo_;
@@ -215,22 +217,49 @@ const RegisterProblem registration({
     "periodic LCDM box: Gaussian random field of the Eisenstein & Hu (1998) spectrum, Zel'dovich (1970) / 2LPT "
     "displacements for particles and gas (Efstathiou et al. 1985)",
     [](ParamSchema& s, const std::string& p) {
-      s.declare({p + "seed", ParamType::Int, ParamValue{std::int64_t{12345}},
-                 "seed of the random field (each mode's amplitude hashed from seed and wavenumber)", -1, {},
+      s.declare({p + "seed",
+                 ParamType::Int,
+                 ParamValue{std::int64_t{12345}},
+                 "seed of the random field (each mode's amplitude hashed from seed and wavenumber)",
+                 -1,
+                 {},
                  check_at_least(0.0)});
-      s.declare({p + "sigma8", ParamType::Real, ParamValue{0.8}, "rms linear density contrast in 8 Mpc/h spheres today",
-                 -1, {}, check_greater(0.0)});
+      s.declare({p + "sigma8",
+                 ParamType::Real,
+                 ParamValue{0.8},
+                 "rms linear density contrast in 8 Mpc/h spheres today",
+                 -1,
+                 {},
+                 check_greater(0.0)});
       s.declare({p + "spectral_index", ParamType::Real, ParamValue{1.0}, "n_s: primordial P(k) ~ k^n_s", -1, {}, {}});
-      s.declare({p + "transfer", ParamType::String, ParamValue{std::string("eisenstein_hu")},
-                 "transfer function: eisenstein_hu (EH98 with baryon wiggles) or no_wiggle", -1,
-                 {"eisenstein_hu", "no_wiggle"}, {}});
-      s.declare({p + "lpt_order", ParamType::Int, ParamValue{std::int64_t{2}},
-                 "order of Lagrangian perturbation theory: 1 (Zel'dovich) or 2 (2LPT)", -1, {}, check_range(1.0, 2.0)});
-      s.declare({p + "initial_temperature", ParamType::Real, ParamValue{-1.0},
-                 "gas temperature at the start in K; -1: T_cmb (1+z_dec) ((1+z)/(1+z_dec))^2 with z_dec = 200", -1, {},
+      s.declare({p + "transfer",
+                 ParamType::String,
+                 ParamValue{std::string("eisenstein_hu")},
+                 "transfer function: eisenstein_hu (EH98 with baryon wiggles) or no_wiggle",
+                 -1,
+                 {"eisenstein_hu", "no_wiggle"},
                  {}});
-      s.declare({p + "sphere_cut", ParamType::Bool, ParamValue{false},
-                 "also zero the modes with |k| >= k_Nyquist (default: only the Nyquist planes)", -1, {}, {}});
+      s.declare({p + "lpt_order",
+                 ParamType::Int,
+                 ParamValue{std::int64_t{2}},
+                 "order of Lagrangian perturbation theory: 1 (Zel'dovich) or 2 (2LPT)",
+                 -1,
+                 {},
+                 check_range(1.0, 2.0)});
+      s.declare({p + "initial_temperature",
+                 ParamType::Real,
+                 ParamValue{-1.0},
+                 "gas temperature at the start in K; -1: T_cmb (1+z_dec) ((1+z)/(1+z_dec))^2 with z_dec = 200",
+                 -1,
+                 {},
+                 {}});
+      s.declare({p + "sphere_cut",
+                 ParamType::Bool,
+                 ParamValue{false},
+                 "also zero the modes with |k| >= k_Nyquist (default: only the Nyquist planes)",
+                 -1,
+                 {},
+                 {}});
     },
     [](const ProblemContext& c) -> std::unique_ptr<Problem> { return std::make_unique<CosmologicalBox>(c); },
 });

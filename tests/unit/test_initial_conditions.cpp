@@ -14,9 +14,9 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
-#include <regex>
 #include <memory>
 #include <numbers>
+#include <regex>
 #include <vector>
 
 #include "strata/core/error.hpp"
@@ -43,7 +43,8 @@ std::vector<double> gather(const std::vector<double>& mine, MPI_Comm comm) {
   std::vector<int> counts(static_cast<std::size_t>(ranks)), displs(static_cast<std::size_t>(ranks), 0);
   MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
   for (int r = 1; r < ranks; ++r)
-    displs[static_cast<std::size_t>(r)] = displs[static_cast<std::size_t>(r) - 1] + counts[static_cast<std::size_t>(r) - 1];
+    displs[static_cast<std::size_t>(r)] =
+        displs[static_cast<std::size_t>(r) - 1] + counts[static_cast<std::size_t>(r) - 1];
   std::vector<double> all(static_cast<std::size_t>(displs.back() + counts.back()));
   MPI_Allgatherv(mine.data(), count, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, comm);
   return all;
@@ -150,7 +151,8 @@ TEST(InitialConditions, DisplacementDivergenceIsDelta) {
   const IcField f = gaussian_random_field(LinearPower(lcdm(), 1.0, 0.9), o, MPI_COMM_WORLD);
   const auto d = spectrum(gather(f.delta, MPI_COMM_WORLD), n);
   std::array<std::vector<std::complex<double>>, 3> p;
-  for (int c = 0; c < 3; ++c) p[static_cast<std::size_t>(c)] = spectrum(gather(f.psi1[static_cast<std::size_t>(c)], MPI_COMM_WORLD), n);
+  for (int c = 0; c < 3; ++c)
+    p[static_cast<std::size_t>(c)] = spectrum(gather(f.psi1[static_cast<std::size_t>(c)], MPI_COMM_WORLD), n);
   double worst = 0, scale = 0;
   for (int iz = 0; iz < n; ++iz)
     for (int iy = 0; iy < n; ++iy)
@@ -172,41 +174,80 @@ TEST(InitialConditions, DisplacementDivergenceIsDelta) {
 // (c) The same bits on 1, 2, 3 and 4 ranks (groups of the world communicator), 2LPT included, on
 // a grid not divisible by 3 or 4 (uneven slabs).
 TEST(InitialConditions, BitIdenticalOnAnyRankCount) {
-  IcOptions o;
-  o.n = 30;
-  o.box_mpc_h = 64.0;
-  o.seed = 2026;
-  o.scale_factor = 0.05;
-  o.lpt_order = 2;
-  const LinearPower power(lcdm(), 0.96, 0.8);
-  const IcField reference = gaussian_random_field(power, o, MPI_COMM_SELF);
-  auto fields = [](const IcField& f) {
-    std::vector<const std::vector<double>*> v{&f.delta};
-    for (int d = 0; d < 3; ++d) v.push_back(&f.psi1[static_cast<std::size_t>(d)]);
-    for (int d = 0; d < 3; ++d) v.push_back(&f.psi2[static_cast<std::size_t>(d)]);
-    return v;
-  };
-  int world = 1;
-  MPI_Comm_size(MPI_COMM_WORLD, &world);
-  int compared = 0;
-  for (int group = 1; group <= 4; ++group) {
-    if (group > world) break;
-    MPI_Comm comm;
-    MPI_Comm_split(MPI_COMM_WORLD, world_rank() / group, world_rank(), &comm);
-    const IcField f = gaussian_random_field(power, o, comm);
-    const auto mine = fields(f), ref = fields(reference);
-    for (std::size_t q = 0; q < mine.size(); ++q) {
-      const std::vector<double> all = gather(*mine[q], comm);
-      ASSERT_EQ(all.size(), ref[q]->size());
-      EXPECT_EQ(std::memcmp(all.data(), ref[q]->data(), all.size() * sizeof(double)), 0)
-          << "field " << q << " on a group of " << group << " ranks";
+  // n = 3 on 4 ranks leaves ranks without planes.
+  for (const std::int64_t n : {std::int64_t{30}, std::int64_t{3}}) {
+    IcOptions o;
+    o.n = n;
+    o.box_mpc_h = 64.0;
+    o.seed = 2026;
+    o.scale_factor = 0.05;
+    o.lpt_order = 2;
+    const LinearPower power(lcdm(), 0.96, 0.8);
+    const IcField reference = gaussian_random_field(power, o, MPI_COMM_SELF);
+    auto fields = [](const IcField& f) {
+      std::vector<const std::vector<double>*> v{&f.delta};
+      for (int d = 0; d < 3; ++d) v.push_back(&f.psi1[static_cast<std::size_t>(d)]);
+      for (int d = 0; d < 3; ++d) v.push_back(&f.psi2[static_cast<std::size_t>(d)]);
+      return v;
+    };
+    int world = 1;
+    MPI_Comm_size(MPI_COMM_WORLD, &world);
+    int compared = 0;
+    for (int group = 1; group <= 4; ++group) {
+      if (group > world) break;
+      MPI_Comm comm;
+      MPI_Comm_split(MPI_COMM_WORLD, world_rank() / group, world_rank(), &comm);
+      const IcField f = gaussian_random_field(power, o, comm);
+      const auto mine = fields(f), ref = fields(reference);
+      for (std::size_t q = 0; q < mine.size(); ++q) {
+        const std::vector<double> all = gather(*mine[q], comm);
+        ASSERT_EQ(all.size(), ref[q]->size());
+        EXPECT_EQ(std::memcmp(all.data(), ref[q]->data(), all.size() * sizeof(double)), 0)
+            << "field " << q << " on a group of " << group << " ranks";
+      }
+      EXPECT_EQ(f.velocity_factor1, reference.velocity_factor1);
+      EXPECT_EQ(f.velocity_factor2, reference.velocity_factor2);
+      ++compared;
+      MPI_Comm_free(&comm);
     }
-    EXPECT_EQ(f.velocity_factor1, reference.velocity_factor1);
-    EXPECT_EQ(f.velocity_factor2, reference.velocity_factor2);
-    ++compared;
-    MPI_Comm_free(&comm);
+    if (world_rank() == 0)
+      std::printf("[ ranks ] %lld^3 2LPT field bit-identical on groups of 1..%d ranks\n", static_cast<long long>(n),
+                  compared);
   }
-  if (world_rank() == 0) std::printf("[ ranks ] 30^3 2LPT field bit-identical on groups of 1..%d ranks\n", compared);
+}
+
+// sphere_cut zeroes every mode with |m| >= N/2 and keeps the others (the default keeps the cube).
+TEST(InitialConditions, SphereCut) {
+  const int n = 16;
+  for (bool sphere : {false, true}) {
+    IcOptions o;
+    o.n = n;
+    o.seed = 5;
+    o.scale_factor = 0.5;
+    o.sphere_cut = sphere;
+    const IcField f = gaussian_random_field(LinearPower(lcdm(), 1.0, 0.8), o, MPI_COMM_WORLD);
+    const auto c = spectrum(gather(f.delta, MPI_COMM_WORLD), n);
+    double outside = 0, inside = 1e300, largest = 0;
+    for (int iz = 0; iz < n; ++iz)
+      for (int iy = 0; iy < n; ++iy)
+        for (int ix = 0; ix <= n / 2; ++ix) {
+          const std::int64_t m[3] = {ix, signed_m(iy, n), signed_m(iz, n)};
+          if (2 * m[0] == n || 2 * std::abs(m[1]) == n || 2 * std::abs(m[2]) == n || (ix == 0 && iy == 0 && iz == 0))
+            continue;  // zero in both (checked through the P(k) and divergence tests)
+          const double a = std::abs(c[(static_cast<std::size_t>(iz) * n + iy) * (n / 2 + 1) + ix]);
+          if (4 * (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) >= n * n)
+            outside = std::max(outside, a);
+          else
+            inside = std::min(inside, a);
+          largest = std::max(largest, a);
+        }
+    EXPECT_GT(inside, 0.0);
+    if (sphere) {
+      EXPECT_LT(outside, 1e-13 * largest);
+    } else {
+      EXPECT_GT(outside, 0.0);
+    }
+  }
 }
 
 // (d) 2LPT. δ = A cos(2π x) alone: S = 0, so ψ2 = 0. δ = A cos(k1 x) + B cos(k2 y) (k1 = 2π,
@@ -224,11 +265,14 @@ TEST(InitialConditions, SecondOrderPlaneWaves) {
   o.hubble0 = 1.3;
   const double A = 0.3, B = 0.2;
   auto run = [&](bool second) {
-    return lpt_fields(model, o, [&](std::int64_t mx, std::int64_t my, std::int64_t mz) {
-      if (mx == 1 && my == 0 && mz == 0) return std::complex<double>(A / 2, 0);
-      if (second && mx == 0 && my == 2 && mz == 0) return std::complex<double>(B / 2, 0);
-      return std::complex<double>(0, 0);
-    }, MPI_COMM_WORLD);
+    return lpt_fields(
+        model, o,
+        [&](std::int64_t mx, std::int64_t my, std::int64_t mz) {
+          if (mx == 1 && my == 0 && mz == 0) return std::complex<double>(A / 2, 0);
+          if (second && mx == 0 && my == 2 && mz == 0) return std::complex<double>(B / 2, 0);
+          return std::complex<double>(0, 0);
+        },
+        MPI_COMM_WORLD);
   };
   const double c = 3.0 / 7.0 * std::pow(model.omega_m_at(o.scale_factor), -1.0 / 143.0);
   const double k1 = 2 * kPi, k2 = 4 * kPi, K2 = k1 * k1 + k2 * k2;
@@ -273,10 +317,14 @@ TEST(InitialConditions, SecondOrderPlaneWaves) {
 TEST(InitialConditions, RejectsBadOptions) {
   IcOptions o;
   o.n = 1;
-  EXPECT_THROW(lpt_fields(lcdm(), o, [](auto, auto, auto) { return std::complex<double>(); }, MPI_COMM_WORLD), InputError);
+  EXPECT_THROW(lpt_fields(
+                   lcdm(), o, [](auto, auto, auto) { return std::complex<double>(); }, MPI_COMM_WORLD),
+               InputError);
   o.n = 8;
   o.lpt_order = 3;
-  EXPECT_THROW(lpt_fields(lcdm(), o, [](auto, auto, auto) { return std::complex<double>(); }, MPI_COMM_WORLD), InputError);
+  EXPECT_THROW(lpt_fields(
+                   lcdm(), o, [](auto, auto, auto) { return std::complex<double>(); }, MPI_COMM_WORLD),
+               InputError);
 }
 
 // (e) The generator on a 16³ root of 8³ patches.
@@ -295,7 +343,8 @@ lpt_order = 2
 root_dims = [16, 16, 16]
 [gravity]
 enabled = true
-gas = )") + (gas ? "true" : "false") + R"(
+gas = )") + (gas ? "true" : "false") +
+                             R"(
 [particles]
 enabled = true
 [cosmology]
@@ -439,8 +488,10 @@ TEST(CosmologyParameterFiles, ValidateAndSetUp) {
     std::string text, header;
     bool opening = true;
     for (std::string line; std::getline(in, line);) {
-      if (opening && line.rfind("#", 0) == 0) header += line;
-      else opening = false;
+      if (opening && line.rfind("#", 0) == 0)
+        header += line;
+      else
+        opening = false;
       if (!dm_key && line.find("overdensity.particles") != std::string::npos) continue;
       text += line + "\n";
     }
@@ -454,7 +505,8 @@ TEST(CosmologyParameterFiles, ValidateAndSetUp) {
     const Cosmology model(p.get_real("cosmology.omega_matter"), p.get_real("cosmology.omega_lambda"),
                           p.get_real("cosmology.omega_baryon"), p.get_real("cosmology.hubble"));
     const double box = p.get_real("cosmology.box_size");
-    const CosmologyContext cc{model, code_units(model, box), box, 1.0 / (1.0 + p.get_real("cosmology.initial_redshift")),
+    const CosmologyContext cc{model, code_units(model, box), box,
+                              1.0 / (1.0 + p.get_real("cosmology.initial_redshift")),
                               p.get_real("cosmology.mean_molecular_weight")};
     const ProblemContext ctx{p, g, p.get_real("hydro.gamma"), &cc};
     EXPECT_NO_THROW(ProblemRegistry::instance().find("cosmological_box")->create(ctx)) << name;

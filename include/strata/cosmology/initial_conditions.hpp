@@ -51,13 +51,13 @@
 namespace strata::cosmology {
 
 struct IcOptions {
-  std::int64_t n = 64;          // grid cells per side (3D only)
-  double box_mpc_h = 100.0;     // comoving box side, Mpc/h
+  std::int64_t n = 64;       // grid cells per side (3D only)
+  double box_mpc_h = 100.0;  // comoving box side, Mpc/h
   std::uint64_t seed = 12345;
-  double scale_factor = 1.0;    // a at which δ, ψ and the velocity factors are given
-  int lpt_order = 1;            // 1 (Zel'dovich) or 2 (2LPT)
-  bool sphere_cut = false;      // zero |m| >= N/2 too (default: only the Nyquist planes)
-  double hubble0 = 1.0;         // H0 in the velocity unit wanted (CodeUnits::hubble0 for code units)
+  double scale_factor = 1.0;  // a at which δ, ψ and the velocity factors are given
+  int lpt_order = 1;          // 1 (Zel'dovich) or 2 (2LPT)
+  bool sphere_cut = false;    // zero |m| >= N/2 too (default: only the Nyquist planes)
+  double hubble0 = 1.0;       // H0 in the velocity unit wanted (CodeUnits::hubble0 for code units)
 };
 
 // One rank's slab of the real-space fields: planes z ∈ [z_start, z_start + z_count), each plane
