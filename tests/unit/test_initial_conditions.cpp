@@ -314,6 +314,66 @@ TEST(InitialConditions, SecondOrderPlaneWaves) {
   if (world_rank() == 0) std::printf("[ 2LPT ] two waves: max |psi2 - analytic| / scale = %.2e\n", worst / scale);
 }
 
+// The sign and factor of 2LPT, independently of the formula above: at the peak q = 0 of
+// δ1 = A cos(k1 x) + B cos(k2 y) in Einstein–de Sitter, the Lagrangian density 1/det(I + ∂ψ/∂q)
+// with ψ = ψ1 + ψ2 must agree to second order with Eulerian perturbation theory, whose F2 kernel
+// gives δ2 = (5/7) δ1² + ∂_iδ1 ∂_i∇⁻²δ1 + (2/7)(∂_i∂_j∇⁻²δ1)² = A² + B² + (10/7) AB at the peak.
+// (Zel'dovich alone gives AB instead of (10/7) AB: ψ2 supplies (3/7) AB, i.e. D2 = −(3/7) D1².)
+TEST(InitialConditions, SecondOrderMatchesEulerianPerturbationTheory) {
+  const int n = 16;
+  const Cosmology eds(1.0, 0.0, 0.0, 0.7);
+  IcOptions o;
+  o.n = n;
+  o.scale_factor = 0.02;
+  o.lpt_order = 2;
+  const double A = 1e-4, B = 1.5e-4;
+  const IcField f = lpt_fields(
+      eds, o,
+      [&](std::int64_t mx, std::int64_t my, std::int64_t mz) {
+        if (mx == 1 && my == 0 && mz == 0) return std::complex<double>(A / 2, 0);
+        if (mx == 0 && my == 2 && mz == 0) return std::complex<double>(B / 2, 0);
+        return std::complex<double>(0, 0);
+      },
+      MPI_COMM_WORLD);
+  // ∂ψ_d/∂q_e at q = 0, spectrally: Σ_m i k_e c_m (half spectrum, conjugate pairs counted twice).
+  auto jacobian = [&](bool second) {
+    std::array<std::array<double, 3>, 3> j{};
+    for (int d = 0; d < 3; ++d) {
+      std::vector<double> field(f.size());
+      for (std::size_t c = 0; c < f.size(); ++c)
+        field[c] = f.psi1[static_cast<std::size_t>(d)][c] + (second ? f.psi2[static_cast<std::size_t>(d)][c] : 0.0);
+      const auto c = spectrum(gather(field, MPI_COMM_WORLD), n);
+      for (int iz = 0; iz < n; ++iz)
+        for (int iy = 0; iy < n; ++iy)
+          for (int ix = 0; ix <= n / 2; ++ix) {
+            const double w = (ix == 0 || 2 * ix == n) ? 1.0 : 2.0;
+            const double m[3] = {double(ix), double(signed_m(iy, n)), double(signed_m(iz, n))};
+            const auto v = c[(static_cast<std::size_t>(iz) * n + iy) * (n / 2 + 1) + ix];
+            for (int e = 0; e < 3; ++e)
+              j[static_cast<std::size_t>(d)][static_cast<std::size_t>(e)] +=
+                  w * (std::complex<double>(0, 2 * kPi * m[e]) * v).real();
+          }
+    }
+    for (int d = 0; d < 3; ++d) j[static_cast<std::size_t>(d)][static_cast<std::size_t>(d)] += 1.0;
+    const double det = j[0][0] * (j[1][1] * j[2][2] - j[1][2] * j[2][1]) -
+                       j[0][1] * (j[1][0] * j[2][2] - j[1][2] * j[2][0]) +
+                       j[0][2] * (j[1][0] * j[2][1] - j[1][1] * j[2][0]);
+    return 1.0 / det - 1.0;
+  };
+  const double eulerian = (A + B) + A * A + B * B + (10.0 / 7.0) * A * B;
+  const double third = 2.0 * std::pow(A + B, 3);  // bound of the O(δ³) terms (3LPT and the expansion of 1/det)
+  const double lpt2 = jacobian(true), lpt1 = jacobian(false);
+  EXPECT_NEAR(lpt2, eulerian, third);
+  // Zel'dovich misses (3/7) AB = 6.4e-9, far above the third-order terms (~1.6e-11).
+  EXPECT_NEAR(lpt1, eulerian - (3.0 / 7.0) * A * B, third);
+  EXPECT_GT(std::abs(lpt1 - eulerian), 10.0 * third);
+  // Einstein–de Sitter: f1 = 1, f2 = 2.
+  EXPECT_NEAR(f.velocity_factor2 / f.velocity_factor1, 2.0, 1e-12);
+  if (world_rank() == 0)
+    std::printf("[ 2LPT ] EdS peak density: 2LPT - Eulerian PT = %.2e, Zel'dovich - Eulerian = %.2e (3/7 AB = %.2e)\n",
+                lpt2 - eulerian, lpt1 - eulerian, 3.0 / 7.0 * A * B);
+}
+
 TEST(InitialConditions, RejectsBadOptions) {
   IcOptions o;
   o.n = 1;
