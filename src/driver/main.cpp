@@ -1,4 +1,5 @@
 // The strata command line: run, check, problems, info, compare, doc (DESIGN.md §4).
+#include <cfenv>
 #include <mpi.h>
 
 #include <cmath>
@@ -259,6 +260,8 @@ int cmd_doc(const Args& a) {
 
 int main(int argc, char** argv) {
   MpiSession mpi(&argc, &argv);
+  // STRATA_FPE=1 traps invalid operations and divisions by zero (for a debugger's backtrace).
+  if (const char* fpe = std::getenv("STRATA_FPE"); fpe && std::string(fpe) == "1") feenableexcept(FE_INVALID | FE_DIVBYZERO);
   const Comm comm = Comm::world();
   log::set_rank(comm.rank());
   int status = 0;

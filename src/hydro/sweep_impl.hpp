@@ -193,13 +193,16 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
       for (int m = ng; m < ng + len; ++m) a[n0 + m * stride] -= dtdx * (f[m + 1] - f[m]);
     }
     if (dual) {
-      // ∂(ρe)/∂t + ∇·(ρe v) = −p ∇·v: the work term with the interface velocities of the mass
-      // flux (upwind density) and the cell pressure at the start of the sweep.
+      // ∂(ρe)/∂t + ∇·(ρe v) = −p ∇·v with p = (γ−1)ρe, the pressure of ρe itself: over the sweep,
+      // after the advection, ρe ← ρe exp(−(γ−1) Δt ∇·v) with ∇·v from the interface velocities of
+      // the mass flux (upwind density). Exact for a uniform divergence and positive whatever the
+      // expansion (a linear update with the E-based pressure of a cell where E is trusted can
+      // drive ρe negative in the cold, diverging flows of cosmology).
       double* ei = u.field(kNumBaseFields);
       for (int m = ng; m < ng + len; ++m) {
         const double ul = fr[m] / (fr[m] >= 0.0 ? left.var[kRho][m] : right.var[kRho][m]);
         const double ur = fr[m + 1] / (fr[m + 1] >= 0.0 ? left.var[kRho][m + 1] : right.var[kRho][m + 1]);
-        ei[n0 + m * stride] -= dtdx * wp[m] * (ur - ul);
+        ei[n0 + m * stride] *= std::exp(-gm1 * dtdx * (ur - ul));
       }
     }
   });
