@@ -55,6 +55,7 @@ void Simulation::setup_gravity() {
   gravity_courant_ = params_.get_real("gravity.courant");
   gas_gravity_ = params_.get_bool("gravity.gas");
   gradient_order_ = params_.get_int("gravity.gradient_order") == 4 ? GradientOrder::Fourth : GradientOrder::Second;
+  mg_options_.tolerance = params_.get_real("gravity.multigrid_tolerance");
   // Across inflow faces (whose rule is the problem's gas state) the potential's ghosts are copies.
   Geometry g = geometry_;
   for (auto& faces : g.boundary)
@@ -98,10 +99,14 @@ void Simulation::create_particles() {
 void Simulation::sync_gravity_levels(int from) {
   // Levels from, from+1, ... take the hydro levels' boxes (and so their owners); each new level's
   // potential is solved at once, parents first, all at the same time as the parent (alpha = 1).
-  gravity_->truncate(std::min(gravity_->num_levels(), std::max(1, from)));
+  // A level whose patches did not change keeps its fields and its solver (a regrid changes the
+  // finer levels only where their flags moved).
+  gravity_->truncate(std::min(gravity_->num_levels(), num_levels()));
   level_poisson_.resize(static_cast<std::size_t>(gravity_->num_levels()));
   for (int l = std::max(1, from); l < num_levels(); ++l) {
     const Level& h = hierarchy_->level(l);
+    if (l < gravity_->num_levels() && gravity_->level(l).boxes() == h.boxes() && gravity_->level(l).owner() == h.owner())
+      continue;
     if (poisson_->boundaries() == PoissonFFT::Boundaries::Isolated)
       for (const Box& b : h.boxes())
         for (int d = 0; d < 3; ++d)
@@ -111,8 +116,11 @@ void Simulation::sync_gravity_levels(int from) {
     gravity_->set_level(l, gravity_->make_level(l, h.boxes()));
     if (gravity_->level(l).owner() != h.owner())
       throw std::logic_error("gravity: level " + std::to_string(l) + " distributed differently from the hydro level");
-    level_poisson_.resize(static_cast<std::size_t>(l + 1));
-    level_poisson_[static_cast<std::size_t>(l)] = std::make_unique<PoissonMG>(gravity_->level(l));
+    level_poisson_.resize(std::max(level_poisson_.size(), static_cast<std::size_t>(l + 1)));
+    {
+      ScopedTimer t(timers_, "gravity_setup");
+      level_poisson_[static_cast<std::size_t>(l)] = std::make_unique<PoissonMG>(gravity_->level(l), mg_options_);
+    }
     update_gravity(l, 1.0, scale_factor(level_time_[static_cast<std::size_t>(l)]));
   }
 }
@@ -344,7 +352,7 @@ void Simulation::restore_gravity(const io::SnapshotData& data, const std::string
   for (int l = 1; l < num_levels(); ++l) {
     gravity_->set_level(l, gravity_->make_level(l, hierarchy_->level(l).boxes()));
     level_poisson_.resize(static_cast<std::size_t>(l + 1));
-    level_poisson_[static_cast<std::size_t>(l)] = std::make_unique<PoissonMG>(gravity_->level(l));
+    level_poisson_[static_cast<std::size_t>(l)] = std::make_unique<PoissonMG>(gravity_->level(l), mg_options_);
   }
   for (int l = 0; l < num_levels(); ++l) {
     const io::SnapshotLevel& level = data.levels[static_cast<std::size_t>(l)];

@@ -10,7 +10,7 @@ namespace strata {
 const std::vector<std::string>& known_operators() {
   static const std::vector<std::string> ops = {
       "initialise",    "timestep",       "ghost_fill",     "hydro_sweeps",  "floors",         "gravity_deposit",
-      "gravity_poisson", "gravity_accel", "gravity_source", "expansion", "particle_kick", "particle_drift", "particle_migrate",
+      "gravity_setup", "gravity_poisson", "gravity_accel", "gravity_source", "expansion", "particle_kick", "particle_drift", "particle_migrate",
       "particle_accel", "restriction",    "reflux",         "regrid",        "state_check",    "output",
       "checkpoint",     "restart"};
   return ops;
@@ -59,7 +59,7 @@ Pipeline describe_pipeline(const Params& params) {
   } else {
     p.skips.push_back("AMR: off — no flagging, clustering or regridding, no inter-level interpolation, restriction "
                       "or refluxing, no flux capture");
-    p.idle.insert(p.idle.end(), {"restriction", "reflux", "regrid"});
+    p.idle.insert(p.idle.end(), {"restriction", "reflux", "regrid", "gravity_setup"});
   }
   const bool gravity = params.get_bool("gravity.enabled");
   const bool particles = params.get_bool("particles.enabled");
@@ -73,6 +73,7 @@ Pipeline describe_pipeline(const Params& params) {
   } else {
     p.skips.push_back("gravity: off — no deposit, no Poisson solve, no potential or acceleration arrays");
     p.idle.insert(p.idle.end(), {"gravity_deposit", "gravity_poisson", "gravity_accel", "gravity_source"});
+    if (max_level > 0) p.idle.push_back("gravity_setup");  // (a uniform grid has it idle already)
   }
   if (particles) {
     p.runs.push_back("particles: " + params.get_string("particles.deposit") +

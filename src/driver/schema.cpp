@@ -123,6 +123,9 @@ ParamSchema build_schema() {
                  }));
   s.declare(spec("gravity.courant", T::Real, V{0.3}, "gravity time step: dt <= courant * sqrt(dx / max|g|)", -1, {},
                  check_range(1e-6, 10.0)));
+  s.declare(spec("gravity.multigrid_tolerance", T::Real, V{1e-10},
+                 "refined levels: stop the multigrid solve at this relative residual |b - A phi| / |b|", -1, {},
+                 check_range(1e-14, 1e-2)));
   s.declare(spec("gravity.gas", T::Bool, V{true},
                  "the gas gravitates and feels gravity (false: only particles do; the gas is a passive background)"));
   s.declare(spec("particles.enabled", T::Bool, V{false},

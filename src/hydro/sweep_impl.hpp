@@ -113,8 +113,11 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
     // a non-positive or non-finite density or pressure, the fluxes through both its faces become
     // HLL fluxes of the cell averages, which keep a 1D update positive at CFL ≤ 1. A replaced flux
     // serves both cells that share it, so the update stays conservative; repeated until all pass.
+    // With dual energy the advected ρe (the first extra field) must stay positive too.
     std::vector<unsigned char>& redo = scratch.flags;
     redo.assign(static_cast<std::size_t>(plen + 1), 0);
+    const double* rho_e = dual ? u.field(first_extra) : nullptr;
+    const double* f_rho_e = dual ? flux.var[kPencilBase] : nullptr;
     for (int pass = 0; pass < 4; ++pass) {
       bool any = false;
       for (int m = ng; m < ng + len; ++m) {
@@ -125,7 +128,8 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
         const double c = m2[n] - dtdx * (f2[m + 1] - f2[m]);
         const double e = en[n] - dtdx * (fe[m + 1] - fe[m]);
         const double thermal = e - 0.5 * (a * a + b * b + c * c) / d;
-        const bool ok = d > 0.0 && (dual ? e > 0.0 : thermal > 0.0) && thermal < HUGE_VAL;
+        const bool ok = d > 0.0 && (dual ? e > 0.0 && rho_e[n] - dtdx * (f_rho_e[m + 1] - f_rho_e[m]) > 0.0 : thermal > 0.0) &&
+                        thermal < HUGE_VAL;
         if (!ok && !(redo[static_cast<std::size_t>(m)] && redo[static_cast<std::size_t>(m + 1)])) {
           redo[static_cast<std::size_t>(m)] = redo[static_cast<std::size_t>(m + 1)] = 2;
           any = true;

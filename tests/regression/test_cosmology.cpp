@@ -116,14 +116,14 @@ TEST(Zeldovich, BeforeTheCausticDensityAndVelocityFollowTheExactSolution) {
               e.density, e.velocity, e.temperature);
   EXPECT_LT(e.density, 0.01);
   EXPECT_LT(e.velocity, 0.01);
-  // The temperature is not within 1% yet: the few cells at the stagnation point keep numerically
-  // dissipated kinetic energy as heat (docs/cosmology.md). It converges fast with resolution:
+  EXPECT_LT(e.temperature, 0.01);
+  // Four times finer: density and velocity converge.
   auto fine = test::run_problem("problems/cosmology/zeldovich.toml",
                                 {"time.stop_redshift=2.0", "output.redshifts=[]", "domain.root_dims=[1024,1,1]"}, "zeldovich_z2_fine");
   const PancakeErrors f = pancake_errors(*fine);
   std::printf("Zel'dovich pancake, 1024 cells, z = 2: L1 density %.2e, velocity %.2e, temperature %.2e\n", f.density,
               f.velocity, f.temperature);
-  EXPECT_LT(f.temperature, 0.1 * e.temperature);
+  EXPECT_LT(f.velocity, 0.5 * e.velocity);
   EXPECT_LT(f.density, e.density);
 }
 

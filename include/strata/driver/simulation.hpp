@@ -172,6 +172,7 @@ class Simulation {
   std::unique_ptr<Hierarchy> gravity_;  // null without gravity; its levels have the hydro levels' patches
   std::unique_ptr<PoissonFFT> poisson_;
   std::vector<std::unique_ptr<PoissonMG>> level_poisson_;  // [l], l >= 1
+  PoissonMGOptions mg_options_;
   double mean_source_ = 0.0;  // periodic: the root's mean density, removed on refined levels too
   std::unique_ptr<gravity::DepositPlan> deposit_plan_;
   std::unique_ptr<Particles> particles_;  // null without particles
