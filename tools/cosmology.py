@@ -623,7 +623,7 @@ def _particle_projection(data, field, a, first, second, pixels=None):
 
 # --- plots ------------------------------------------------------------------------------------------------
 def _title(data, what):
-    return f"{what}   {data.source}   z = {data.redshift:.3g}"
+    return f"{what}   {data.source}   z = {max(data.redshift, 0.0) + 0.0:.2f}"
 
 
 def _save(fig, path):

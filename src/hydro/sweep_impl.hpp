@@ -151,8 +151,8 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
         for (int q = 0; q < num_extra; ++q)
           flux.var[kPencilBase + q][m] = f.mass * (f.mass >= 0.0 ? w.var[kPencilBase + q][m - 1] : w.var[kPencilBase + q][m]);
         // The dual-energy work term below reads the interface velocity from these states.
-        left.var[kRho][m] = wr[m - 1];
-        right.var[kRho][m] = wr[m];
+        left.var[kVn][m] = wv[m - 1];
+        right.var[kVn][m] = wv[m];
       }
     }
 
@@ -198,14 +198,17 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
     }
     if (dual) {
       // ∂(ρe)/∂t + ∇·(ρe v) = −p ∇·v with p = (γ−1)ρe, the pressure of ρe itself: over the sweep,
-      // after the advection, ρe ← ρe exp(−(γ−1) Δt ∇·v) with ∇·v from the interface velocities of
-      // the mass flux (upwind density). Exact for a uniform divergence and positive whatever the
-      // expansion (a linear update with the E-based pressure of a cell where E is trusted can
-      // drive ρe negative in the cold, diverging flows of cosmology).
+      // after the advection, ρe ← ρe exp(−(γ−1) Δt ∇·v) with ∇·v from the upwind interface
+      // velocities (the side the mass flux comes from; bounded by the reconstruction, unlike a
+      // mass flux over a reconstructed density that may be near zero). Exact for a uniform
+      // divergence and positive whatever the expansion (a linear update with the E-based pressure
+      // of a cell where E is trusted can drive ρe negative in the cold, diverging flows of cosmology).
       double* ei = u.field(kNumBaseFields);
+      const double* vl = left.var[kVn];
+      const double* vr = right.var[kVn];
       for (int m = ng; m < ng + len; ++m) {
-        const double ul = fr[m] / (fr[m] >= 0.0 ? left.var[kRho][m] : right.var[kRho][m]);
-        const double ur = fr[m + 1] / (fr[m + 1] >= 0.0 ? left.var[kRho][m + 1] : right.var[kRho][m + 1]);
+        const double ul = fr[m] >= 0.0 ? vl[m] : vr[m];
+        const double ur = fr[m + 1] >= 0.0 ? vl[m + 1] : vr[m + 1];
         ei[n0 + m * stride] *= std::exp(-gm1 * dtdx * (ur - ul));
       }
     }

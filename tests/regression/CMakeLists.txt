@@ -88,3 +88,23 @@ add_test(NAME mpi.gravity_restart
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/gravity_restart.sh $<TARGET_FILE:strata> ${PROJECT_SOURCE_DIR}/problems/gravity/two_body.toml
                  ${CMAKE_CURRENT_BINARY_DIR}/gravity_restart)
 set_tests_properties(mpi.gravity_restart PROPERTIES LABELS "mpi;regression" ENVIRONMENT "${STRATA_MPI_ENV}" PROCESSORS 2)
+
+# Cosmology: box32 (gas + dark matter, AMR) to z = 4 on 1, 2 and 4 ranks. The deposit and the FFT
+# are decomposition independent; hypre's multigrid is not bit for bit (its sums follow the ranks),
+# so the snapshots must agree to 1e-10 (fields are of order 0.01-10).
+add_test(NAME mpi.box32_ranks
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bitwise.sh $<TARGET_FILE:strata> ${PROJECT_SOURCE_DIR}/problems/cosmology/box32.toml
+                 ${CMAKE_CURRENT_BINARY_DIR}/box32_ranks --set time.stop_redshift=4.0 --set "output.redshifts=[]")
+set_tests_properties(mpi.box32_ranks PROPERTIES LABELS "mpi;regression" ENVIRONMENT
+                     "${STRATA_MPI_ENV};STRATA_BITWISE_RANKS_ONLY=1;STRATA_BITWISE_CYCLES=100000;STRATA_BITWISE_TOLERANCE=1e-10"
+                     PROCESSORS 2 TIMEOUT 600)
+# Linear growth: the dark-matter P(k) of the lowest bins grows as D(a)^2 from z = 50 to 0 (3%).
+add_test(NAME regression.dm_only32_growth
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/pk_growth.py $<TARGET_FILE:strata>
+                 ${PROJECT_SOURCE_DIR}/problems/cosmology/dm_only64.toml ${CMAKE_CURRENT_BINARY_DIR}/dm_only32 2
+                 --set "domain.root_dims=[32,32,32]")
+set_tests_properties(regression.dm_only32_growth PROPERTIES LABELS regression ENVIRONMENT "${STRATA_MPI_ENV}" PROCESSORS 2 TIMEOUT 600)
+add_test(NAME slow.dm_only64_growth
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/pk_growth.py $<TARGET_FILE:strata>
+                 ${PROJECT_SOURCE_DIR}/problems/cosmology/dm_only64.toml ${CMAKE_CURRENT_BINARY_DIR}/dm_only64 2)
+set_tests_properties(slow.dm_only64_growth PROPERTIES LABELS slow ENVIRONMENT "${STRATA_MPI_ENV}" PROCESSORS 2 TIMEOUT 3600)

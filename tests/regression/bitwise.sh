@@ -3,6 +3,8 @@
 # bit-identical to the 1-rank run (the solver's results do not depend on the decomposition).
 # Extra arguments go to every run. STRATA_BITWISE_RANKS_ONLY=1 varies only the rank count (with
 # AMR the patch size shapes the hierarchy, so only the decomposition is varied).
+# STRATA_BITWISE_TOLERANCE=X accepts differences up to X (where the algorithm is not bit-identical
+# across rank counts: hypre's multigrid sums in a decomposition-dependent order).
 set -euo pipefail
 strata="$1"; problem="$2"; work="$3"; shift 3
 cycles="${STRATA_BITWISE_CYCLES:-20}"
@@ -30,6 +32,8 @@ fi
 status=0
 for other in "${others[@]}"; do
   echo -n "$other against r1: "
-  "$strata" compare "$work/r1/snapshot_0000.h5" "$work/$other/snapshot_0000.h5" || status=1
+  tolerance=()
+  [[ -n "${STRATA_BITWISE_TOLERANCE:-}" ]] && tolerance=(--tolerance "$STRATA_BITWISE_TOLERANCE")
+  "$strata" compare "$work/r1/snapshot_0000.h5" "$work/$other/snapshot_0000.h5" "${tolerance[@]}" || status=1
 done
 exit $status
