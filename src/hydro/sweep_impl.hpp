@@ -150,9 +150,6 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
         fe[m] = f.energy;
         for (int q = 0; q < num_extra; ++q)
           flux.var[kPencilBase + q][m] = f.mass * (f.mass >= 0.0 ? w.var[kPencilBase + q][m - 1] : w.var[kPencilBase + q][m]);
-        // The dual-energy work term below reads the interface velocity from these states.
-        left.var[kVn][m] = wv[m - 1];
-        right.var[kVn][m] = wv[m];
       }
     }
 
@@ -198,17 +195,17 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
     }
     if (dual) {
       // ∂(ρe)/∂t + ∇·(ρe v) = −p ∇·v with p = (γ−1)ρe, the pressure of ρe itself: over the sweep,
-      // after the advection, ρe ← ρe exp(−(γ−1) Δt ∇·v) with ∇·v from the upwind interface
-      // velocities (the side the mass flux comes from; bounded by the reconstruction, unlike a
-      // mass flux over a reconstructed density that may be near zero). Exact for a uniform
-      // divergence and positive whatever the expansion (a linear update with the E-based pressure
-      // of a cell where E is trusted can drive ρe negative in the cold, diverging flows of cosmology).
+      // after the advection, ρe ← ρe exp(−(γ−1) Δt ∇·v) with ∇·v from the interface velocities
+      // F_mass / ρ of the upwind cell's average (continuous through F_mass = 0, where colliding
+      // flows meet, and bounded, unlike a mass flux over a reconstructed density that may be near
+      // zero). Exact for a uniform divergence and positive whatever the expansion (a linear update
+      // with the E-based pressure of a cell where E is trusted can drive ρe negative in the cold,
+      // diverging flows of cosmology).
       double* ei = u.field(kNumBaseFields);
-      const double* vl = left.var[kVn];
-      const double* vr = right.var[kVn];
+      const auto face_velocity = [&](int m) { return fr[m] / (fr[m] >= 0.0 ? wr[m - 1] : wr[m]); };
       for (int m = ng; m < ng + len; ++m) {
-        const double ul = fr[m] >= 0.0 ? vl[m] : vr[m];
-        const double ur = fr[m + 1] >= 0.0 ? vl[m + 1] : vr[m + 1];
+        const double ul = face_velocity(m);
+        const double ur = face_velocity(m + 1);
         ei[n0 + m * stride] *= std::exp(-gm1 * dtdx * (ur - ul));
       }
     }
