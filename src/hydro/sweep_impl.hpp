@@ -118,7 +118,7 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
     redo.assign(static_cast<std::size_t>(plen + 1), 0);
     const double* rho_e = dual ? u.field(first_extra) : nullptr;
     const double* f_rho_e = dual ? flux.var[kPencilBase] : nullptr;
-    for (int pass = 0; pass < 4; ++pass) {
+    for (int pass = 0; pass < 8; ++pass) {
       bool any = false;
       for (int m = ng; m < ng + len; ++m) {
         const Index n = n0 + m * stride;
@@ -130,13 +130,32 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
         const double thermal = e - 0.5 * (a * a + b * b + c * c) / d;
         const bool ok = d > 0.0 && (dual ? e > 0.0 && rho_e[n] - dtdx * (f_rho_e[m + 1] - f_rho_e[m]) > 0.0 : thermal > 0.0) &&
                         thermal < HUGE_VAL;
-        if (!ok && !(redo[static_cast<std::size_t>(m)] && redo[static_cast<std::size_t>(m + 1)])) {
-          redo[static_cast<std::size_t>(m)] = redo[static_cast<std::size_t>(m + 1)] = 2;
+        if (ok) continue;
+        // First the HLL fluxes of the cell averages; where even they fail (a local Courant
+        // number above 1, e.g. a nearly empty cell next to fast inflow from coarse ghosts) the
+        // faces of the cell are closed for this sweep: zero flux keeps its start-of-sweep state,
+        // which is positive, and a shared zero flux is still conservative. Counted with the others.
+        unsigned char& lo = redo[static_cast<std::size_t>(m)];
+        unsigned char& hi = redo[static_cast<std::size_t>(m + 1)];
+        if (lo == 0 || hi == 0) {
+          if (lo == 0) lo = 2;
+          if (hi == 0) hi = 2;
+          any = true;
+        } else if (lo != 4 || hi != 4) {
+          if (lo != 4) lo = 3;
+          if (hi != 4) hi = 3;
           any = true;
         }
       }
       if (!any) break;
       for (int m = ng; m <= ng + len; ++m) {
+        if (redo[static_cast<std::size_t>(m)] == 3) {
+          redo[static_cast<std::size_t>(m)] = 4;
+          ++scratch.fallback_faces;
+          fr[m] = fv[m] = f1[m] = f2[m] = fe[m] = 0.0;
+          for (int q = 0; q < num_extra; ++q) flux.var[kPencilBase + q][m] = 0.0;
+          continue;
+        }
         if (redo[static_cast<std::size_t>(m)] != 2) continue;
         redo[static_cast<std::size_t>(m)] = 1;
         ++scratch.fallback_faces;
