@@ -96,14 +96,32 @@ def red_pixels(png, colour):
     return int(np.count_nonzero(np.all(np.abs(image - np.asarray(colour)) < 0.08, axis=-1)))
 
 
-class SnapshotCase(unittest.TestCase):
-    """Writes the test snapshots into a temporary folder (kept in $STRATA_TEST_KEEP if that is set)."""
+class TempDirCase(unittest.TestCase):
+    """A temporary folder per test class (kept in $STRATA_TEST_KEEP if that is set): cls.dir, out(name)."""
+
+    prefix = "strata_tools_"
 
     @classmethod
     def setUpClass(cls):
         cls.keep = os.environ.get("STRATA_TEST_KEEP")
-        cls.dir = cls.keep or tempfile.mkdtemp(prefix="strata_tools_")
+        cls.dir = cls.keep or tempfile.mkdtemp(prefix=cls.prefix)
         os.makedirs(cls.dir, exist_ok=True)
+
+    @classmethod
+    def tearDownClass(cls):
+        if not cls.keep:
+            shutil.rmtree(cls.dir, ignore_errors=True)
+
+    def out(self, name):
+        return os.path.join(self.dir, name)
+
+
+class SnapshotCase(TempDirCase):
+    """Writes the test snapshots into the temporary folder."""
+
+    @classmethod
+    def setUpClass(cls):
+        super().setUpClass()
         d = cls.dir
         # 1D: 32 root cells on [0, 1], a refined patch on [0.25, 0.5).
         cls.one = write_snapshot(os.path.join(d, "one_d.h5"), (0, 0, 0), (1, 1, 1), (32, 1, 1),
@@ -123,14 +141,6 @@ class SnapshotCase(unittest.TestCase):
             [((0, 0, 0), (7, 7, 7))],
             [((4, 4, 4), (7, 11, 11)), ((8, 4, 4), (11, 11, 11))],
         ])
-
-    @classmethod
-    def tearDownClass(cls):
-        if not cls.keep:
-            shutil.rmtree(cls.dir, ignore_errors=True)
-
-    def out(self, name):
-        return os.path.join(self.dir, name)
 
 
 class ToolsTest(SnapshotCase):
@@ -409,20 +419,8 @@ def whole(root):
     return [((0, 0, 0), (root - 1,) * 3)]
 
 
-class CosmologyTest(unittest.TestCase):
-    @classmethod
-    def setUpClass(cls):
-        cls.keep = os.environ.get("STRATA_TEST_KEEP")
-        cls.dir = cls.keep or tempfile.mkdtemp(prefix="strata_cosmo_")
-        os.makedirs(cls.dir, exist_ok=True)
-
-    @classmethod
-    def tearDownClass(cls):
-        if not cls.keep:
-            shutil.rmtree(cls.dir, ignore_errors=True)
-
-    def out(self, name):
-        return os.path.join(self.dir, name)
+class CosmologyTest(TempDirCase):
+    prefix = "strata_cosmo_"
 
     def cli(self, *argv):
         with contextlib.redirect_stdout(io.StringIO()) as text:

@@ -164,9 +164,8 @@ void Simulation::initialise() {
     if (particles_) {
       // The particle mass from its deposit onto the root, summed per patch in patch order: the
       // same bits on any number of ranks (so are the flags that compare against it).
-      Level scratch(geometry_, 0, root().ratio_to_root(), root().boxes(), root().owner(), IntVect{0, 0, 0},
-                    {{"particle_density", -1}}, comm_);
-      gravity::deposit(scratch, 0, *particles_, gravity::DepositKernel::CIC, gravity::DepositMode::Replace);
+      const std::unique_ptr<Level> density = particle_density(0);
+      const Level& scratch = *density;
       std::vector<double> per(static_cast<std::size_t>(scratch.num_patches()), 0.0);
       for (int p : scratch.local_patches()) {
         CompensatedSum sum;
@@ -542,6 +541,14 @@ void Simulation::rebuild_registers(int from) {
         std::make_unique<FluxRegister>(hierarchy_->level(l - 1), hierarchy_->level(l), hierarchy_->num_fields());
 }
 
+std::unique_ptr<Level> Simulation::particle_density(int k) const {
+  const Level& level = hierarchy_->level(k);
+  auto density = std::make_unique<Level>(geometry_, k, level.ratio_to_root(), level.boxes(), level.owner(), IntVect{0, 0, 0},
+                                         std::vector<FieldInfo>{{"particle_density", -1}}, comm_);
+  gravity::deposit(*density, 0, *particles_, gravity::DepositKernel::CIC, gravity::DepositMode::Replace);
+  return density;
+}
+
 std::vector<Box> Simulation::refined_boxes(int k) {
   Level& level = hierarchy_->level(k);
   if (criteria_.stencil() > 0) fill_level_ghosts(k);
@@ -563,17 +570,13 @@ std::vector<Box> Simulation::refined_boxes(int k) {
   ctx.ratio = double(ratio[0] > 1 ? ratio[0] : (ratio[1] > 1 ? ratio[1] : ratio[2]));
   ctx.mean_particle_density = mean_particle_density_;
   // The particle criterion reads the particles' CIC density on this level's cells (ENZO's).
-  std::unique_ptr<Level> particle_density;
-  if (particles_ && !criteria_.particle_overdensity.empty()) {
-    particle_density = std::make_unique<Level>(geometry_, k, level.ratio_to_root(), level.boxes(), level.owner(),
-                                               IntVect{0, 0, 0}, std::vector<FieldInfo>{{"particle_density", -1}}, comm_);
-    gravity::deposit(*particle_density, 0, *particles_, gravity::DepositKernel::CIC, gravity::DepositMode::Replace);
-  }
+  const std::unique_ptr<Level> particles_on_level =
+      particles_ && !criteria_.particle_overdensity.empty() ? particle_density(k) : nullptr;
   std::vector<std::int64_t> mine;
   for (int p : level.local_patches()) {
     FlagField flags(level.box(p));
     flag_cells(level.data(p), level.box(p), hydro_config_, criteria_, ctx, flags,
-               particle_density ? &particle_density->data(p) : nullptr);
+               particles_on_level ? &particles_on_level->data(p) : nullptr);
     const std::uint8_t* f = flags.data();
     Index at = 0;
     for_each_cell(level.box(p), [&](Index i, Index j, Index kk) {

@@ -17,6 +17,19 @@
 namespace strata::io {
 
 namespace {
+// The root attributes of a comoving run, written and read by the same table.
+struct CosmologyAttribute {
+  const char* name;
+  double SnapshotInfo::*value;
+};
+constexpr CosmologyAttribute kCosmologyAttributes[] = {
+    {"omega_matter", &SnapshotInfo::omega_matter},     {"omega_lambda", &SnapshotInfo::omega_lambda},
+    {"omega_baryon", &SnapshotInfo::omega_baryon},     {"hubble", &SnapshotInfo::hubble},
+    {"box_size_mpc_h", &SnapshotInfo::box_size_mpc_h}, {"mean_molecular_weight", &SnapshotInfo::mean_molecular_weight},
+};
+}  // namespace
+
+namespace {
 
 // RAII for HDF5 identifiers.
 struct H5Id {
@@ -237,14 +250,8 @@ void write_snapshot(const std::string& path, const SnapshotInfo& info, const std
     attr_scalar(file, "length_unit_cm", info.length_unit_cm);
     attr_scalar(file, "mass_unit_g", info.mass_unit_g);
     attr_scalar(file, "time_unit_s", info.time_unit_s);
-    if (info.cosmology) {
-      attr_scalar(file, "omega_matter", info.omega_matter);
-      attr_scalar(file, "omega_lambda", info.omega_lambda);
-      attr_scalar(file, "omega_baryon", info.omega_baryon);
-      attr_scalar(file, "hubble", info.hubble);
-      attr_scalar(file, "box_size_mpc_h", info.box_size_mpc_h);
-      attr_scalar(file, "mean_molecular_weight", info.mean_molecular_weight);
-    }
+    if (info.cosmology)
+      for (const CosmologyAttribute& a : kCosmologyAttributes) attr_scalar(file, a.name, info.*a.value);
     attr_double(file, "domain_lo", g.lo.data(), 3);
     attr_double(file, "domain_hi", g.hi.data(), 3);
     const std::int64_t dims[3] = {g.root_dims[0], g.root_dims[1], g.root_dims[2]};
@@ -467,14 +474,8 @@ SnapshotData read_snapshot(const std::string& path) {
   info.mass_unit_g = read_attr_double(file, "mass_unit_g", path);
   info.time_unit_s = read_attr_double(file, "time_unit_s", path);
   info.cosmology = has_attr(file, "omega_matter");
-  if (info.cosmology) {
-    info.omega_matter = read_attr_double(file, "omega_matter", path);
-    info.omega_lambda = read_attr_double(file, "omega_lambda", path);
-    info.omega_baryon = read_attr_double(file, "omega_baryon", path);
-    info.hubble = read_attr_double(file, "hubble", path);
-    info.box_size_mpc_h = read_attr_double(file, "box_size_mpc_h", path);
-    info.mean_molecular_weight = read_attr_double(file, "mean_molecular_weight", path);
-  }
+  if (info.cosmology)
+    for (const CosmologyAttribute& a : kCosmologyAttributes) info.*a.value = read_attr_double(file, a.name, path);
   out.dimensionality = static_cast<int>(read_attr_int(file, "dimensionality", path));
   read_attr_array(file, "domain_lo", H5T_NATIVE_DOUBLE, info.geometry.lo.data(), 3, path);
   read_attr_array(file, "domain_hi", H5T_NATIVE_DOUBLE, info.geometry.hi.data(), 3, path);

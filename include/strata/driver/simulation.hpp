@@ -115,6 +115,9 @@ class Simulation {
   double time_fraction(int l) const;       // where level l's time lies in its parent's step
   void regrid(int base);                   // rebuild levels base+1 ... from the flags
   std::vector<Box> refined_boxes(int k);   // the new level-(k+1) boxes from level k's flags
+  // The particles' CIC density on level k's patches (a scratch level of one field, no ghosts):
+  // what the particle overdensity criterion and its mean read.
+  std::unique_ptr<Level> particle_density(int k) const;
   void rebuild_registers(int from);
   void reflux(int l);  // level l from the register of level l+1 (ρe guarded, see the definition)
   // Hierarchy::ProlongFix: coarse values where prolongation left a fine cell unphysical; returns
