@@ -260,8 +260,11 @@ IcField gaussian_random_field(const LinearPower& power, const IcOptions& o, MPI_
   const ModeFunction modes = [&](std::int64_t mx, std::int64_t my, std::int64_t mz) {
     const double k = kf * std::sqrt(double(mx * mx + my * my + mz * mz));
     const double amplitude = growth * std::sqrt(power(k) / (2.0 * volume));
-    const auto g = mode_gaussians(o.seed, mx, my, mz);
-    return cplx(amplitude * g[0], amplitude * g[1]);
+    auto g = mode_gaussians(o.seed, mx, my, mz);
+    double scale = o.inverted ? -amplitude : amplitude;
+    // ⟨g0² + g1²⟩ = 2: a fixed mode has exactly that modulus.
+    if (o.fixed_amplitude) scale *= std::sqrt(2.0) / std::hypot(g[0], g[1]);
+    return cplx(scale * g[0], scale * g[1]);
   };
   return lpt_fields(cosmology, o, modes, comm);
 }

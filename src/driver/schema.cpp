@@ -115,6 +115,11 @@ ParamSchema build_schema() {
                  "potential boundary: periodic (mean density removed; needs periodic domain faces) or isolated "
                  "(zero padding, Hockney & Eastwood 1988; needs non-periodic faces and cubic cells)", -1,
                  {"periodic", "isolated"}));
+  s.declare(spec("gravity.green_function", T::String, V{std::string("discrete")},
+                 "periodic root solve: discrete (inverse of the finite-difference Laplacian, the operator of the "
+                 "multigrid levels) or deconvolved (-1/k^2 divided by the particle kernel's window squared, the "
+                 "particle-mesh choice; particles only: gravity.gas = false, uniform grid)", -1,
+                 {"discrete", "deconvolved"}));
   s.declare(spec("gravity.gradient_order", T::Int, V{std::int64_t{2}},
                  "order of the finite-difference acceleration g = -grad(phi) (2 or 4)", -1, {},
                  [](const ParamValue& v) -> std::string {
@@ -262,6 +267,16 @@ Params load_parameters(const std::string& path, const std::vector<std::string>& 
       params.fail("amr.criteria.overdensity.particles", "needs particles.enabled = true");
     if (!params.get_bool("gravity.gas") && !params.get_bool("particles.enabled"))
       params.fail("gravity.gas", "with gravity.gas = false only particles gravitate: set particles.enabled = true");
+    if (params.get_string("gravity.green_function") == "deconvolved") {
+      if (gb != "periodic")
+        params.fail("gravity.green_function", "deconvolved needs gravity.boundary = \"periodic\"");
+      if (params.get_bool("gravity.gas"))
+        params.fail("gravity.green_function",
+                    "deconvolved divides out the particle kernel: only particles may gravitate (gravity.gas = false)");
+      if (params.get_int("amr.max_level") > 0)
+        params.fail("gravity.green_function",
+                    "deconvolved is not the multigrid levels' operator: use it on a uniform grid (amr.max_level = 0)");
+    }
   }
   if (params.get_bool("cosmology.enabled")) {
     if (params.get_real("cosmology.omega_baryon") > params.get_real("cosmology.omega_matter"))

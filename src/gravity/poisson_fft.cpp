@@ -27,8 +27,13 @@ void init_fftw_mpi() {
 
 }  // namespace
 
-PoissonFFT::PoissonFFT(const Level& root, Boundaries boundaries)
-    : boundaries_(boundaries), comm_(root.comm()), domain_(root.domain()) {
+PoissonFFT::PoissonFFT(const Level& root, Boundaries boundaries, Green green, int window_power)
+    : boundaries_(boundaries), green_kind_(green), window_power_(window_power), comm_(root.comm()),
+      domain_(root.domain()) {
+  if (green == Green::Deconvolved && boundaries != Boundaries::Periodic)
+    throw std::invalid_argument("PoissonFFT: the deconvolved Green's function is for periodic boundaries");
+  if (window_power < 0 || window_power > 8)
+    throw std::invalid_argument("PoissonFFT: the window power must lie in [0, 8]");
   init_fftw_mpi();
   const Geometry& g = root.geometry();
   // The patches must tile the domain: inside it, and (being disjoint, as a Level's are) as many
@@ -135,22 +140,33 @@ void PoissonFFT::for_each_mode(F&& f) const {
 }
 
 void PoissonFFT::build_green_periodic() {
-  // G(k) = 1/λ(k) with λ the eigenvalue of the discrete Laplacian on mode m; unused dimensions
-  // (one cell, m = 0) contribute nothing. The 1/N of FFTW's unnormalised inverse is folded in.
+  // Discrete: G(k) = 1/λ(k) with λ the eigenvalue of the discrete Laplacian on mode m.
+  // Deconvolved: G(k) = −1/(|k|² W(k)), W = Π_d sinc(k_d Δx_d / 2)^p, with k_d the signed wave
+  // number of mode m (|m| ≤ N/2). Unused dimensions (one cell, m = 0) contribute nothing. The 1/N
+  // of FFTW's unnormalised inverse is folded in.
   const double total = double(dims_[0]) * double(dims_[1]) * double(dims_[2]);
-  std::array<std::vector<double>, 3> part;
+  const bool deconvolved = green_kind_ == Green::Deconvolved;
+  std::array<std::vector<double>, 3> part, window;
   for (int d = 0; d < 3; ++d) {
     auto& v = part[static_cast<std::size_t>(d)];
+    auto& w = window[static_cast<std::size_t>(d)];
     v.resize(static_cast<std::size_t>(dims_[d]));
+    w.resize(static_cast<std::size_t>(dims_[d]));
     const double h = dx_[static_cast<std::size_t>(d)];
-    for (Index m = 0; m < dims_[d]; ++m)
-      v[static_cast<std::size_t>(m)] =
-          -(2.0 - 2.0 * std::cos(2.0 * std::numbers::pi * double(m) / double(dims_[d]))) / (h * h);
+    for (Index m = 0; m < dims_[d]; ++m) {
+      const Index signed_m = 2 * m <= dims_[d] ? m : m - dims_[d];
+      const double theta = std::numbers::pi * double(signed_m) / double(dims_[d]);  // k Δx / 2
+      const double sinc = signed_m == 0 ? 1.0 : std::sin(theta) / theta;
+      const double k = 2.0 * theta / h;
+      v[static_cast<std::size_t>(m)] = deconvolved ? -k * k : -(2.0 - 2.0 * std::cos(2.0 * theta)) / (h * h);
+      w[static_cast<std::size_t>(m)] = std::pow(sinc, window_power_);
+    }
   }
   for_each_mode([&](Index mx, Index my, Index mz, std::size_t n) {
-    const double lambda = part[0][static_cast<std::size_t>(mx)] + part[1][static_cast<std::size_t>(my)] +
-                          part[2][static_cast<std::size_t>(mz)];
-    green_[n] = (mx == 0 && my == 0 && mz == 0) ? 0.0 : 1.0 / (lambda * total);
+    const auto x = static_cast<std::size_t>(mx), y = static_cast<std::size_t>(my), z = static_cast<std::size_t>(mz);
+    const double lambda = part[0][x] + part[1][y] + part[2][z];
+    const double w = deconvolved ? window[0][x] * window[1][y] * window[2][z] : 1.0;
+    green_[n] = (mx == 0 && my == 0 && mz == 0) ? 0.0 : 1.0 / (lambda * w * total);
   });
 }
 

@@ -65,6 +65,8 @@ class CosmologicalBox final : public Problem {
     wiggles_ = c.params.get_string(p + "transfer") == "eisenstein_hu";
     lpt_order_ = static_cast<int>(c.params.get_int(p + "lpt_order"));
     sphere_cut_ = c.params.get_bool(p + "sphere_cut");
+    fixed_amplitude_ = c.params.get_bool(p + "fixed_amplitude");
+    inverted_ = c.params.get_bool(p + "inverted_phases");
     particles_ = c.params.get_bool("particles.enabled");
     gas_gravitates_ = c.params.get_bool("gravity.gas");
     gamma_ = c.gamma;
@@ -107,6 +109,8 @@ class CosmologicalBox final : public Problem {
     o.scale_factor = cosmo_.initial_scale_factor;
     o.lpt_order = lpt_order_;
     o.sphere_cut = sphere_cut_;
+    o.fixed_amplitude = fixed_amplitude_;
+    o.inverted = inverted_;
     o.hubble0 = cosmo_.units.hubble0;
     const cosmology::IcField field = cosmology::gaussian_random_field(power, o, comm.raw());
 
@@ -203,6 +207,7 @@ class CosmologicalBox final : public Problem {
   std::uint64_t seed_ = 0;
   double sigma8_ = 0.8, n_s_ = 1.0;
   bool wiggles_ = true, sphere_cut_ = false, particles_ = true, gas_gravitates_ = true;
+  bool fixed_amplitude_ = false, inverted_ = false;
   int lpt_order_ = 1;
   double gamma_ = 5.0 / 3.0, temperature_ = 0, energy_ = 0;
   double gas_fraction_ = 0, background_ = 0, particle_mass_ = 0;
@@ -257,6 +262,20 @@ const RegisterProblem registration({
                  ParamType::Bool,
                  ParamValue{false},
                  "also zero the modes with |k| >= k_Nyquist (default: only the Nyquist planes)",
+                 -1,
+                 {},
+                 {}});
+      s.declare({p + "fixed_amplitude",
+                 ParamType::Bool,
+                 ParamValue{false},
+                 "every mode's amplitude at its expectation sqrt(P(k)/V), random phase only (Angulo & Pontzen 2016)",
+                 -1,
+                 {},
+                 {}});
+      s.declare({p + "inverted_phases",
+                 ParamType::Bool,
+                 ParamValue{false},
+                 "flip every mode's phase by pi (delta -> -delta): the partner of a paired run",
                  -1,
                  {},
                  {}});

@@ -141,3 +141,9 @@ TEST_F(BadInput, RootDimsNotDivisibleByTheBlockingFactor) {
   EXPECT_EQ(error_of(with("root_dims = [64, 1, 1]", "root_dims = [66, 1, 1]")),
             "FILE:7: domain.root_dims: root_dims along x (66) is not a multiple of mesh.blocking_factor (4)");
 }
+
+TEST_F(BadInput, DeconvolvedGreensFunctionWithIsolatedGravity) {
+  EXPECT_EQ(error_of(kGood, {"gravity.enabled=true", "gravity.boundary=\"isolated\"",
+                             "gravity.green_function=\"deconvolved\""}),
+            "--set gravity.green_function: deconvolved needs gravity.boundary = \"periodic\"");
+}

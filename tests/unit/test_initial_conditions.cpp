@@ -124,6 +124,59 @@ TEST(InitialConditions, PowerSpectrumMatchesInput) {
     std::printf("[ P(k) ] 64^3, 3 seeds: worst shell ratio %.4f (%.2f sigma)\n", worst_ratio, worst_sigma);
 }
 
+// Fixed amplitudes: every kept mode has |δ_m|² = P(k) D(a)²/L³ exactly (to round-off), with the
+// phase of the random field. Inverted phases: δ and the first-order displacement change sign, the
+// second-order displacement (quadratic in δ) does not.
+TEST(InitialConditions, FixedAmplitudesAndInvertedPhases) {
+  const int n = 32;
+  const double box = 100.0, a = 1.0 / 51.0;
+  const LinearPower power(lcdm(), 1.0, 0.9);
+  const double growth = lcdm().growth_factor(a);
+  IcOptions o;
+  o.n = n;
+  o.box_mpc_h = box;
+  o.scale_factor = a;
+  o.lpt_order = 2;
+  const IcField random = gaussian_random_field(power, o, MPI_COMM_WORLD);
+  o.fixed_amplitude = true;
+  const IcField fixed = gaussian_random_field(power, o, MPI_COMM_WORLD);
+  o.inverted = true;
+  const IcField inverted = gaussian_random_field(power, o, MPI_COMM_WORLD);
+  const auto c_random = spectrum(gather(random.delta, MPI_COMM_WORLD), n);
+  const auto c_fixed = spectrum(gather(fixed.delta, MPI_COMM_WORLD), n);
+  double worst_amplitude = 0.0, worst_phase = 0.0;
+  int modes = 0;
+  for (int iz = 0; iz < n; ++iz)
+    for (int iy = 0; iy < n; ++iy)
+      for (int ix = 0; ix <= n / 2; ++ix) {
+        const std::int64_t mx = ix, my = signed_m(iy, n), mz = signed_m(iz, n);
+        if ((mx == 0 && my == 0 && mz == 0) || 2 * mx == n || 2 * std::abs(my) == n || 2 * std::abs(mz) == n) continue;
+        const double m = std::sqrt(double(mx * mx + my * my + mz * mz));
+        const double expected = power(2.0 * kPi * m / box) * growth * growth / (box * box * box);
+        const std::size_t at = (static_cast<std::size_t>(iz) * n + iy) * (n / 2 + 1) + ix;
+        worst_amplitude = std::max(worst_amplitude, std::abs(std::norm(c_fixed[at]) / expected - 1.0));
+        worst_phase = std::max(worst_phase, std::abs(std::arg(c_fixed[at] / c_random[at])));
+        ++modes;
+      }
+  double worst_delta = 0.0, worst_psi1 = 0.0, worst_psi2 = 0.0, scale = 0.0;
+  for (std::size_t c = 0; c < fixed.size(); ++c) {
+    scale = std::max(scale, std::abs(fixed.delta[c]));
+    worst_delta = std::max(worst_delta, std::abs(fixed.delta[c] + inverted.delta[c]));
+    for (std::size_t d = 0; d < 3; ++d) {
+      worst_psi1 = std::max(worst_psi1, std::abs(fixed.psi1[d][c] + inverted.psi1[d][c]));
+      worst_psi2 = std::max(worst_psi2, std::abs(fixed.psi2[d][c] - inverted.psi2[d][c]));
+    }
+  }
+  if (world_rank() == 0)
+    std::printf("[ fixed/inverted ] %d modes: |delta|^2/P - 1 <= %.1e, phase change <= %.1e; inversion %.1e %.1e %.1e\n",
+                modes, worst_amplitude, worst_phase, worst_delta, worst_psi1, worst_psi2);
+  EXPECT_LE(worst_amplitude, 1e-10);
+  EXPECT_LE(worst_phase, 1e-10);
+  EXPECT_LE(worst_delta, 1e-14 * scale);
+  EXPECT_LE(worst_psi1, 1e-14);
+  EXPECT_LE(worst_psi2, 1e-16);
+}
+
 // The Gaussians of the hash have mean 0 and variance 1 (1e5 draws: 4σ = 0.013 and 0.018).
 TEST(InitialConditions, ModeGaussiansAreUnitNormal) {
   double s1 = 0, s2 = 0, cross = 0;

@@ -183,6 +183,41 @@ TEST(PeriodicFFT, GivenAMeanInTheSource_WhenSolved_ThenTheMeanIsIgnoredAndThePot
   EXPECT_LE(root.comm().max(err), 1e-14);
 }
 
+// The deconvolved Green's function: a product of modes m = (1, 2, 3) on a 16³ grid (k Δx up to
+// 1.2) comes back as −f/(|k|² W(k)), W = Π sinc(k_d Δx/2)^p, to round-off: spectral, where the
+// discrete Laplacian's answer differs by (kΔx)²/12.
+double deconvolved_mode_error(int window_power) {
+  const Index n = 16;
+  auto h = make_hierarchy(make_geometry(3, n, Boundary::Periodic), 8);
+  Level& root = h->level(0);
+  const double k[3] = {2 * kPi, 4 * kPi, 6 * kPi};
+  const double dx = root.dx(0);
+  double w = 1.0;
+  for (double kd : k) w *= std::pow(std::sin(0.5 * kd * dx) / (0.5 * kd * dx), window_power);
+  const double k2 = k[0] * k[0] + k[1] * k[1] + k[2] * k[2];
+  auto mode = [&](const std::array<double, 3>& x) {
+    return std::cos(k[0] * x[0]) * std::sin(k[1] * x[1]) * std::cos(k[2] * x[2]);
+  };
+  set_field(root, kRhs, mode);
+  PoissonFFT fft(root, PoissonFFT::Boundaries::Periodic, PoissonFFT::Green::Deconvolved, window_power);
+  fft.solve(const_sets(root), kRhs, sets(root), kPhi);
+  return max_difference(
+             root, [&](const FieldSet& u, Index i, Index j, Index kk) { return u(kPhi, i, j, kk); },
+             [&](const std::array<double, 3>& x, const FieldSet&, Index, Index, Index) { return -mode(x) / (k2 * w); })
+      .relative();
+}
+
+TEST(PeriodicFFT, GivenTheDeconvolvedGreensFunction_WhenAModeIsSolved_ThenItIsMinusFOverKSquaredTimesTheWindow) {
+  const double spectral = deconvolved_mode_error(0);
+  const double tsc = deconvolved_mode_error(6);
+  report("deconvolved Green's function: relative error %.2e (no window), %.2e (TSC window squared)\n", spectral, tsc);
+  EXPECT_LE(spectral, 1e-13);
+  EXPECT_LE(tsc, 1e-13);
+  auto periodic = make_hierarchy(make_geometry(3, 8, Boundary::Outflow), 8);
+  EXPECT_THROW(PoissonFFT(periodic->level(0), PoissonFFT::Boundaries::Isolated, PoissonFFT::Green::Deconvolved, 6),
+               std::invalid_argument);
+}
+
 TEST(PoissonFFTSetup, GivenBoundariesThatDoNotMatch_WhenConstructed_ThenItThrows) {
   auto periodic = make_hierarchy(make_geometry(3, 8, Boundary::Periodic), 8);
   EXPECT_THROW(PoissonFFT(periodic->level(0), PoissonFFT::Boundaries::Isolated), std::invalid_argument);

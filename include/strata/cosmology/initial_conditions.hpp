@@ -57,6 +57,12 @@ struct IcOptions {
   double scale_factor = 1.0;  // a at which δ, ψ and the velocity factors are given
   int lpt_order = 1;          // 1 (Zel'dovich) or 2 (2LPT)
   bool sphere_cut = false;    // zero |m| >= N/2 too (default: only the Nyquist planes)
+  // Variance suppression (Angulo & Pontzen 2016): fixed sets every mode's amplitude to its
+  // expectation, |δ_k|² = P(k)/V, keeping the random phase; inverted flips every phase by π
+  // (δ → −δ). The pair (inverted = false, true) cancels the odd-order mode-coupling terms in the
+  // mean of their power spectra.
+  bool fixed_amplitude = false;
+  bool inverted = false;
   double hubble0 = 1.0;       // H0 in the velocity unit wanted (CodeUnits::hubble0 for code units)
 };
 

@@ -21,6 +21,15 @@
 //    finite-difference acceleration are consistent across coarse–fine boundaries and a level
 //    covering the whole root reproduces the root solution. The price is the usual second-order
 //    error, ≈ (kΔx)²/12 relative for a single mode, instead of the spectral answer.
+//  - Periodic, deconvolved (Green::Deconvolved, the particle-mesh choice of GADGET's PM part and
+//    of Hockney & Eastwood's PM codes): G(k) = −1/(|k|² W(k)), W(k) = Π_d sinc(k_d Δx_d/2)^p.
+//    With p = 6 for TSC (p = 4 for CIC) it divides out the kernel's window twice, once for the
+//    mass assignment and once for the force interpolation, so that with a fourth-order gradient
+//    the force on a long-wavelength mode is exact to O((kΔx)⁴) instead of short by ≈ (kΔx)²/3
+//    (second-order Laplacian and gradient, TSC both ways). It is right only when all the
+//    gravitating mass was deposited with that kernel (particles only: a gas density is a cell
+//    average, not a deposit), and it is not the operator of the multigrid levels: the driver
+//    allows it on uniform particle-only grids (gravity.green_function).
 //  - Isolated (every active face non-periodic): zero padding to twice the domain in each active
 //    dimension and cyclic convolution with the free-space Green's function of a cell, sampled at
 //    the minimum-image cell offsets of the padded grid and transformed once in the constructor:
@@ -53,6 +62,7 @@ class SlabTransfer;
 class PoissonFFT {
  public:
   enum class Boundaries { Periodic, Isolated };
+  enum class Green { DiscreteLaplacian, Deconvolved };
 
   // `root` is a level whose patches tile the whole domain (the root level); only its boxes,
   // owners, cell sizes and communicator are read (and kept: the solver does not hold the level).
@@ -60,7 +70,9 @@ class PoissonFFT {
   // of a domain with a non-periodic active face (or `Isolated` of one with a periodic active
   // face), or when isolated cells are not cubic. Collective: builds the FFTW plans (and, for
   // isolated boundaries, the transformed Green's function).
-  PoissonFFT(const Level& root, Boundaries boundaries);
+  // `green` and `window_power` (p above) choose the periodic Green's function; Deconvolved with
+  // isolated boundaries throws std::invalid_argument, as does p outside [0, 8].
+  PoissonFFT(const Level& root, Boundaries boundaries, Green green = Green::DiscreteLaplacian, int window_power = 0);
   ~PoissonFFT();
   PoissonFFT(const PoissonFFT&) = delete;
   PoissonFFT& operator=(const PoissonFFT&) = delete;
@@ -87,6 +99,8 @@ class PoissonFFT {
   }
 
   Boundaries boundaries_;
+  Green green_kind_;
+  int window_power_;
   Comm comm_;
   Box domain_;                  // the root's index box
   IntVect dims_;                // FFT grid, per dimension (1 in unused ones)
