@@ -98,10 +98,12 @@ add_test(NAME mpi.box32_ranks
 set_tests_properties(mpi.box32_ranks PROPERTIES LABELS "mpi;regression" ENVIRONMENT
                      "${STRATA_MPI_ENV};STRATA_BITWISE_RANKS_ONLY=1;STRATA_BITWISE_CYCLES=100000;STRATA_BITWISE_TOLERANCE=1e-10"
                      PROCESSORS 2 TIMEOUT 600)
-# Linear growth: the dark-matter P(k) of the lowest bins grows as D(a)^2 from z = 50 to 0 (3%),
-# measured on the fixed-amplitude pair (Angulo & Pontzen 2016) that cancels the realisation's
-# odd-order mode coupling (pk_growth.py).
+# Linear growth: the dark-matter P(k) of the lowest bins grows as D(a)^2 from z = 50 to 0 (3%).
+# dm_only64 in a 1 Gpc/h box, where the three lowest bins (k <= 0.019 h/Mpc) are linear at z = 0
+# (in its 100 Mpc/h box they are not: docs/cosmology-runs.md), on the fixed-amplitude pair
+# (Angulo & Pontzen 2016) that cancels the realisation's odd-order mode coupling (pk_growth.py).
 add_test(NAME slow.dm_only64_growth
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/pk_growth.py $<TARGET_FILE:strata>
-                 ${PROJECT_SOURCE_DIR}/problems/cosmology/dm_only64.toml ${CMAKE_CURRENT_BINARY_DIR}/dm_only64 2 --paired)
+                 ${PROJECT_SOURCE_DIR}/problems/cosmology/dm_only64.toml ${CMAKE_CURRENT_BINARY_DIR}/dm_only64 2
+                 --paired --set cosmology.box_size=1000)
 set_tests_properties(slow.dm_only64_growth PROPERTIES LABELS slow ENVIRONMENT "${STRATA_MPI_ENV}" PROCESSORS 2 TIMEOUT 3600)

@@ -11,9 +11,9 @@ bin is off by more than 3%.
 --paired runs the fixed-amplitude pair of Angulo & Pontzen (2016): two runs whose initial modes
 all have |delta_k|^2 = P(k)/V, the second with every phase flipped (delta -> -delta), and
 compares the mean of their z = 0 spectra. In one random realisation the lowest bins hold a few
-modes, and the second-order term of each (the coupling of the large-scale mode to pairs of
-smaller ones) enters |delta_k|^2 through its cross term with the linear mode, whose sign is
-random: at z = 0 in a 100 Mpc/h box it moves a bin by several per cent. That term is odd in
+modes, and the second-order term of each (pairs of other modes, mostly large-scale ones,
+coupled into it) enters |delta_k|^2 through its cross term with the linear mode, whose sign is
+random: at z = 0 in the 100 Mpc/h box of dm_only64 it moves the lowest bin by ±15%. That term is odd in
 delta and cancels in the pair; the growth of the mean is the linear growth the code must give.
 """
 import os
