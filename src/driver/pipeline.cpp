@@ -65,7 +65,9 @@ Pipeline describe_pipeline(const Params& params) {
   const bool particles = params.get_bool("particles.enabled");
   if (gravity) {
     const bool gas = params.get_bool("gravity.gas");
+    const bool pm = params.get_string("gravity.green_function") == "deconvolved";
     p.runs.push_back("gravity: " + params.get_string("gravity.boundary") + " FFT Poisson solve on the root level" +
+                     (pm ? " (particle-mesh Green's function, the kernel's window divided out)" : "") +
                      (max_level > 0 ? ", hypre multigrid on refined levels" : "") + ", accelerations of order " +
                      std::to_string(params.get_int("gravity.gradient_order")) +
                      (gas ? ", gas sources (half kicks around the sweeps)" : "; the gas neither gravitates nor feels gravity"));

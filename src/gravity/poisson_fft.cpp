@@ -158,7 +158,8 @@ void PoissonFFT::build_green_periodic() {
       const double theta = std::numbers::pi * double(signed_m) / double(dims_[d]);  // k Δx / 2
       const double sinc = signed_m == 0 ? 1.0 : std::sin(theta) / theta;
       const double k = 2.0 * theta / h;
-      v[static_cast<std::size_t>(m)] = deconvolved ? -k * k : -(2.0 - 2.0 * std::cos(2.0 * theta)) / (h * h);
+      v[static_cast<std::size_t>(m)] =
+          deconvolved ? -k * k : -(2.0 - 2.0 * std::cos(2.0 * std::numbers::pi * double(m) / double(dims_[d]))) / (h * h);
       w[static_cast<std::size_t>(m)] = std::pow(sinc, window_power_);
     }
   }
