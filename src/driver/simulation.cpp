@@ -417,15 +417,18 @@ void Simulation::level_step(int l, double dt, double t_new) {
     for (int p : level.local_patches()) {
       const bool fine_faces = as_fine && as_fine->has_fine_faces(p);
       const bool coarse_faces = as_coarse && as_coarse->has_coarse_faces(p);
-      if (!fine_faces && !coarse_faces) {
+      const bool open_faces = touches_open_face(l, p);
+      if (!fine_faces && !coarse_faces && !open_faces) {
         hydro_->advance(level.data(p), order, n, dt_flux, dx, scratch_);
         continue;
       }
-      // The fluxes through coarse-fine faces go to the flux registers (refluxing).
+      // The fluxes through coarse-fine faces go to the flux registers (refluxing); those through
+      // the domain's open faces are counted (outflow()).
       hydro_->advance(level.data(p), order, n, dt_flux, dx, scratch_,
                       [&](int dir, const Box& faces, const std::vector<double>& flux) {
                         if (fine_faces) as_fine->add_fine(p, dir, faces, flux.data(), dt_flux);
                         if (coarse_faces) as_coarse->add_coarse(p, dir, faces, flux.data(), dt_flux);
+                        if (open_faces) count_outflow(l, p, dir, faces, flux, dt_flux);
                       });
     }
   }
@@ -768,6 +771,13 @@ io::SnapshotInfo Simulation::snapshot_info() const {
     info.box_size_mpc_h = c.box_mpc_h;
     info.mean_molecular_weight = c.mean_molecular_weight;
   }
+  bool open = false;
+  for (int d = 0; d < 3; ++d) open = open || (geometry_.active(d) && !geometry_.periodic(d));
+  if (open) {
+    const Outflow out = outflow();
+    info.outflow = {{"mass", out.mass}, {"energy", out.energy}, {"potential", out.potential},
+                    {"momentum_x", out.momentum[0]}, {"momentum_y", out.momentum[1]}, {"momentum_z", out.momentum[2]}};
+  }
   info.geometry = geometry_;
   info.refinement_ratio = static_cast<int>(params_.get_int("amr.refinement_ratio"));
   return info;
@@ -847,6 +857,13 @@ void Simulation::write_checkpoint() {
                            {"regrids", double(regrids_)},
                            {"mean_density", mean_density_},
                            {"mean_particle_density", mean_particle_density_}};
+  {
+    const Outflow out = outflow();
+    info.checkpoint_state["outflow_mass"] = out.mass;
+    info.checkpoint_state["outflow_energy"] = out.energy;
+    info.checkpoint_state["outflow_potential"] = out.potential;
+    for (int d = 0; d < 3; ++d) info.checkpoint_state["outflow_momentum_" + std::to_string(d)] = out.momentum[d];
+  }
   for (int l = 0; l < num_levels(); ++l)
     info.checkpoint_state["level_steps_" + std::to_string(l)] = double(level_steps_[static_cast<std::size_t>(l)]);
   std::vector<io::OutputVariable> vars = output_variables();
@@ -925,6 +942,16 @@ void Simulation::restart(const std::string& checkpoint) {
   regrids_ = static_cast<long long>(get("regrids"));
   mean_density_ = get("mean_density");
   mean_particle_density_ = get("mean_particle_density");
+  // The outflow counters (absent from checkpoints of older versions: 0), held by the root rank.
+  auto counter = [&](const std::string& key) {
+    auto it = st.find(key);
+    return it == st.end() || !comm_.root() ? 0.0 : it->second;
+  };
+  outflow_ = Outflow{};
+  outflow_.mass = counter("outflow_mass");
+  outflow_.energy = counter("outflow_energy");
+  outflow_.potential = counter("outflow_potential");
+  for (int d = 0; d < 3; ++d) outflow_.momentum[d] = counter("outflow_momentum_" + std::to_string(d));
   const std::size_t n = static_cast<std::size_t>(num_levels());
   level_time_.assign(n, time_);
   step_start_.assign(n, time_);
@@ -935,6 +962,64 @@ void Simulation::restart(const std::string& checkpoint) {
   if (gravity_) restore_gravity(data, checkpoint);
   start_time_ = time_;
   log::info(log::format("restarted from ", checkpoint, " at t = ", time_, ", cycle ", cycle_));
+}
+
+bool Simulation::touches_open_face(int l, int p) const {
+  const Level& level = hierarchy_->level(l);
+  const Box& box = level.box(p);
+  for (int d = 0; d < 3; ++d) {
+    if (!geometry_.active(d) || geometry_.periodic(d)) continue;
+    if (box.lo[d] == level.domain().lo[d] || box.hi[d] == level.domain().hi[d]) return true;
+  }
+  return false;
+}
+
+void Simulation::count_outflow(int l, int p, int dir, const Box& faces, const std::vector<double>& flux, double dt_flux) {
+  if (geometry_.periodic(dir)) return;
+  const Level& level = hierarchy_->level(l);
+  const Box& box = level.box(p);
+  const ArrayLayout fl(faces, {0, 0, 0});
+  const Index stride = faces.cells();
+  double area = dt_flux;
+  for (int d = 0; d < 3; ++d)
+    if (d != dir && geometry_.active(d)) area *= level.dx(d);
+  std::vector<Box> covers;
+  if (l + 1 < num_levels())
+    for (const Box& b : hierarchy_->level(l + 1).boxes()) covers.push_back(b.coarsened(hierarchy_->refinement_ratio()));
+  const FieldSet* phi = gravity_ ? &gravity_->level(l).data(p) : nullptr;
+  for (int side = 0; side < 2; ++side) {
+    const Index edge = side == 0 ? level.domain().lo[dir] : level.domain().hi[dir];
+    if ((side == 0 ? box.lo[dir] : box.hi[dir]) != edge) continue;
+    Box cells = box;  // the boundary layer of cells; the face is on its outer side
+    cells.lo[dir] = cells.hi[dir] = edge;
+    const double sign = side == 0 ? -1.0 : 1.0;
+    const Index to_face = side == 0 ? 0 : 1;
+    for_each_cell(cells, [&](Index i, Index j, Index k) {
+      for (const Box& b : covers)
+        if (b.contains(IntVect{i, j, k})) return;
+      IntVect f{i, j, k};
+      f[dir] += to_face;
+      const Index n = fl.index(f[0], f[1], f[2]);
+      const double w = sign * area;
+      const double dm = w * flux[static_cast<std::size_t>(hydro::kDensity * stride + n)];
+      outflow_.mass += dm;
+      for (int d = 0; d < 3; ++d) outflow_.momentum[d] += w * flux[static_cast<std::size_t>(hydro::momentum(d) * stride + n)];
+      outflow_.energy += w * flux[static_cast<std::size_t>(hydro::kEnergy * stride + n)];
+      if (phi) outflow_.potential += dm * (*phi)(kPotential, i, j, k);
+    });
+  }
+}
+
+Outflow Simulation::outflow() const {
+  std::vector<double> v{outflow_.mass, outflow_.momentum[0], outflow_.momentum[1], outflow_.momentum[2], outflow_.energy,
+                        outflow_.potential};
+  comm_.sum(v);
+  Outflow o;
+  o.mass = v[0];
+  for (std::size_t d = 0; d < 3; ++d) o.momentum[d] = v[1 + d];
+  o.energy = v[4];
+  o.potential = v[5];
+  return o;
 }
 
 Totals Simulation::totals() const {

@@ -266,6 +266,10 @@ void write_snapshot(const std::string& path, const SnapshotInfo& info, const std
       H5Id cp(H5Gcreate2(file, "checkpoint", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
       for (const auto& [name, value] : info.checkpoint_state) attr_scalar(cp, name.c_str(), value);
     }
+    if (!info.outflow.empty()) {
+      H5Id out(H5Gcreate2(file, "outflow", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose);
+      for (const auto& [name, value] : info.outflow) attr_scalar(out, name.c_str(), value);
+    }
 
     for (std::size_t l = 0; l < levels.size(); ++l) {
       const Level& level = *levels[l];
@@ -497,6 +501,17 @@ SnapshotData read_snapshot(const std::string& path) {
       char name[256];
       H5Aget_name(attr, sizeof name, name);
       info.checkpoint_state[name] = read_attr_double(cp, name, path);
+    }
+  }
+  if (H5Lexists(file, "outflow", H5P_DEFAULT) > 0) {
+    H5Id out(H5Gopen2(file, "outflow", H5P_DEFAULT), H5Gclose);
+    H5O_info_t oinfo;
+    H5Oget_info(out, &oinfo);
+    for (hsize_t a = 0; a < oinfo.num_attrs; ++a) {
+      H5Id attr(H5Aopen_by_idx(out, ".", H5_INDEX_NAME, H5_ITER_INC, a, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+      char name[256];
+      H5Aget_name(attr, sizeof name, name);
+      info.outflow[name] = read_attr_double(out, name, path);
     }
   }
   if (H5Lexists(file, "levels", H5P_DEFAULT) <= 0) throw InputError(path + ": missing group /levels");

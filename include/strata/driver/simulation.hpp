@@ -39,6 +39,16 @@ struct Totals {
   std::vector<double> fields;  // every evolved field (ρe and passive scalars included), FieldSet order
 };
 
+// What has left through the domain's non-periodic faces since the start of the run (outward
+// positive; inflow counts negative): mass, momentum and gas energy E from the faces' fluxes, and
+// with gravity the potential energy the crossing mass took with it, the sum of φ dm at the
+// boundary cell. The finest flux through each piece of face counts (a coarse face under a finer
+// level is superseded by the restriction). With K + U + W the energy on the grid, K + U + W +
+// energy + potential is what isolated self-gravity conserves.
+struct Outflow {
+  double mass = 0, momentum[3] = {0, 0, 0}, energy = 0, potential = 0;
+};
+
 // Asks a running simulation to write a checkpoint and stop at the end of its cycle (async-signal
 // safe: SIGTERM and SIGUSR1 handlers call it).
 void request_stop(int signal_number);
@@ -59,6 +69,7 @@ class Simulation {
   void set_walltime(double seconds) { walltime_ = seconds; }
   bool stopped_early() const { return stopped_early_; }
   Totals totals() const;
+  Outflow outflow() const;  // collective: summed over ranks
 
   double time() const { return time_; }
   long long cycle() const { return cycle_; }
@@ -119,6 +130,10 @@ class Simulation {
   // what the particle overdensity criterion and its mean read.
   std::unique_ptr<Level> particle_density(int k) const;
   void rebuild_registers(int from);
+  // The fluxes of patch p of level l through non-periodic domain faces, into outflow_ (dt_flux is
+  // the sweep's Δt/a); none when no face of the patch is such a face.
+  bool touches_open_face(int l, int p) const;
+  void count_outflow(int l, int p, int dir, const Box& faces, const std::vector<double>& flux, double dt_flux);
   void reflux(int l);  // level l from the register of level l+1 (ρe guarded, see the definition)
   // Hierarchy::ProlongFix: coarse values where prolongation left a fine cell unphysical; returns
   // how many fine cells were replaced.
@@ -169,6 +184,7 @@ class Simulation {
   long long prolong_fallbacks_ = 0;
   long long reflux_skips_ = 0;
   long long reflux_reverts_ = 0;
+  Outflow outflow_;  // this rank's share
   long long mg_solves_ = 0, mg_iterations_ = 0;  // refined-level Poisson solves (reported at the end)
   double mg_worst_residual_ = 0.0;
   Timers timers_;

@@ -38,6 +38,9 @@ struct SnapshotInfo {
   // Checkpoints only: the evolution's counters (time step parity, output schedule, ...), written
   // as attributes of /checkpoint; the conserved fields are datasets named "conserved_<field>".
   std::map<std::string, double> checkpoint_state;
+  // What has crossed the open domain faces so far (mass, energy, potential, momentum_x/y/z; see
+  // Simulation::outflow): attributes of /outflow, written when set.
+  std::map<std::string, double> outflow;
 };
 
 // A named output dataset: fills the interior cells of one patch, C order (x fastest), into out.
