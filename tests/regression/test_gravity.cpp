@@ -334,6 +334,9 @@ TEST(GravityAmr, GivenACompactMassInAStaticRefinedRegion_ThenTheForceFollowsInve
   // Per level: the largest |g r² / GM − 1| over its composite cells beyond 2 of its cells from the
   // mass, apart from the layer next to its coarse-fine faces, and in that layer.
   std::vector<double> inner(3, 0.0), face(3, 0.0);
+  // And the measure: the rms of g r² / GM − 1 over all of a level's composite cells
+  // beyond 2 of its cells from the mass, the coarse–fine layer included.
+  std::vector<double> square(3, 0.0), count(3, 0.0);
   for (int l = 0; l < 3; ++l) {
     const Level* g = sim->gravity_level(l);
     ASSERT_NE(g, nullptr);
@@ -365,14 +368,23 @@ TEST(GravityAmr, GivenACompactMassInAStaticRefinedRegion_ThenTheForceFollowsInve
                             w(Simulation::kAcceleration + 2, i, j, k) * z) / r;
         double& worst = (at_face ? face : inner)[static_cast<std::size_t>(l)];
         worst = std::max(worst, std::fabs(gr * r * r / mass - 1.0));
+        square[static_cast<std::size_t>(l)] += (gr * r * r / mass - 1.0) * (gr * r * r / mass - 1.0);
+        count[static_cast<std::size_t>(l)] += 1.0;
       });
     }
+    square[static_cast<std::size_t>(l)] = Comm::world().sum(square[static_cast<std::size_t>(l)]);
+    count[static_cast<std::size_t>(l)] = Comm::world().sum(count[static_cast<std::size_t>(l)]);
     inner[static_cast<std::size_t>(l)] = Comm::world().max(inner[static_cast<std::size_t>(l)]);
     face[static_cast<std::size_t>(l)] = Comm::world().max(face[static_cast<std::size_t>(l)]);
   }
   std::printf("point mass, 32^3 + 2 levels: max |g r^2 / GM - 1| beyond 2 cells of the mass: level 0 %.3e, level 1 %.3e, "
               "level 2 %.3e; in the cell layer at coarse-fine faces: level 1 %.3e, level 2 %.3e\n",
               inner[0], inner[1], inner[2], face[1], face[2]);
+  std::vector<double> rms(3, 0.0);
+  for (std::size_t l = 0; l < 3; ++l) rms[l] = std::sqrt(square[l] / count[l]);
+  std::printf("point mass: rms |g r^2 / GM - 1| beyond 2 cells, coarse-fine layer included: level 0 %.3e (%0.f cells), "
+              "level 1 %.3e (%0.f), level 2 %.3e (%0.f)\n", rms[0], count[0], rms[1], count[1], rms[2], count[2]);
+  for (double e : rms) EXPECT_LE(e, 0.02);
   for (double e : inner) EXPECT_LT(e, 0.02);
   // The Dirichlet values there are the parent potential by limited linear interpolation (O(Δx²)).
   for (double e : face) EXPECT_LT(e, 0.05);
@@ -461,4 +473,39 @@ TEST(GravityEnergy, GivenTheStableJeansOscillation_ThenGasPlusGravitationalEnerg
   std::printf("stable Jeans wave, one period: gravitational energy swings by %.3e, gas + gravitational energy by %.3e "
               "(%.2e of the swing)\n", swing, drift, drift / swing);
   EXPECT_LT(drift / swing, 0.02);
+}
+
+namespace {
+// Plummer sphere (problems/gravity/plummer.toml) on an n³ root: the largest |φ − φ_exact| inside
+// the truncation radius, relative to the central depth GM/b.
+double plummer_error(Index n) {
+  const std::string dims = std::to_string(n);
+  auto sim = make("problems/gravity/plummer.toml", {"domain.root_dims=[" + dims + "," + dims + "," + dims + "]"},
+                  "plummer" + dims);
+  const Level* g = sim->gravity_level();
+  EXPECT_NE(g, nullptr);
+  const double M = sim->params().get_real("problem.plummer.mass"), b = sim->params().get_real("problem.plummer.scale_radius"),
+               rt = sim->params().get_real("problem.plummer.truncation_radius");
+  const double shift = M * b * b / std::pow(rt * rt + b * b, 1.5);  // the left-out shell (plummer.cpp)
+  double err = 0;
+  for (int p : g->local_patches()) {
+    const FieldSet& w = g->data(p);
+    for_each_cell(g->box(p), [&](Index i, Index j, Index k) {
+      const double x = g->centre(0, i), y = g->centre(1, j), z = g->centre(2, k);
+      const double r2 = x * x + y * y + z * z;
+      if (r2 > rt * rt) return;
+      const double exact = -M / std::sqrt(r2 + b * b) + shift;
+      err = std::max(err, std::fabs(w(Simulation::kPotential, i, j, k) - exact) / (M / b));
+    });
+  }
+  return Comm::world().max(err);
+}
+}  // namespace
+
+TEST(GravityPlummer, GivenAPlummerSphereWithIsolatedBoundaries_ThenThePotentialConvergesAtSecondOrder) {
+  const double coarse = plummer_error(32), fine = plummer_error(64);
+  std::printf("Plummer sphere, b = 6.4 and 12.8 cells: max |phi - phi_exact| inside r_t %.3e (32^3), %.3e (64^3) of GM/b, "
+              "order %.2f\n", coarse, fine, std::log2(coarse / fine));
+  EXPECT_LT(fine, 2e-3);
+  EXPECT_GT(std::log2(coarse / fine), 1.8);
 }
