@@ -103,3 +103,6 @@ add_test(NAME slow.dm_only64_growth
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/pk_growth.py $<TARGET_FILE:strata>
                  ${PROJECT_SOURCE_DIR}/problems/cosmology/dm_only64.toml ${CMAKE_CURRENT_BINARY_DIR}/dm_only64 2)
 set_tests_properties(slow.dm_only64_growth PROPERTIES LABELS slow ENVIRONMENT "${STRATA_MPI_ENV}" PROCESSORS 2 TIMEOUT 3600)
+# The Evrard collapse to t = 3 (the problem file: 32^3 root, 4 levels): total energy within 1 %.
+add_test(NAME slow.evrard COMMAND regression_evrard --gtest_filter=*Slow*)
+set_tests_properties(slow.evrard PROPERTIES LABELS slow ENVIRONMENT "${STRATA_MPI_ENV}" TIMEOUT 3600)

@@ -1,0 +1,158 @@
+// The Evrard (1988) adiabatic collapse (problems/gravity/evrard.toml) on a coarse AMR hierarchy:
+// the initial potential energy against the analytic −(2/3) GM²/R, and the total energy
+// K + U + W (W from the solved potential, plus what left through the outflow faces) conserved
+// within 1 %, and the shock radius at t = 0.8 against the 1D PPM solution (Steinmetz & Müller
+// 1993). The fast test follows the collapse to t = 0.8 (the first standard output, before the
+// bounce); the slow one to t = 3.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "run_problem.hpp"
+
+using namespace strata;
+
+namespace {
+
+struct Energies {
+  double kinetic = 0, thermal = 0, potential = 0, out = 0;  // out: energy carried through the faces
+  double total() const { return kinetic + thermal + potential + out; }
+};
+
+// K = Σ |ρv|²/(2ρ) ΔV and U = Σ E ΔV − K over the composite cells; W = ½ Σ (ρ − ρ_a) φ ΔV with φ
+// of each cell's own level (the source the solver saw); out = E and φ dm through the faces.
+Energies energies(const Simulation& sim) {
+  const double ambient = sim.problem().background_density();
+  const Hierarchy& h = sim.hierarchy();
+  Energies e;
+  for (int l = 0; l < h.num_levels(); ++l) {
+    const Level& level = h.level(l);
+    const Level& g = *sim.gravity_level(l);
+    const double volume = level.dx(0) * level.dx(1) * level.dx(2);
+    std::vector<Box> covers;
+    if (l + 1 < h.num_levels())
+      for (const Box& b : h.level(l + 1).boxes()) covers.push_back(b.coarsened(h.refinement_ratio()));
+    for (int p : level.local_patches()) {
+      const FieldSet& u = level.data(p);
+      const FieldSet& w = g.data(p);
+      for_each_cell(level.box(p), [&](Index i, Index j, Index k) {
+        for (const Box& b : covers)
+          if (b.contains(IntVect{i, j, k})) return;
+        const double rho = u(hydro::kDensity, i, j, k);
+        double m2 = 0;
+        for (int d = 0; d < 3; ++d) m2 += u(hydro::momentum(d), i, j, k) * u(hydro::momentum(d), i, j, k);
+        const double kinetic = 0.5 * m2 / rho;
+        e.kinetic += kinetic * volume;
+        e.thermal += (u(hydro::kEnergy, i, j, k) - kinetic) * volume;
+        e.potential += 0.5 * (rho - ambient) * w(Simulation::kPotential, i, j, k) * volume;
+      });
+    }
+  }
+  std::vector<double> v{e.kinetic, e.thermal, e.potential};
+  Comm::world().sum(v);
+  const Outflow o = sim.outflow();
+  return {v[0], v[1], v[2], o.energy + o.potential};
+}
+
+// The shock radius: the mid-point of the largest rise of the mass-weighted v_r between
+// neighbouring shells going inwards, in 120 log shells from r = 0.005 to 2 (tools/evrard.py's),
+// searched over 0.05 < r < 0.6.
+double shock_radius(const Simulation& sim) {
+  const int n = 120;
+  const double lo = std::log(0.005), hi = std::log(2.0);
+  std::vector<double> mass(n, 0.0), momentum(n, 0.0);
+  test::for_each_composite_cell(sim, [&](const Level& level, const FieldSet& u, Index i, Index j, Index k, double) {
+    const double x[3] = {level.centre(0, i), level.centre(1, j), level.centre(2, k)};
+    const double r = std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
+    const int b = static_cast<int>(std::floor((std::log(r) - lo) / (hi - lo) * n));
+    if (r <= 0 || b < 0 || b >= n) return;
+    const double volume = level.dx(0) * level.dx(1) * level.dx(2);
+    mass[static_cast<std::size_t>(b)] += u(hydro::kDensity, i, j, k) * volume;
+    double radial = 0;
+    for (int d = 0; d < 3; ++d) radial += u(hydro::momentum(d), i, j, k) * x[d] / r;
+    momentum[static_cast<std::size_t>(b)] += radial * volume;
+  });
+  Comm::world().sum(mass);
+  Comm::world().sum(momentum);
+  double best = 0, where = 0;
+  for (int b = 0; b + 1 < n; ++b) {
+    const double r0 = std::exp(lo + (b + 0.5) * (hi - lo) / n), r1 = std::exp(lo + (b + 1.5) * (hi - lo) / n);
+    if (r0 < 0.05 || r1 > 0.6 || mass[static_cast<std::size_t>(b)] <= 0 || mass[static_cast<std::size_t>(b + 1)] <= 0) continue;
+    const double rise = momentum[static_cast<std::size_t>(b)] / mass[static_cast<std::size_t>(b)] -
+                        momentum[static_cast<std::size_t>(b + 1)] / mass[static_cast<std::size_t>(b + 1)];
+    if (rise > best) {
+      best = rise;
+      where = 0.5 * (r0 + r1);
+    }
+  }
+  return where;
+}
+
+struct Collapse {
+  Energies start, end;
+  double worst = 0;  // largest |E(t) − E(0)| / |E(0)| over the steps
+  double mass_out = 0;
+  double time = 0;
+  double shock = 0;
+  int levels = 0;
+};
+
+Collapse run_evrard(std::vector<std::string> sets, double stop, const std::string& name) {
+  sets.push_back("time.stop_time=" + std::to_string(stop));
+  sets.push_back("output.times=[]");
+  sets.push_back("output.dir=\"" + test::temp_output(name) + "\"");
+  sets.push_back("output.progress_interval=0");
+  Params params = load_parameters(test::problem_path("problems/gravity/evrard.toml"), sets);
+  Simulation sim(params, Comm::world());
+  Collapse r;
+  r.start = energies(sim);
+  while (sim.time() < stop) {
+    sim.step();
+    const Energies e = energies(sim);
+    r.worst = std::max(r.worst, std::fabs(e.total() - r.start.total()) / std::fabs(r.start.total()));
+    r.levels = std::max(r.levels, sim.num_levels());
+  }
+  r.end = energies(sim);
+  r.mass_out = sim.outflow().mass;
+  r.time = sim.time();
+  r.shock = shock_radius(sim);
+  return r;
+}
+
+void report(const char* what, const Collapse& r) {
+  std::printf("%s: t = %.3f, up to %d levels; W(0) = %.5f (analytic -2/3), E(0) = %.5f; at the end K = %.4f, U = %.4f, "
+              "W = %.4f, through the faces %.2e (mass %.2e); max |E(t) - E(0)| / |E(0)| = %.3e\n",
+              what, r.time, r.levels, r.start.potential, r.start.total(), r.end.kinetic, r.end.thermal, r.end.potential,
+              r.end.out, r.mass_out, r.worst);
+}
+
+}  // namespace
+
+TEST(Evrard, GivenTheCollapse_WhenRunToTheFirstOutput_ThenEnergyIsConservedAndTheShockIsWhereThe1DPPMPutsIt) {
+  // The problem file as it is (32³ root on [−2, 2]³, 4 levels: Δx = 0.0078 at the centre).
+  const Collapse r = run_evrard({}, 0.8, "evrard_fast");
+  report("Evrard 32^3 + 4 levels", r);
+  std::printf("Evrard at t = 0.8: shock radius %.4f (1D PPM 0.133, GADGET-4 SPH 0.16)\n", r.shock);
+  EXPECT_NEAR(r.start.potential, -2.0 / 3.0, 0.005 * 2.0 / 3.0);  // the sampled sphere's solved potential
+  EXPECT_NEAR(r.start.thermal, 0.05, 1e-3);
+  EXPECT_EQ(r.levels, 5);
+  // The collapse has turned potential energy into kinetic and thermal energy (SPH at t = 0.8125:
+  // W = −1.43, K = 0.36, U = 0.45) ...
+  EXPECT_LT(r.end.potential, -1.3);
+  EXPECT_GT(r.end.kinetic, 0.3);
+  EXPECT_GT(r.end.thermal, 0.35);
+  // ... the total is kept ...
+  EXPECT_LT(r.worst, 0.01);
+  // ... and the accretion shock is within two finest cells of the 1D PPM radius.
+  EXPECT_NEAR(r.shock, 0.133, 2 * 0.0078125);
+}
+
+TEST(EvrardSlow, GivenTheCollapse_WhenRunToT3_ThenTotalEnergyIsConservedWithin1Percent) {
+  const Collapse r = run_evrard({}, 3.0, "evrard_slow");
+  report("Evrard 32^3 + 4 levels", r);
+  EXPECT_GT(r.end.thermal, 0.5);  // after the bounce: virialising (SPH: 0.70 at t = 3)
+  EXPECT_LT(r.end.potential, -1.2);  // (SPH: −1.44)
+  EXPECT_LT(r.worst, 0.01);
+}
