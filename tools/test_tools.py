@@ -615,6 +615,82 @@ class CosmologyTest(TempDirCase):
 
 @unittest.skipUnless(os.path.exists(os.path.join(REFERENCE, "snapshot_z0.hdf5")),
                      f"the GADGET-4 reference {REFERENCE} is absent")
+def write_evrard_snapshot(path, n=32, shock=0.3, ambient=1e-5):
+    """A uniform n^3 snapshot of problem "evrard" on [-2, 2]^3: rho = 1/(2 pi r) inside r = 1 plus the ambient,
+    v_r = -1 outside `shock` and -0.2 inside, P = rho / 30 (u = 0.05), phi = -1/r (an arbitrary test field)."""
+    lo, hi = np.full(3, -2.0), np.full(3, 2.0)
+    dx = (hi - lo) / n
+    params = ('[problem]\nname = "evrard"\n\n[problem.evrard]\nmass = 1.0\nradius = 1.0\n'
+              f'centre = [0.0, 0.0, 0.0]\ninternal_energy = 0.05\nambient_density = {ambient}\n')
+    c = lo[0] + (np.arange(n) + 0.5) * dx[0]
+    z, y, x = np.meshgrid(c, c, c, indexing="ij")
+    r = np.sqrt(x * x + y * y + z * z)
+    rho = np.where(r < 1.0, 1.0 / (2.0 * np.pi * r), 0.0) + ambient
+    vr = np.where(r < shock, -0.2, -1.0)
+    fields = {"density": rho, "pressure": rho / 30.0, "velocity_x": vr * x / r, "velocity_y": vr * y / r,
+              "velocity_z": vr * z / r, "internal_energy": np.full_like(rho, 0.05), "potential": -1.0 / r}
+    with h5py.File(path, "w") as f:
+        attrs = dict(code="strata", format_version=1, time=0.8, cycle=7, scale_factor=1.0, redshift=0.0,
+                     dimensionality=3, gamma=5.0 / 3.0, problem="evrard", parameters=params, domain_lo=lo,
+                     domain_hi=hi, root_dims=np.full(3, n, np.int64), periodic=np.zeros(3, np.int64), **UNITS)
+        for key, value in attrs.items():
+            f.attrs[key] = value
+        out = f.create_group("outflow")
+        for key, value in dict(mass=0.0, energy=0.001, potential=-0.002, momentum_x=0.0, momentum_y=0.0,
+                               momentum_z=0.0).items():
+            out.attrs[key] = value
+        group = f.create_group("levels")
+        group.attrs["count"] = 1
+        group.attrs["refinement_ratio"] = 2
+        g = group.create_group("0")
+        g.attrs["dx"] = dx
+        g["boxes"] = np.array([[[0, 0, 0], [n - 1, n - 1, n - 1]]], np.int64)
+        g["offsets"] = np.array([0, n**3], np.int64)
+        for name, value in fields.items():
+            g[name] = value.reshape(-1)
+    return {"rho": rho, "vr": vr, "r": r, "volume": dx.prod()}
+
+
+class EvrardToolTest(TempDirCase):
+    """tools/evrard.py on a synthetic snapshot: shell averages, the shock radius, the energy sums."""
+
+    def test_profile_shock_and_energies(self):
+        import evrard
+        path = self.out("evrard.h5")
+        truth = write_evrard_snapshot(path)
+        cells = evrard.strata_cells(path)
+        prof = evrard.strata_profile(cells, np.geomspace(0.05, 2.0, 41))
+        # v_r is the prescribed step; the largest jump sits at the shell boundary nearest r = 0.3.
+        rs, inside, outside = evrard.shock_radius(prof)
+        self.assertLess(abs(rs - 0.3), 0.3 * 0.1)
+        self.assertAlmostEqual(inside, -0.2, places=10)
+        self.assertAlmostEqual(outside, -1.0, places=10)
+        # The shell density is the shell's mass over its cells' volume.
+        ok = np.isfinite(prof["rho"]) & (prof["r"] > 0.3) & (prof["r"] < 0.9)
+        self.assertLess(np.max(np.abs(prof["rho"][ok] * 2 * np.pi * prof["r"][ok] - 1.0)), 0.15)
+        # Energies: K = sum rho v^2 / 2 dV, U = sum P/(gamma-1) dV, W = sum (rho - rho_a) phi / 2 dV, + outflow.
+        printed = io.StringIO()
+        with contextlib.redirect_stdout(printed):
+            self.assertEqual(evrard.main(["energies", path, "-o", self.out("energies.png")]), 0)
+        row = printed.getvalue().splitlines()[1].split(",")
+        volume = truth["volume"]
+        self.assertAlmostEqual(float(row[3]), float((0.5 * truth["rho"] * truth["vr"] ** 2).sum() * volume), places=6)
+        self.assertAlmostEqual(float(row[1]), float((truth["rho"] * 0.05).sum() * volume), places=6)
+        W = float((0.5 * (truth["rho"] - 1e-5) * (-1.0 / truth["r"])).sum() * volume)
+        self.assertAlmostEqual(float(row[2]), W, places=6)
+        self.assertAlmostEqual(float(row[4]), -0.001, places=9)
+        self.assertGreater(os.path.getsize(self.out("energies.png")), 10000)
+
+    def test_wrong_problem_is_one_line_error(self):
+        import evrard
+        path = write_snapshot(self.out("other.h5"), [0, 0, 0], [1, 1, 1], [4, 4, 4], [[((0, 0, 0), (3, 3, 3))]])
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err):
+            self.assertEqual(evrard.main(["profiles", path, "--reference", self.dir]), 1)
+        self.assertIn("not 'evrard'", err.getvalue())
+        self.assertEqual(len(err.getvalue().strip().splitlines()), 1)
+
+
 class GadgetReferenceTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
