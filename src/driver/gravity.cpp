@@ -16,7 +16,12 @@
 //     ΔE = (|m_new|² − |m_old|²) / (2ρ) = ½Δt g·(m_old + m_new),
 // the source ρ v·g with v the average of the old and new velocities, so the internal energy is
 // untouched by the gravity source (it cannot go negative there) and the momentum and energy
-// updates agree.
+// updates agree. With gravity.energy_source = "mass_flux" the kicks change the momentum only and
+// E takes, once per step after the closing solve, −F·∇φ̄ at every face (F the step's hydro mass
+// flux, φ̄ = (φⁿ + φⁿ⁺¹)/2, half to each adjacent cell): then Σ ΔE = −Σ_i φ̄_i Δρ_i = −ΔW for the
+// root's symmetric Green's function, and K + U + W is conserved to round-off on the root level
+// (flux_energy_source). The internal energy then takes the O(Δx²) difference of the two
+// sources, which the dual-energy formalism keeps out of the pressure in cold, fast flows.
 //
 // Refined levels (W-cycle): every level runs the same sequence in each of its own steps, the
 // closing solve of level l using PoissonMG over all its patches with Dirichlet values in its
@@ -34,6 +39,7 @@
 // root step obeys every level's particle limit. The gas of a refined level thus sees particles
 // at their t^{n+1} positions during its sub-steps (a first-order lag of the gas–particle coupling
 // on refined levels only; the uniform grid is second order).
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -54,6 +60,7 @@ void Simulation::setup_gravity() {
   gravitational_constant_ = cosmology_ ? 0.25 / std::numbers::pi : params_.get_real("gravity.gravitational_constant");
   gravity_courant_ = params_.get_real("gravity.courant");
   gas_gravity_ = params_.get_bool("gravity.gas");
+  flux_energy_ = gas_gravity_ && params_.get_string("gravity.energy_source") == "mass_flux";
   gradient_order_ = params_.get_int("gravity.gradient_order") == 4 ? GradientOrder::Fourth : GradientOrder::Second;
   mg_options_.tolerance = params_.get_real("gravity.multigrid_tolerance");
   // Across inflow faces (whose rule is the problem's gas state) the potential's ghosts are copies.
@@ -248,8 +255,8 @@ void Simulation::coarse_fine_second_order(const Level& level, int p, const std::
 }
 
 namespace {
-// ρv += dt ρ g and E += (|ρv_new|² − |ρv_old|²) / (2ρ) on the interior of u, g from w.
-void kick_gas(FieldSet& u, const FieldSet& w, double dt, const Geometry& geometry) {
+// ρv += dt ρ g and (with `energy`) E += (|ρv_new|² − |ρv_old|²) / (2ρ) on the interior of u, g from w.
+void kick_gas(FieldSet& u, const FieldSet& w, double dt, const Geometry& geometry, bool energy) {
   const double* rho = u.field(kDensity);
   double* e = u.field(kEnergy);
   for (int d = 0; d < 3; ++d) {
@@ -261,7 +268,7 @@ void kick_gas(FieldSet& u, const FieldSet& w, double dt, const Geometry& geometr
       const double m_old = m[n];
       const double m_new = m_old + dt * rho[n] * g[w.layout().index(i, j, k)];
       m[n] = m_new;
-      e[n] += 0.5 * (m_new * m_new - m_old * m_old) / rho[n];
+      if (energy) e[n] += 0.5 * (m_new * m_new - m_old * m_old) / rho[n];
     });
   }
 }
@@ -272,7 +279,7 @@ void Simulation::gravity_kick(int l, double dt, double a) {
   if (!gas_gravity_) return;
   ScopedTimer t(timers_, "gravity_source");
   Level& hlevel = hierarchy_->level(l);
-  for (int p : hlevel.local_patches()) kick_gas(hlevel.data(p), gravity_->level(l).data(p), dt / a, geometry_);
+  for (int p : hlevel.local_patches()) kick_gas(hlevel.data(p), gravity_->level(l).data(p), dt / a, geometry_, !flux_energy_);
 }
 
 void Simulation::unkick_old_state(int l, double dt, double a) {
@@ -281,7 +288,69 @@ void Simulation::unkick_old_state(int l, double dt, double a) {
   if (!gas_gravity_) return;
   ScopedTimer t(timers_, "gravity_source");
   for (int p : hierarchy_->level(l).local_patches())
-    kick_gas(hierarchy_->old_data(l, p), gravity_->level(l).data(p), -dt / a, geometry_);
+    kick_gas(hierarchy_->old_data(l, p), gravity_->level(l).data(p), -dt / a, geometry_, !flux_energy_);
+}
+
+void Simulation::keep_mass_flux(int l, int p, int dir, const Box& faces, const std::vector<double>& flux, double dt_flux) {
+  // The sweep's face box is the patch interior with hi[dir] + 1; field 0 (the density) first.
+  const std::vector<int>& local = hierarchy_->level(l).local_patches();
+  const auto slot = static_cast<std::size_t>(std::find(local.begin(), local.end(), p) - local.begin());
+  std::vector<double>& kept = step_mass_flux_[slot][static_cast<std::size_t>(dir)];
+  const auto count = static_cast<std::size_t>(faces.cells());
+  kept.resize(count);
+  for (std::size_t n = 0; n < count; ++n) kept[n] = dt_flux * flux[n];
+}
+
+void Simulation::save_old_potential(int l) {
+  const Level& glevel = gravity_->level(l);
+  const std::vector<int>& local = glevel.local_patches();
+  old_potential_.resize(local.size());
+  for (std::size_t s = 0; s < local.size(); ++s) {
+    const FieldSet& w = glevel.data(local[s]);
+    old_potential_[s].assign(w.field(kPotential), w.field(kPotential) + w.field_size());
+  }
+}
+
+void Simulation::flux_energy_source(int l) {
+  // E_i += −½ Σ_d [F_{i−½} (φ̄_i − φ̄_{i−1}) + F_{i+½} (φ̄_{i+1} − φ̄_i)] / Δx_d, F the mass through
+  // each face over the step. Summed over cells this is −Σ_faces F Δφ̄ = −Σ_i φ̄_i Δρ_i = −ΔW for
+  // a symmetric Green's function (ΔW = ½(ρ' − ρ)·G(ρ' + ρ)), so K + U + W is conserved on a
+  // level solved as one problem (Jiang et al. 2013, ApJS 207, 26; Athena++'s self-gravity source).
+  ScopedTimer t(timers_, "gravity_source");
+  Level& hlevel = hierarchy_->level(l);
+  const Level& glevel = gravity_->level(l);
+  const std::vector<int>& local = hlevel.local_patches();
+  for (std::size_t s = 0; s < local.size(); ++s) {
+    const int p = local[s];
+    FieldSet& u = hlevel.data(p);
+    const FieldSet& w = glevel.data(p);
+    const double* phi_new = w.field(kPotential);
+    const double* phi_old = old_potential_[s].data();
+    double* e = u.field(kEnergy);
+    const Box& box = hlevel.box(p);
+    for (int d = 0; d < 3; ++d) {
+      if (!geometry_.active(d)) continue;
+      const std::vector<double>& flux = step_mass_flux_[s][static_cast<std::size_t>(d)];
+      Box faces = box;
+      faces.hi[d] += 1;
+      if (flux.size() != static_cast<std::size_t>(faces.cells()))
+        throw std::logic_error("gravity: mass fluxes missing for the energy source");
+      const ArrayLayout fl(faces, {0, 0, 0});
+      const Index stride = w.layout().stride[d];
+      const double inv = 0.5 / hlevel.dx(d);
+      for_each_cell(box, [&](Index i, Index j, Index k) {
+        const Index n = w.layout().index(i, j, k);
+        const double here = 0.5 * (phi_old[n] + phi_new[n]);
+        const double below = 0.5 * (phi_old[n - stride] + phi_new[n - stride]);
+        const double above = 0.5 * (phi_old[n + stride] + phi_new[n + stride]);
+        IntVect up{i, j, k};
+        up[d] += 1;
+        const double f_lo = flux[static_cast<std::size_t>(fl.index(i, j, k))];
+        const double f_hi = flux[static_cast<std::size_t>(fl.index(up[0], up[1], up[2]))];
+        e[u.layout().index(i, j, k)] -= inv * (f_lo * (here - below) + f_hi * (above - here));
+      });
+    }
+  }
 }
 
 void Simulation::particle_accelerations() {

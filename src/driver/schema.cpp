@@ -126,6 +126,10 @@ ParamSchema build_schema() {
   s.declare(spec("gravity.multigrid_tolerance", T::Real, V{1e-10},
                  "refined levels: stop the multigrid solve at this relative residual |b - A phi| / |b|", -1, {},
                  check_range(1e-14, 1e-2)));
+  s.declare(spec("gravity.energy_source", T::String, V{std::string("kinetic")},
+                 "gas energy source of gravity: kinetic (E changes by the kick's kinetic energy change, rho v.g at "
+                 "cell centres) or mass_flux (-F.grad(phi) at the faces with the hydro mass fluxes F and phi averaged "
+                 "over the step: K + U + W conserved to round-off on the root level)", -1, {"kinetic", "mass_flux"}));
   s.declare(spec("gravity.gas", T::Bool, V{true},
                  "the gas gravitates and feels gravity (false: only particles do; the gas is a passive background)"));
   s.declare(spec("particles.enabled", T::Bool, V{false},

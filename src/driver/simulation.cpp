@@ -414,11 +414,12 @@ void Simulation::level_step(int l, double dt, double t_new) {
     const double dt_flux = cosmology_ ? dt / bg.a_mid : dt;  // the fluxes' 1/a
     FluxRegister* as_fine = l > 0 ? registers_[ul].get() : nullptr;
     FluxRegister* as_coarse = has_child ? registers_[ul + 1].get() : nullptr;
+    if (flux_energy_) step_mass_flux_.assign(level.local_patches().size(), {});
     for (int p : level.local_patches()) {
       const bool fine_faces = as_fine && as_fine->has_fine_faces(p);
       const bool coarse_faces = as_coarse && as_coarse->has_coarse_faces(p);
       const bool open_faces = touches_open_face(l, p);
-      if (!fine_faces && !coarse_faces && !open_faces) {
+      if (!fine_faces && !coarse_faces && !open_faces && !flux_energy_) {
         hydro_->advance(level.data(p), order, n, dt_flux, dx, scratch_);
         continue;
       }
@@ -429,6 +430,7 @@ void Simulation::level_step(int l, double dt, double t_new) {
                         if (fine_faces) as_fine->add_fine(p, dir, faces, flux.data(), dt_flux);
                         if (coarse_faces) as_coarse->add_coarse(p, dir, faces, flux.data(), dt_flux);
                         if (open_faces) count_outflow(l, p, dir, faces, flux, dt_flux);
+                        if (flux_energy_) keep_mass_flux(l, p, dir, faces, flux, dt_flux);
                       });
     }
   }
@@ -445,9 +447,11 @@ void Simulation::level_step(int l, double dt, double t_new) {
   if (gravity_) {  // drift, g^{n+1}, closing half-kick
     if (l == 0) drift_particles(dt, bg.a_mid);
     if (has_child) gravity_->save_old_state(l);  // φ at t^n for the finer levels' boundary values
+    if (flux_energy_) save_old_potential(l);
     update_gravity(l, l == 0 ? 1.0 : std::clamp((t_new - step_start_[ul - 1]) / (step_end_[ul - 1] - step_start_[ul - 1]), 0.0, 1.0),
                    scale_factor(t_new));
     gravity_kick(l, 0.5 * dt, bg.a_close);
+    if (flux_energy_) flux_energy_source(l);
   }
   if (cosmology_) expand(l, 0.5 * dt, bg.h_close);
   cell_updates_ += double(level.cells());

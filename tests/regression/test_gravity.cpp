@@ -475,6 +475,29 @@ TEST(GravityEnergy, GivenTheStableJeansOscillation_ThenGasPlusGravitationalEnerg
   EXPECT_LT(drift / swing, 0.02);
 }
 
+TEST(GravityEnergy, GivenTheMassFluxEnergySource_ThenGasPlusGravitationalEnergyIsConservedToRoundOff) {
+  // −F·∇φ̄ at the faces with φ̄ the step average: Σ_faces F Δφ̄ = Σ_i φ̄_i Δρ_i = ΔW exactly for the
+  // FFT's symmetric Green's function (periodic: the mean drops out since Σ Δρ = 0).
+  const double G = kPi / 4, omega = 2 * kPi * std::sqrt(0.75);
+  auto sim = make("problems/gravity/jeans.toml",
+                  {"gravity.gravitational_constant=" + std::to_string(G), "problem.jeans.growing_mode=false",
+                   "problem.jeans.amplitude=0.01", "gravity.energy_source=\"mass_flux\"",
+                   "time.stop_time=" + std::to_string(2 * kPi / omega)},
+                  "jeans_energy_flux");
+  const auto [e0, w0] = gas_and_potential_energy(*sim);
+  double swing = 0, drift = 0;
+  while (sim->time() < sim->params().get_real("time.stop_time")) {
+    sim->step();
+    const auto [e, w] = gas_and_potential_energy(*sim);
+    swing = std::max(swing, std::fabs(w - w0));
+    drift = std::max(drift, std::fabs(e + w - e0 - w0));
+  }
+  std::printf("stable Jeans wave, one period, mass-flux energy source: gravitational energy swings by %.3e, gas + "
+              "gravitational energy by %.3e (%.2e of the swing, %.2e of the gas energy)\n", swing, drift, drift / swing,
+              drift / std::fabs(e0));
+  EXPECT_LT(drift, 1e-12 * std::fabs(e0));
+}
+
 namespace {
 // Plummer sphere (problems/gravity/plummer.toml) on an n³ root: the largest |φ − φ_exact| inside
 // the truncation radius, relative to the central depth GM/b.

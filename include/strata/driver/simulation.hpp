@@ -151,6 +151,12 @@ class Simulation {
   void coarse_fine_second_order(const Level& level, int p, const std::array<double, 3>& dx, const std::array<bool, 3>& active);
   void gravity_kick(int l, double dt, double a = 1.0);  // gas momentum and energy of level l by g·dt/a
   void unkick_old_state(int l, double dt, double a = 1.0);  // the same, backwards, on level l's saved old state
+  // gravity.energy_source = "mass_flux": the step's mass fluxes of level l's patches (per local
+  // patch, per direction, on the patch's faces, times Δt/a) and its potential at t^n, then the
+  // energy source −F·∇φ̄ at every face with φ̄ = (φⁿ + φⁿ⁺¹)/2, half to each side.
+  void keep_mass_flux(int l, int p, int dir, const Box& faces, const std::vector<double>& flux, double dt_flux);
+  void save_old_potential(int l);
+  void flux_energy_source(int l);
   void particle_accelerations();        // g at every particle from the level that owns it
   void particle_kick(double dt, double a = 1.0, double hubble = 0.0);  // velocities by g·dt/a, with the drag −Hv
   void drift_particles(double dt, double a = 1.0);  // particle positions by v·dt/a, then migration
@@ -200,6 +206,9 @@ class Simulation {
   GradientOrder gradient_order_ = GradientOrder::Second;
   double gravitational_constant_ = 1.0, gravity_courant_ = 0.3, particle_courant_ = 0.5;
   bool gas_gravity_ = true;
+  bool flux_energy_ = false;  // gravity.energy_source = "mass_flux"
+  std::vector<std::array<std::vector<double>, 3>> step_mass_flux_;  // [local slot][dir], level being stepped
+  std::vector<std::vector<double>> old_potential_;                  // [local slot]: φⁿ with its ghosts
 
   double time_ = 0.0;
   double start_time_ = 0.0;  // where this run (or restart) began: the progress line's estimate
