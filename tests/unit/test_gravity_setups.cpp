@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <numbers>
 
 #include "run_problem.hpp"
+#include "strata/core/error.hpp"
 #include "strata/core/quadrature.hpp"
 #include "strata/problems/evrard.hpp"
 
@@ -103,4 +106,41 @@ TEST(EvrardSetup, GivenTheProblemFile_ThenTheGravitatingMassOnTheHierarchyIsM) {
               thermal);
   EXPECT_NEAR(mass, 1.0, 1e-5);
   EXPECT_NEAR(thermal, 0.05 * (1.0 + ambient * 64.0), 1e-6);
+}
+
+TEST(GravitySetupInput, GivenBadEvrardOrPlummerKeys_ThenTheErrorNamesTheFileAndTheKey) {
+  auto error = [](const std::string& file, std::vector<std::string> sets) {
+    sets.push_back("output.dir=\"" + test::temp_output("bad_gravity_input") + "\"");
+    try {
+      Params params = load_parameters(test::problem_path(file), sets);
+      Simulation sim(params, Comm::world());
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  // A bad value in a file names the file, its line and the key (an override names --set).
+  const std::filesystem::path dir = test::temp_dir("bad_evrard");
+  {
+    std::ifstream in(test::problem_path("problems/gravity/evrard.toml"));
+    std::ofstream out(dir / "evrard_bad.toml");
+    for (std::string line; std::getline(in, line);)
+      out << (line.rfind("ambient_density", 0) == 0 ? "ambient_density = -1e-5" : line) << "\n";
+  }
+  std::string ambient;
+  try {
+    load_parameters((dir / "evrard_bad.toml").string(), {});
+  } catch (const InputError& e) {
+    ambient = e.what();
+  }
+  EXPECT_NE(ambient.find("evrard_bad.toml"), std::string::npos) << ambient;
+  EXPECT_NE(ambient.find("problem.evrard.ambient_density"), std::string::npos) << ambient;
+  const std::string flat = error("problems/gravity/evrard.toml", {"domain.root_dims=[32,32,1]", "amr.max_level=0"});
+  EXPECT_NE(flat.find("domain.root_dims"), std::string::npos) << flat;
+  const std::string source = error("problems/gravity/evrard.toml", {"gravity.energy_source=\"momentum\""});
+  EXPECT_NE(source.find("gravity.energy_source"), std::string::npos) << source;
+  const std::string scale = error("problems/gravity/plummer.toml", {"problem.plummer.scale_radius=0"});
+  EXPECT_NE(scale.find("problem.plummer.scale_radius"), std::string::npos) << scale;
+  for (const std::string* e : std::vector<const std::string*>{&ambient, &flat, &source, &scale})
+    EXPECT_EQ(e->find('\n'), std::string::npos) << *e;  // one line
 }
