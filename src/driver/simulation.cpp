@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <csignal>
 #include <filesystem>
+#include <iomanip>
 #include <map>
 #include <tuple>
 
@@ -887,6 +888,41 @@ void Simulation::restart(const std::string& checkpoint) {
          " (amr.max_level)");
   if (data.levels.size() > 1 && data.info.refinement_ratio != params_.get_int("amr.refinement_ratio"))
     fail("its refinement ratio differs from the parameter file's");
+  // The physics must be the checkpoint's: a comoving state continued as a static one (or the
+  // reverse), another background, γ, or physics switched off would run on silently wrong.
+  const io::SnapshotInfo mine = snapshot_info();
+  auto on_off = [](bool b) { return b ? "on" : "off"; };
+  if (data.info.cosmology != mine.cosmology)
+    fail(std::string("written by a run with cosmology ") + on_off(data.info.cosmology) +
+         "; the parameter file has cosmology.enabled = " + (mine.cosmology ? "true" : "false"));
+  if (mine.cosmology) {
+    const std::pair<const char*, double io::SnapshotInfo::*> background[] = {
+        {"cosmology.omega_matter", &io::SnapshotInfo::omega_matter}, {"cosmology.omega_lambda", &io::SnapshotInfo::omega_lambda},
+        {"cosmology.omega_baryon", &io::SnapshotInfo::omega_baryon}, {"cosmology.hubble", &io::SnapshotInfo::hubble},
+        {"cosmology.box_size", &io::SnapshotInfo::box_size_mpc_h},
+        {"cosmology.mean_molecular_weight", &io::SnapshotInfo::mean_molecular_weight}};
+    for (const auto& [key, member] : background)
+      if (data.info.*member != mine.*member)
+        fail(log::format(std::setprecision(17), "written with ", key, " = ", data.info.*member, "; the parameter file has ",
+                         mine.*member));
+  }
+  if (data.info.gamma != mine.gamma)
+    fail(log::format(std::setprecision(17), "written with hydro.gamma = ", data.info.gamma, "; the parameter file has ", mine.gamma));
+  const bool has_gravity = data.levels[0].fields.count("gravity_potential") > 0;
+  if (has_gravity != (gravity_ != nullptr))
+    fail(std::string("written by a run with gravity ") + on_off(has_gravity) + "; the parameter file has gravity.enabled = " +
+         (gravity_ ? "true" : "false"));
+  if (data.has_particles != (particles_ != nullptr))
+    fail(std::string("written by a run with particles ") + on_off(data.has_particles) +
+         "; the parameter file has particles.enabled = " + (particles_ ? "true" : "false"));
+  // The evolved fields (dual energy, passive scalars) must be this run's, no more and no fewer.
+  for (const auto& [name, values] : data.levels[0].fields) {
+    if (name.rfind("conserved_", 0) != 0) continue;
+    const std::string field = name.substr(10);
+    bool known = false;
+    for (const FieldInfo& f : hierarchy_->fields()) known = known || f.name == field;
+    if (!known) fail("evolves the field " + field + ", which this run does not (hydro.dual_energy or the problem's scalars differ)");
+  }
   // The finer levels exactly as they were (same boxes, so the run continues bit for bit).
   hierarchy_->truncate(1);
   for (std::size_t l = 1; l < data.levels.size(); ++l) {

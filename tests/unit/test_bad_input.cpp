@@ -141,3 +141,58 @@ TEST_F(BadInput, RootDimsNotDivisibleByTheBlockingFactor) {
   EXPECT_EQ(error_of(with("root_dims = [64, 1, 1]", "root_dims = [66, 1, 1]")),
             "FILE:7: domain.root_dims: root_dims along x (66) is not a multiple of mesh.blocking_factor (4)");
 }
+
+// A checkpoint restarted with other physics in the parameter file gets one line naming the
+// checkpoint and what differs; it never continues silently with the other physics.
+TEST_F(BadInput, CheckpointRestartedWithOtherPhysics) {
+  std::string statik = kGood;
+  statik.replace(statik.find("stop_time = 0.01\n"), 17, "max_cycles = 3\n");
+  const std::string comoving = statik + "[cosmology]\nenabled = true\ninitial_redshift = 10.0\n";
+  int files = 0;
+  auto write = [&](const std::string& text) {
+    const std::string path = (dir_ / ("p" + std::to_string(files++) + ".toml")).string();
+    std::string t = text;
+    t.replace(t.find("OUT"), 3, (dir_ / ("out" + std::to_string(files))).string());
+    std::ofstream(path) << t;
+    return path;
+  };
+  auto checkpoint_of = [&](const std::string& text) {
+    Simulation sim(load_parameters(write(text), {}), Comm::world());
+    sim.step();
+    sim.write_checkpoint();
+    return sim.last_checkpoint();
+  };
+  auto restart_error = [&](const std::string& text, const std::vector<std::string>& sets, const std::string& checkpoint) {
+    try {
+      Simulation sim(load_parameters(write(text), sets), Comm::world());
+      sim.restart(checkpoint);
+      sim.run();
+    } catch (const InputError& e) {
+      const std::string m = e.what();
+      EXPECT_EQ(m.find('\n'), std::string::npos) << "not one line: " << m;
+      EXPECT_EQ(m.rfind(checkpoint + ": ", 0), 0u) << "does not name the checkpoint first: " << m;
+      return m.substr(std::min(m.size(), checkpoint.size() + 2));
+    }
+    return std::string("no error");
+  };
+  const std::string statik_cp = checkpoint_of(statik), comoving_cp = checkpoint_of(comoving);
+  // The fixture's sanity: each restarts with its own parameter file.
+  EXPECT_EQ(restart_error(statik, {}, statik_cp), "no error");
+  EXPECT_EQ(restart_error(comoving, {}, comoving_cp), "no error");
+  EXPECT_EQ(restart_error(comoving, {}, statik_cp),
+            "written by a run with cosmology off; the parameter file has cosmology.enabled = true");
+  EXPECT_EQ(restart_error(statik, {}, comoving_cp),
+            "written by a run with cosmology on; the parameter file has cosmology.enabled = false");
+  EXPECT_EQ(restart_error(comoving, {"cosmology.omega_matter=0.25", "cosmology.omega_lambda=0.75"}, comoving_cp),
+            "written with cosmology.omega_matter = 0.29999999999999999; the parameter file has 0.25");
+  EXPECT_EQ(restart_error(comoving, {"cosmology.box_size=10.0"}, comoving_cp).substr(0, 31), "written with cosmology.box_size");
+  EXPECT_EQ(restart_error(statik, {"hydro.gamma=1.6"}, statik_cp),
+            "written with hydro.gamma = 1.3999999999999999; the parameter file has 1.6000000000000001");
+  EXPECT_EQ(restart_error(statik, {"hydro.dual_energy=true"}, statik_cp),
+            "has no dataset conserved_internal_energy_density (a run with other fields?)");
+  std::string dual = statik;
+  dual.replace(dual.find("gamma = 1.4"), 11, "gamma = 1.4\ndual_energy = true");
+  EXPECT_EQ(restart_error(statik, {}, checkpoint_of(dual)),
+            "evolves the field internal_energy_density, which this run does not (hydro.dual_energy or the problem's "
+            "scalars differ)");
+}
