@@ -103,3 +103,11 @@ add_test(NAME slow.dm_only64_growth
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/pk_growth.py $<TARGET_FILE:strata>
                  ${PROJECT_SOURCE_DIR}/problems/cosmology/dm_only64.toml ${CMAKE_CURRENT_BINARY_DIR}/dm_only64 2)
 set_tests_properties(slow.dm_only64_growth PROPERTIES LABELS slow ENVIRONMENT "${STRATA_MPI_ENV}" PROCESSORS 2 TIMEOUT 3600)
+
+# Cosmology (box32 to z = 12: gas, dark matter, 3 levels): checkpoint/restart bit for bit on 1 and
+# on 2 ranks (the latter stopped by SIGTERM), a 1-rank checkpoint continued on 2 ranks, and
+# checkpoints restarted with other physics refused in one line.
+add_test(NAME mpi.cosmology_restart
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cosmology_restart.sh $<TARGET_FILE:strata> ${PROJECT_SOURCE_DIR}/problems/cosmology/box32.toml
+                 ${CMAKE_CURRENT_BINARY_DIR}/cosmology_restart)
+set_tests_properties(mpi.cosmology_restart PROPERTIES LABELS "mpi;regression" ENVIRONMENT "${STRATA_MPI_ENV}" PROCESSORS 2 TIMEOUT 600)
