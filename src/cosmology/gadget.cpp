@@ -363,6 +363,18 @@ std::vector<T> read_dataset(const std::string& path, hid_t file, const std::stri
   if (dims[0] != n || cols != hsize_t(columns))
     fail(path, name + ": has shape [" + std::to_string(dims[0]) + (rank == 2 ? ", " + std::to_string(dims[1]) : "") +
                    "], expected [" + std::to_string(n) + (columns > 1 ? ", " + std::to_string(columns) : "") + "]");
+  // A corrupted count (the header's, which the shape matched) must not become an allocation of
+  // terabytes: unfiltered data cannot be larger than the file that holds it.
+  {
+    Handle type(H5Dget_type(ds.id), H5Tclose);
+    Handle dcpl(H5Dget_create_plist(ds.id), H5Pclose);
+    hsize_t file_size = 0;
+    H5Fget_filesize(file, &file_size);
+    const double claimed = double(n) * double(columns) * double(type ? H5Tget_size(type.id) : 1);
+    if (dcpl && H5Pget_nfilters(dcpl.id) == 0 && claimed > double(file_size))
+      fail(path, name + ": claims " + std::to_string(n) + " particles, more than the file's " + std::to_string(file_size) +
+                     " bytes can hold (truncated or corrupted)");
+  }
   std::vector<T> v(static_cast<std::size_t>(n) * static_cast<std::size_t>(columns));
   if (n > 0 && H5Dread(ds.id, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0) fail(path, name + ": read error");
   return v;
@@ -405,8 +417,11 @@ FileData read_hdf5_file(const std::string& path, bool header_only) {
   h.omega_lambda = scalar_attribute(path, header.id, parameters.id, "OmegaLambda", true, 0);
   h.hubble_param = scalar_attribute(path, header.id, parameters.id, "HubbleParam", true, 0);
   h.omega_baryon = scalar_attribute(path, header.id, parameters.id, "OmegaBaryon", false, -1.0);
-  h.num_files = int(scalar_attribute(path, header.id, parameters.id, "NumFilesPerSnapshot", false, 1.0));
-  if (h.num_files < 1) fail(path, "Header/NumFilesPerSnapshot = " + std::to_string(h.num_files));
+  // Checked as a double: a hostile value (NaN, 1e308) has no int (the conversion is undefined).
+  const double files = scalar_attribute(path, header.id, parameters.id, "NumFilesPerSnapshot", false, 1.0);
+  if (!(files >= 1.0 && files <= 1e6) || files != std::floor(files))
+    fail(path, "Header/NumFilesPerSnapshot = " + std::to_string(files) + " is not a whole number from 1 to 1e6");
+  h.num_files = int(files);
   auto unit = [&](const char* name, double& out) {
     auto v = attribute<double>(parameters.id, name, H5T_NATIVE_DOUBLE);
     if (!v) v = attribute<double>(header.id, name, H5T_NATIVE_DOUBLE);
@@ -440,6 +455,30 @@ FileData read_hdf5_file(const std::string& path, bool header_only) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Values: a corrupted block can hold NaN, infinities or absurd magnitudes (which overflow in the
+// conversion to code units), or masses and energies of the wrong sign. Each would reach the
+// deposit as an invalid cell index or as a silently wrong state, so every value is checked here.
+constexpr double kLargest = 1e30;  // far beyond any GADGET length, velocity, mass or energy
+
+void check_values(const std::string& path, int type, const GadgetSpecies& s) {
+  auto where = [&](std::size_t i) {
+    return "type " + std::to_string(type) + " particle " + std::to_string(i) + " (id " + std::to_string(s.id[i]) + ")";
+  };
+  auto bad = [](double v) { return !(std::fabs(v) <= kLargest); };
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    for (int d = 0; d < 3; ++d) {
+      if (bad(s.position[3 * i + std::size_t(d)]))
+        fail(path, where(i) + ": position " + std::to_string(s.position[3 * i + std::size_t(d)]) + " is not finite or beyond 1e30");
+      if (bad(s.velocity[3 * i + std::size_t(d)]))
+        fail(path, where(i) + ": velocity " + std::to_string(s.velocity[3 * i + std::size_t(d)]) + " is not finite or beyond 1e30");
+    }
+    if (!(s.mass[i] > 0.0) || bad(s.mass[i])) fail(path, where(i) + ": mass " + std::to_string(s.mass[i]) + " is not positive and finite");
+    if (i < s.internal_energy.size() && (!(s.internal_energy[i] >= 0.0) || bad(s.internal_energy[i])))
+      fail(path, where(i) + ": internal energy " + std::to_string(s.internal_energy[i]) + " is not non-negative and finite");
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
 // Files of a set, format detection.
 
 bool is_hdf5(const std::string& path) {
@@ -450,7 +489,36 @@ bool is_hdf5(const std::string& path) {
   return in.gcount() == 8 && std::memcmp(sig, kSig, 8) == 0;
 }
 
+FileData read_file_unchecked(const std::string& path, bool header_only);
+
+// The header values the conversion to code units uses (a corrupted header must not give NaN
+// velocities or positions); whether they match the run's [cosmology] is the caller's check.
+void check_header(const std::string& path, const GadgetHeader& h) {
+  auto finite = [](double v) { return std::isfinite(v); };
+  if (!finite(h.time) || h.time < 0.0) fail(path, "header: Time " + std::to_string(h.time) + " is negative or not finite");
+  if (!finite(h.redshift) || h.redshift <= -1.0) fail(path, "header: Redshift " + std::to_string(h.redshift) + " is not above -1");
+  // A comoving file's Time is its scale factor 1/(1 + z) (a static run's has z = 0, any time).
+  if (h.redshift != 0.0 && std::fabs(h.time * (1.0 + h.redshift) - 1.0) > 1e-4)
+    fail(path, "header: Time " + std::to_string(h.time) + " is not the scale factor 1/(1 + z) of Redshift " +
+                   std::to_string(h.redshift));
+  if (!finite(h.box_size) || h.box_size < 0.0) fail(path, "header: BoxSize " + std::to_string(h.box_size) + " is negative or not finite");
+  if (!finite(h.hubble_param) || !(h.hubble_param > 0.0))
+    fail(path, "header: HubbleParam " + std::to_string(h.hubble_param) + " is not positive");
+  for (int t = 0; t < 6; ++t)
+    if (!finite(h.mass_table[t]) || h.mass_table[t] < 0.0)
+      fail(path, "header: MassTable[" + std::to_string(t) + "] " + std::to_string(h.mass_table[t]) + " is negative or not finite");
+  for (double u : {h.unit_length_cm, h.unit_mass_g, h.unit_velocity_cm_s})
+    if (!finite(u) || !(u > 0.0)) fail(path, "the unit system is not positive and finite (UnitLength/Mass/Velocity)");
+}
+
 FileData read_file(const std::string& path, bool header_only) {
+  FileData d = read_file_unchecked(path, header_only);
+  d.header.file = path;
+  check_header(path, d.header);
+  return d;
+}
+
+FileData read_file_unchecked(const std::string& path, bool header_only) {
   if (!fs::exists(path)) fail(path, "no such file");
   if (!fs::is_regular_file(path)) fail(path, "not a regular file");
   if (is_hdf5(path)) return read_hdf5_file(path, header_only);
@@ -526,6 +594,7 @@ GadgetSnapshot read_gadget(const std::string& path) {
   for (int i = 0; i < files; ++i) {
     const std::string name = i == 0 ? set.first : set.prefix + std::to_string(i) + set.suffix;
     FileData d = i == 0 ? std::move(first) : read_file(name, false);
+    for (int t = 0; t < 6; ++t) check_values(name, t, d.type[t]);
     if (d.header.format != out.header.format)
       fail(name, std::string("is ") + to_string(d.header.format) + ", the first file of the set " + to_string(out.header.format));
     if (d.header.num_files != files)
@@ -576,15 +645,23 @@ GadgetConversion code_conversion(const GadgetHeader& h, const CodeUnits& u) {
 
 void to_code_units(GadgetSnapshot& snapshot, const CodeUnits& u) {
   const GadgetConversion c = code_conversion(snapshot.header, u);
+  const std::string& file = snapshot.header.file;
+  auto finite = [&](double v, const char* what) {
+    if (!std::isfinite(v))
+      fail(file, std::string(what) + " is not finite in code units (BoxSize " + std::to_string(snapshot.header.box_size) +
+                     ", Time " + std::to_string(snapshot.header.time) + ", HubbleParam " +
+                     std::to_string(snapshot.header.hubble_param) + ")");
+    return v;
+  };
   for (GadgetSpecies* s : {&snapshot.gas, &snapshot.collisionless}) {
     for (double& x : s->position) {
-      x *= c.position;
+      x = finite(x * c.position, "a position");
       x -= std::floor(x);
       if (x >= 1.0) x = 0.0;  // −tiny wraps to 1 in double
     }
-    for (double& v : s->velocity) v *= c.velocity;
-    for (double& m : s->mass) m *= c.mass;
-    for (double& e : s->internal_energy) e *= c.energy;
+    for (double& v : s->velocity) v = finite(v * c.velocity, "a velocity");
+    for (double& m : s->mass) m = finite(m * c.mass, "a mass");
+    for (double& e : s->internal_energy) e = finite(e * c.energy, "an internal energy");
   }
 }
 

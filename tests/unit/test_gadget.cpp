@@ -858,3 +858,83 @@ TEST_F(Gadget, GeneratorPlacesGasWhereTheParticlesAre) {
     EXPECT_GT(cells[std::size_t(2 + n * (5 + n * 7))].density, 1.0 * c.mass / volume * (1 + 1e-3));
   }
 }
+
+// Hostile GADGET files through the whole set-up of a run (parameters, generator, initial state,
+// particles): a missing, truncated, corrupted or inconsistent file stops with one line that names
+// it; so does any single corrupted byte, or the set-up succeeds; nothing else may come out.
+TEST_F(Gadget, HostileFilesStopTheRunWithOneLine) {
+  const Synthetic good = random_box(3000, 500);
+  auto params_for = [&](const std::string& file) {
+    const std::string toml = path("run.toml");
+    std::ofstream(toml) << toml_for(file, "", "[gravity]\nenabled = true\n[particles]\nenabled = true\n[output]\ndir = \"" +
+                                                   path("out") + "\"\n", 8);
+    return load_parameters(toml, {});
+  };
+  // The error of setting up the run on `file` ("" when it sets up).
+  auto error_of = [&](const std::string& file) -> std::string {
+    try {
+      Simulation sim(params_for(file), Comm::world());
+    } catch (const InputError& e) {
+      const std::string m = e.what();
+      EXPECT_EQ(m.find('\n'), std::string::npos) << "not one line: " << m;
+      EXPECT_NE(m.find(file), std::string::npos) << "does not name " << file << ": " << m;
+      return m;
+    }
+    return "";
+  };
+  auto expect_error = [&](const std::string& file, const std::string& what) {
+    const std::string m = error_of(file);
+    EXPECT_NE(m.find(what), std::string::npos) << "\"" << what << "\" not in: \"" << m << "\"";
+  };
+  write_binary(path("good"), good, {1, false, false, false});
+  EXPECT_EQ(error_of(path("good")), "");  // the fixture's sanity
+  expect_error(path("absent"), "no such file");
+  {
+    fs::copy_file(path("good"), path("truncated"));
+    fs::resize_file(path("truncated"), fs::file_size(path("good")) / 2);
+    expect_error(path("truncated"), "truncated record");
+  }
+  for (const auto& [name, value, what] :
+       {std::tuple<const char*, double, const char*>{"nan_position", std::nan(""), "position"},
+        {"inf_velocity", HUGE_VAL, "velocity"},
+        {"huge_position", 1e300, "position"}}) {
+    Synthetic bad = good;
+    (std::string(name).find("velocity") != std::string::npos ? bad.vel : bad.pos)[3 * 3100 + 1] = value;
+    write_binary(path(name), bad, {1, false, true, false});
+    expect_error(path(name), std::string("type 1 particle 100 (id ") + std::to_string(good.ids[3100]) + "): " + what);
+  }
+  {
+    Synthetic bad = good;
+    bad.masses[17] = -bad.masses[17];
+    write_binary(path("negative_mass"), bad, {2, false, false, false});
+    expect_error(path("negative_mass"), "type 0 particle 17");
+    bad = good;
+    bad.u[5] = -1.0;
+    write_binary(path("negative_u"), bad, {2, true, false, false});
+    expect_error(path("negative_u"), "internal energy");
+    bad = good;
+    bad.time = 0.5;  // a = 1/2 but z = 7
+    write_binary(path("time"), bad, {1, false, false, false});
+    expect_error(path("time"), "is not the scale factor 1/(1 + z)");
+  }
+  {
+    write_hdf5(path("good.hdf5"), good, {false, 2, false, false});
+    EXPECT_EQ(error_of(path("good.hdf5")), "");
+    fs::copy_file(path("good.hdf5"), path("truncated.hdf5"));
+    fs::resize_file(path("truncated.hdf5"), fs::file_size(path("good.hdf5")) - 4096);
+    EXPECT_NE(error_of(path("truncated.hdf5")), "");
+  }
+  // Single corrupted bytes of the binary file, spread over the header and every block.
+  std::ifstream in(path("good"), std::ios::binary);
+  const std::vector<char> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  int refused = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    std::vector<char> b = bytes;
+    const std::size_t at = std::size_t(test::uniform01(std::uint64_t(trial), 11) * double(b.size()));
+    b[at] = char(b[at] ^ char(1 + int(255 * test::uniform01(std::uint64_t(trial), 12))));
+    std::ofstream(path("flipped"), std::ios::binary | std::ios::trunc).write(b.data(), std::streamsize(b.size()));
+    if (!error_of(path("flipped")).empty()) ++refused;
+  }
+  std::printf("single corrupted bytes: %d of 60 refused with one line, the rest set up\n", refused);
+  EXPECT_GT(refused, 0);
+}

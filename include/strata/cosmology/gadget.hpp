@@ -51,6 +51,7 @@ enum class GadgetFormat { Format1, Format2, Hdf5 };
 const char* to_string(GadgetFormat f);
 
 struct GadgetHeader {
+  std::string file;              // the (first) file it was read from: errors after reading name it
   GadgetFormat format = GadgetFormat::Format1;
   bool big_endian = false;       // binary formats: the byte order of the file
   double time = 1.0;             // the scale factor a
@@ -105,6 +106,8 @@ GadgetConversion code_conversion(const GadgetHeader& header, const CodeUnits& u)
 double box_size_mpc_h(const GadgetHeader& header);
 
 // In place: positions wrapped into [0, 1), velocities, masses and energies in code units.
+// Throws InputError naming header.file when a value is not finite in code units (a BoxSize of 0
+// or a corrupted header can make the factors overflow, and a NaN would reach the deposit).
 void to_code_units(GadgetSnapshot& snapshot, const CodeUnits& u);
 
 }  // namespace strata::cosmology
