@@ -30,3 +30,7 @@ foreach(harness params snapshot)
   target_link_libraries(fuzz_${harness} PRIVATE strata_all)
   target_link_options(fuzz_${harness} PRIVATE -fsanitize=fuzzer)
 endforeach()
+# The GADGET reader needs only the core and cosmology layers.
+add_executable(fuzz_gadget ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_gadget.cpp)
+target_link_libraries(fuzz_gadget PRIVATE strata_cosmology)
+target_link_options(fuzz_gadget PRIVATE -fsanitize=fuzzer)
