@@ -11,7 +11,6 @@
 #include <fstream>
 #include <map>
 #include <optional>
-#include <regex>
 
 #include "strata/core/error.hpp"
 
@@ -544,15 +543,22 @@ struct FileSet {
 
 FileSet locate(const std::string& path) {
   FileSet s;
-  static const std::regex kNumbered(R"((.*)\.0(\.hdf5|\.h5)?)");
-  std::smatch m;
+  // name.0, name.0.hdf5 or name.0.h5: the first file of a numbered set. (Plain string tests:
+  // GCC 12's std::regex trips -Wmaybe-uninitialized in the sanitizer build.)
+  auto numbered = [](const std::string& p, std::string& prefix, std::string& suffix) {
+    for (const char* ending : {".0", ".0.hdf5", ".0.h5"}) {
+      const std::string e = ending;
+      if (p.size() > e.size() && p.compare(p.size() - e.size(), e.size(), e) == 0) {
+        prefix = p.substr(0, p.size() - e.size()) + ".";
+        suffix = e.substr(2);
+        return true;
+      }
+    }
+    return false;
+  };
   if (fs::exists(path)) {
     s.first = path;
-    if (std::regex_match(path, m, kNumbered)) {
-      s.prefix = m[1].str() + ".";
-      s.suffix = m[2].str();
-      s.numbered = true;
-    }
+    s.numbered = numbered(path, s.prefix, s.suffix);
     return s;
   }
   for (const char* suffix : {"", ".hdf5", ".h5"}) {
