@@ -3,8 +3,10 @@
 #include "strata/io/snapshot.hpp"
 
 #include <hdf5.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -216,10 +218,43 @@ GatheredParticles gather_particles(const Particles& particles, const Comm& comm)
 }
 }  // namespace
 
+namespace {
+// Disk space: HDF5 1.10.8 reports a write that runs out of space but cannot close the file
+// afterwards (its metadata flush fails again, and MPI_Finalize then crashes inside H5F__close_cb:
+// seen on a full tmpfs). So the space a snapshot needs is checked before the file is created, and
+// a full disk is an error that names the path while the earlier outputs stay as they were.
+// Estimate: every value of every dataset, the parameter text, and 64 KiB plus 2 KiB per dataset
+// for HDF5's headers (a small snapshot uses about 12 KiB beyond its values).
+void check_space(const std::string& path, const std::vector<const Level*>& levels, std::size_t variables,
+                 std::int64_t particles, const std::string& parameters, const Comm& comm) {
+  double bytes = 65536.0 + double(parameters.size()) + 64.0 * double(particles) + 8192.0;
+  for (const Level* level : levels)
+    bytes += 8.0 * double(level->cells()) * double(variables) + 56.0 * double(level->num_patches()) +
+             2048.0 * double(variables + 2);
+  std::string problem;
+  if (comm.root()) {
+    const std::string dir = std::filesystem::path(path).parent_path().empty()
+                                ? std::string(".")
+                                : std::filesystem::path(path).parent_path().string();
+    struct statvfs fs {};
+    if (::statvfs(dir.c_str(), &fs) == 0) {
+      const double available = double(fs.f_bavail) * double(fs.f_frsize);
+      if (available < bytes)
+        problem = path + ": not enough disk space (the file needs about " + std::to_string(std::llround(bytes / 1024)) +
+                  " KiB, " + std::to_string(std::llround(available / 1024)) + " KiB are free)";
+    }
+  }
+  problem = comm.broadcast(problem);
+  if (!problem.empty()) throw InputError(problem);
+}
+}  // namespace
+
 void write_snapshot(const std::string& path, const SnapshotInfo& info, const std::vector<const Level*>& levels,
                     const std::vector<OutputVariable>& variables, const Comm& comm, const Particles* particles) {
   const std::string tmp = path + ".tmp";
   const bool root = comm.root();
+  check_space(path, levels, variables.size(), particles ? comm.sum(static_cast<std::int64_t>(particles->size())) : 0,
+              info.parameters, comm);
   H5Id fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
   H5Pset_fapl_mpio(fapl, comm.raw(), MPI_INFO_NULL);
   hid_t fid = -1;

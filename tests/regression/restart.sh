@@ -43,6 +43,51 @@ last="$(newest "$work/kill")"
 "$strata" run "$problem" --quiet --output "$work/kill" --set time.max_cycles=400 --restart "$last"
 same "$work/fullT/snapshot_0000.h5" "$work/kill/snapshot_0000.h5"
 
+echo "== SIGUSR1 (through mpirun) and --walltime stop the same way; the restarts finish identically"
+mpirun -n 2 "$strata" run "$problem" --output "$work/usr1" --set time.max_cycles=400 > "$work/usr1.log" 2>&1 &
+pid=$!
+for _ in $(seq 300); do grep -q "^cycle " "$work/usr1.log" 2>/dev/null && break; sleep 0.1; done
+kill -USR1 "$pid"
+wait "$pid" || { echo "mpirun exited with an error after SIGUSR1"; cat "$work/usr1.log"; exit 1; }
+grep -q "stopped at cycle .* (signal)" "$work/usr1.log" || { echo "no clean stop after SIGUSR1"; cat "$work/usr1.log"; exit 1; }
+"$strata" run "$problem" --quiet --output "$work/usr1" --set time.max_cycles=400 --restart "$(newest "$work/usr1")"
+same "$work/fullT/snapshot_0000.h5" "$work/usr1/snapshot_0000.h5"
+# 8 s of wall time: the run keeps 5 s and three of its slowest cycles for the checkpoint, so it
+# stops after about 2 s, well before its 400 cycles (about 5 s on one core).
+"$strata" run "$problem" --walltime 00:00:08 --output "$work/wall" --set time.max_cycles=400 > "$work/wall.log" 2>&1
+grep -q "stopped at cycle .* (wall-time limit)" "$work/wall.log" || { echo "no stop at the wall-time limit"; cat "$work/wall.log"; exit 1; }
+"$strata" run "$problem" --quiet --output "$work/wall" --set time.max_cycles=400 --restart "$(newest "$work/wall")"
+same "$work/fullT/snapshot_0000.h5" "$work/wall/snapshot_0000.h5"
+
+echo "== output that cannot be written: one line naming the file; the earlier outputs intact"
+mkdir -p "$work/unwritable/snapshot_0002.h5.tmp"  # a directory where the third snapshot's file goes
+if "$strata" run "$problem" "${common[@]}" --output "$work/unwritable" --set output.interval=10 --set time.max_cycles=40 \
+    2> "$work/err"; then
+  echo "a run whose snapshot could not be written succeeded"; exit 1
+fi
+grep -q "^error: $work/unwritable/snapshot_0002.h5.tmp: cannot create snapshot file" "$work/err" || { cat "$work/err"; exit 1; }
+for n in 0 1; do "$strata" info "$work/unwritable/snapshot_000$n.h5" > /dev/null; done
+# A full disk (a 2 MiB tmpfs; only where this process may mount one, as root in CI).
+full="$work/full_disk"
+mkdir -p "$full"
+if mount -t tmpfs -o size=2m tmpfs "$full" 2> /dev/null; then
+  trap 'umount "$full" 2> /dev/null || true' EXIT
+  if "$strata" run "$problem" "${common[@]}" --output "$full/out" --set output.interval=5 --set time.max_cycles=200 \
+      2> "$work/err"; then
+    echo "a run on a full disk succeeded"; exit 1
+  fi
+  test "$(wc -l < "$work/err")" -eq 1 && grep -q "^error: $full/out/snapshot_[0-9]*.h5: not enough disk space" "$work/err" ||
+    { cat "$work/err"; exit 1; }
+  cat "$work/err"
+  written=$(ls "$full"/out/snapshot_[0-9][0-9][0-9][0-9].h5 | wc -l)
+  test "$written" -ge 1 || { echo "no snapshot fitted before the disk was full"; exit 1; }
+  for f in "$full"/out/snapshot_[0-9][0-9][0-9][0-9].h5; do "$strata" info "$f" > /dev/null; done
+  umount "$full"
+  trap - EXIT
+else
+  echo "(full disk: skipped, this process may not mount a tmpfs)"
+fi
+
 echo "== hostile restart files get a one-line error"
 for bad in "$work/full/snapshot_0000.h5" "$work/missing.h5"; do
   if "$strata" run "$problem" --quiet --output "$work/bad" --restart "$bad" 2> "$work/err"; then
