@@ -4,6 +4,13 @@ set(STRATA_MPI_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OM
 add_library(strata_test_main STATIC support/mpi_main.cpp)
 target_link_libraries(strata_test_main PUBLIC strata_all GTest::gtest)
 target_include_directories(strata_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+# GCC 12 with -fsanitize=address (STRATA_SANITIZE) reports -Wmaybe-uninitialized inside <regex>
+# (std::function moves in _NFA::_M_insert_subexpr_*), which it does not without the
+# instrumentation: a false positive of the instrumented code, in the tests that use std::regex
+# (the libraries do not). Still printed there, but not an error.
+if(STRATA_SANITIZE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(strata_test_main PUBLIC -Wno-error=maybe-uninitialized)
+endif()
 
 # Every tests/unit/test_NAME.cpp is one GoogleTest program, run as test unit.NAME.
 file(GLOB unit_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.cpp)
