@@ -375,14 +375,22 @@ void write_snapshot(const std::string& path, const SnapshotInfo& info, const std
 
 void prune_checkpoints(const std::string& dir, int keep, const Comm& comm) {
   if (comm.root()) {
-    std::vector<std::string> files;
+    // checkpoint_<number>.h5 (4 digits, more after checkpoint 9999), oldest first by number. (The
+    // name test used to ask for 19 characters where checkpoint_NNNN.h5 has 18: nothing was pruned.)
+    std::vector<std::pair<long long, std::string>> files;
     std::error_code ec;
     for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
       const std::string name = entry.path().filename().string();
-      if (name.rfind("checkpoint_", 0) == 0 && name.size() == 19 && name.substr(15) == ".h5") files.push_back(entry.path().string());
+      const std::string prefix = "checkpoint_", suffix = ".h5";
+      if (name.size() <= prefix.size() + suffix.size() || name.size() > prefix.size() + suffix.size() + 18 ||
+          name.rfind(prefix, 0) != 0 || name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0)
+        continue;
+      const std::string number = name.substr(prefix.size(), name.size() - prefix.size() - suffix.size());
+      if (!std::all_of(number.begin(), number.end(), [](char c) { return c >= '0' && c <= '9'; })) continue;
+      files.emplace_back(std::stoll(number), entry.path().string());
     }
     std::sort(files.begin(), files.end());
-    for (std::size_t n = 0; n + static_cast<std::size_t>(keep) < files.size(); ++n) std::filesystem::remove(files[n], ec);
+    for (std::size_t n = 0; n + static_cast<std::size_t>(keep) < files.size(); ++n) std::filesystem::remove(files[n].second, ec);
   }
   comm.barrier();
 }
