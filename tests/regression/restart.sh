@@ -52,12 +52,12 @@ wait "$pid" || { echo "mpirun exited with an error after SIGUSR1"; cat "$work/us
 grep -q "stopped at cycle .* (signal)" "$work/usr1.log" || { echo "no clean stop after SIGUSR1"; cat "$work/usr1.log"; exit 1; }
 "$strata" run "$problem" --quiet --output "$work/usr1" --set time.max_cycles=400 --restart "$(newest "$work/usr1")"
 same "$work/fullT/snapshot_0000.h5" "$work/usr1/snapshot_0000.h5"
-# 8 s of wall time: the run keeps 5 s and three of its slowest cycles for the checkpoint, so it
-# stops after about 2 s, well before its 400 cycles (about 5 s on one core).
-# Checkpoints every 0.6 s of wall time on the way (output.checkpoint_minutes), of which the newest
+# 6 s of wall time: the run keeps 5 s and three of its slowest cycles for the checkpoint, so it
+# stops after less than 1 s, well before its 400 cycles (3.5 s on an idle core, more when loaded).
+# Checkpoints every 0.3 s of wall time on the way (output.checkpoint_minutes), of which the newest
 # output.keep_checkpoints = 2 are kept.
-"$strata" run "$problem" --walltime 00:00:08 --output "$work/wall" --set time.max_cycles=400 \
-  --set output.checkpoint_minutes=0.01 > "$work/wall.log" 2>&1
+"$strata" run "$problem" --walltime 00:00:06 --output "$work/wall" --set time.max_cycles=400 \
+  --set output.checkpoint_minutes=0.005 > "$work/wall.log" 2>&1
 grep -q "stopped at cycle .* (wall-time limit)" "$work/wall.log" || { echo "no stop at the wall-time limit"; cat "$work/wall.log"; exit 1; }
 last_wall="$(basename "$(newest "$work/wall")" .h5)"
 test "$((10#${last_wall#checkpoint_}))" -ge 1 || { echo "no timed checkpoint before the wall-time one"; ls "$work/wall"; exit 1; }
