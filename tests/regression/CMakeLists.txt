@@ -111,7 +111,7 @@ set_tests_properties(slow.dm_only64_growth PROPERTIES LABELS slow ENVIRONMENT "$
 add_test(NAME slow.evrard COMMAND regression_evrard --gtest_filter=*Slow*)
 set_tests_properties(slow.evrard PROPERTIES LABELS slow ENVIRONMENT "${STRATA_MPI_ENV}" TIMEOUT 3600)
 
-# Cosmology (box32 to z = 12: gas, dark matter, 3 levels): checkpoint/restart bit for bit on 1 and
+# Cosmology (box32 shortened: 16^3, z = 10 -> 8, gas, dark matter, 3 levels): checkpoint/restart bit for bit on 1 and
 # on 2 ranks (the latter stopped by SIGTERM), a 1-rank checkpoint continued on 2 ranks, and
 # checkpoints restarted with other physics refused in one line.
 add_test(NAME mpi.cosmology_restart
