@@ -66,8 +66,12 @@ restart_in "$(checkpoint "$work/part2" 2)" "$work/late2" mpirun --oversubscribe 
 "$strata" compare "$work/full2/snapshot_0001.h5" "$work/late2/snapshot_0001.h5"
 
 echo "== 2 ranks: SIGTERM writes a checkpoint and stops; the restart on 2 ranks finishes bit for bit"
+# Steps five times shorter (about 110 cycles), so that the signal, which mpirun forwards with some
+# delay, reliably arrives mid-run; the uninterrupted reference runs the same.
+slow=(--set cosmology.max_expansion=0.002)
+mpirun --oversubscribe -n 2 "$strata" run "$problem" "${common[@]}" "${slow[@]}" --output "$work/fullT"
 quiet_off=("${common[@]:1}")
-mpirun --oversubscribe -n 2 "$strata" run "$problem" "${quiet_off[@]}" --output "$work/term" > "$work/term.log" 2>&1 &
+mpirun --oversubscribe -n 2 "$strata" run "$problem" "${quiet_off[@]}" "${slow[@]}" --output "$work/term" > "$work/term.log" 2>&1 &
 pid=$!
 for _ in $(seq 1200); do grep -q "^cycle " "$work/term.log" 2>/dev/null && break; sleep 0.05; done
 kill -TERM "$pid"
@@ -75,9 +79,9 @@ wait "$pid" || true
 grep -q "stopped at cycle" "$work/term.log" || { echo "no clean stop after SIGTERM"; cat "$work/term.log"; exit 1; }
 test ! -e "$work/term/snapshot_0001.h5" || { echo "a stopped run wrote its final snapshot"; exit 1; }
 grep "stopped at cycle" "$work/term.log"
-mpirun --oversubscribe -n 2 "$strata" run "$problem" "${common[@]}" --output "$work/term" \
+mpirun --oversubscribe -n 2 "$strata" run "$problem" "${common[@]}" "${slow[@]}" --output "$work/term" \
   --restart "$(ls "$work"/term/checkpoint_[0-9][0-9][0-9][0-9].h5 | sort | tail -n 1)"
-same_outputs "$work/full2" "$work/term" 0
+same_outputs "$work/fullT" "$work/term" 0
 
 echo "== a cosmology checkpoint with other physics in the parameter file: one-line errors"
 bad() {
