@@ -63,12 +63,11 @@ void nearest_inside(FieldSet& data, int dim, int side, const Box& region) {
 // ---- construction -------------------------------------------------------------------------------
 
 Hierarchy::Hierarchy(const Geometry& geometry, Index refinement_ratio, std::vector<FieldInfo> fields, Index ghost_width,
-                     std::vector<Box> root_boxes, const Comm& comm)
-    : geometry_(geometry), fields_(std::move(fields)), ghost_width_(ghost_width), comm_(comm) {
+                     std::vector<Box> root_boxes, const Comm& comm, MemoryLedger* ledger)
+    : geometry_(geometry), fields_(std::move(fields)), ghost_width_(ghost_width), comm_(comm), ledger_(ledger) {
   if (refinement_ratio != 2 && refinement_ratio != 4)
     throw std::invalid_argument("Hierarchy: refinement ratio must be 2 or 4");
   if (ghost_width < 0) throw std::invalid_argument("Hierarchy: negative ghost width");
-  if (fields_.empty()) throw std::invalid_argument("Hierarchy: no fields");
   for (int d = 0; d < 3; ++d) ratio_[d] = geometry_.active(d) ? refinement_ratio : 1;
   set_level(0, make_level(0, std::move(root_boxes)));
 }
@@ -125,7 +124,7 @@ std::unique_ptr<Level> Hierarchy::make_level(int l, std::vector<Box> boxes) cons
   weights.reserve(boxes.size());
   for (const Box& b : boxes) weights.push_back(double(b.cells()) * steps);
   std::vector<int> owner = distribute(boxes, weights, comm_.size());
-  return std::make_unique<Level>(geometry_, l, r, std::move(boxes), std::move(owner), ghosts(), fields_, comm_);
+  return std::make_unique<Level>(geometry_, l, r, std::move(boxes), std::move(owner), ghosts(), fields_, comm_, ledger_);
 }
 
 void Hierarchy::set_level(int l, std::unique_ptr<Level> level) {
@@ -149,11 +148,13 @@ void Hierarchy::set_level(int l, std::unique_ptr<Level> level) {
   if (l == num_levels()) {
     levels_.push_back(std::move(level));
     old_.emplace_back();
+    old_memory_.emplace_back();
     old_valid_.push_back(false);
     plans_.emplace_back();
   } else {
     levels_[at(l)] = std::move(level);
     old_[at(l)].clear();
+    old_memory_[at(l)].clear();
     old_valid_[at(l)] = false;
   }
   // The plan of level l reads levels l-1 and l; that of l+1 reads l.
@@ -166,6 +167,7 @@ void Hierarchy::truncate(int num_levels) {
   if (num_levels >= this->num_levels()) return;
   levels_.resize(at(num_levels));
   old_.resize(at(num_levels));
+  old_memory_.resize(at(num_levels));
   old_valid_.resize(at(num_levels));
   plans_.resize(at(num_levels));
 }
@@ -224,13 +226,19 @@ void Hierarchy::save_old_state(int l) {
   Level& lev = level(l);
   std::vector<FieldSet>& old = old_[at(l)];
   const std::vector<int>& local = lev.local_patches();
+  std::vector<MemoryClaim>& memory = old_memory_[at(l)];
   old.resize(local.size());
+  memory.resize(local.size());
+  const std::string kind = fields_.empty() ? std::string() : fields_.front().kind;
+  const std::string group = kind.empty() ? "unlabelled" : kind.substr(0, kind.find('.'));
   for (std::size_t s = 0; s < local.size(); ++s) {
     const FieldSet& now = lev.data(local[s]);
     if (old[s].grown() == now.grown() && old[s].num_fields() == now.num_fields()) {
       std::copy(now.raw().begin(), now.raw().end(), old[s].raw().begin());  // keep the allocation
     } else {
       old[s] = now;
+      memory[s] = MemoryClaim(ledger_);
+      claim_fields(memory[s], old[s], fields_, group + ".old_state");
     }
   }
   old_valid_[at(l)] = true;

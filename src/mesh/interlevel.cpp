@@ -404,6 +404,12 @@ FluxRegister::FluxRegister(const Level& coarse, const Level& fine, int num_field
                    coarse.domain(), periodic_dims(coarse), {coarse.dx(0), coarse.dx(1), coarse.dx(2)}, num_fields,
                    coarse.comm()) {}
 
+void FluxRegister::claim_memory(MemoryLedger* ledger, const std::string& kind) {
+  memory_ = MemoryClaim(ledger);
+  for (const auto* sums : {&coarse_sum_, &fine_at_coarse_, &fine_sum_})
+    for (const FieldSet& f : *sums) memory_.add(kind, f.bytes());
+}
+
 Index FluxRegister::num_faces() const {
   Index n = 0;
   for (const Interface& face : interfaces_) n += face.cells.cells();

@@ -34,10 +34,28 @@ std::vector<Box> tile_box(const Box& domain, Index max_size, Index blocking) {
   return tiles;
 }
 
+void claim_fields(MemoryClaim& claim, const FieldSet& data, const std::vector<FieldInfo>& fields, const std::string& as) {
+  if (!claim.ledger()) return;
+  const std::size_t all = static_cast<std::size_t>(data.field_size()) * sizeof(double);
+  const std::size_t interior = static_cast<std::size_t>(data.interior().cells()) * sizeof(double);
+  for (int f = 0; f < data.num_fields(); ++f) {
+    if (!as.empty()) {
+      claim.add(as, all);
+      continue;
+    }
+    const std::string& kind = fields[static_cast<std::size_t>(f)].kind;
+    const std::string label = kind.empty() ? "unlabelled" : kind;
+    claim.add(label, interior);
+    claim.add(label.substr(0, label.find('.')) + ".ghosts", all - interior);
+  }
+}
+
 Level::Level(const Geometry& geometry, int index, const IntVect& ratio_to_root, std::vector<Box> boxes,
-             std::vector<int> owner, const IntVect& ghosts, std::vector<FieldInfo> fields, const Comm& comm)
+             std::vector<int> owner, const IntVect& ghosts, std::vector<FieldInfo> fields, const Comm& comm,
+             MemoryLedger* ledger)
     : geometry_(geometry), index_(index), ratio_(ratio_to_root), domain_(geometry.domain_box(ratio_to_root)),
-      ghosts_(ghosts), fields_(std::move(fields)), comm_(comm), boxes_(std::move(boxes)), owner_(std::move(owner)) {
+      ghosts_(ghosts), fields_(std::move(fields)), comm_(comm), boxes_(std::move(boxes)), owner_(std::move(owner)),
+      memory_(ledger) {
   for (int d = 0; d < 3; ++d) dx_[static_cast<std::size_t>(d)] = geometry.root_dx(d) / double(ratio_[d]);
   const int me = comm_.rank();
   slot_.assign(boxes_.size(), -1);
@@ -46,6 +64,7 @@ Level::Level(const Geometry& geometry, int index, const IntVect& ratio_to_root, 
     slot_[p] = static_cast<int>(data_.size());
     local_.push_back(static_cast<int>(p));
     data_.emplace_back(boxes_[p], ghosts_, num_fields());
+    claim_fields(memory_, data_.back(), fields_);
   }
   build_ghost_plan();
 }

@@ -75,6 +75,8 @@ class PoissonFFT {
   // The FFT grid (the domain, or the padded domain for isolated boundaries) and this rank's slab.
   const IntVect& fft_dims() const { return dims_; }
   const Box& local_slab() const { return slab_; }
+  // Bytes this rank's solver holds: FFTW's in-place slab buffer and the Green's function.
+  std::size_t bytes() const { return (buffer_doubles_ + green_.capacity()) * sizeof(double); }
 
  private:
   void build_green_periodic();

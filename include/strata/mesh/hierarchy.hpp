@@ -32,7 +32,10 @@ class Hierarchy {
   // domain; see tile_box) distributed over the ranks of `comm`. `refinement_ratio` is 2 or 4 and
   // applies to the active dimensions; every level has `ghost_width` ghost cells in them.
   Hierarchy(const Geometry& geometry, Index refinement_ratio, std::vector<FieldInfo> fields, Index ghost_width,
-            std::vector<Box> root_boxes, const Comm& comm = Comm::world());
+            std::vector<Box> root_boxes, const Comm& comm = Comm::world(), MemoryLedger* ledger = nullptr);
+  // With a ledger, every level's arrays claim their bytes there (claim_fields) and the old states
+  // theirs under "<group>.old_state" (the group of the first field's kind).
+  MemoryLedger* ledger() const { return ledger_; }
 
   const Geometry& geometry() const { return geometry_; }
   const IntVect& refinement_ratio() const { return ratio_; }  // between consecutive levels
@@ -155,6 +158,8 @@ class Hierarchy {
   Comm comm_;
   std::vector<std::unique_ptr<Level>> levels_;
   std::vector<std::vector<FieldSet>> old_;  // per level, per local patch; empty until saved
+  std::vector<std::vector<MemoryClaim>> old_memory_;  // the bytes of each old_ FieldSet
+  MemoryLedger* ledger_ = nullptr;
   std::vector<bool> old_valid_;
   std::vector<std::unique_ptr<CoarseFinePlan>> plans_;  // per level (null: not built)
   ProlongFix prolong_fix_;

@@ -11,6 +11,7 @@
 
 #include "strata/core/box.hpp"
 #include "strata/core/field.hpp"
+#include "strata/core/memory.hpp"
 #include "strata/parallel/comm.hpp"
 
 namespace strata {
@@ -110,6 +111,9 @@ class FluxRegister {
   FluxRegister(const Level& coarse, const Level& fine, int num_fields);
 
   const std::vector<Interface>& interfaces() const { return interfaces_; }
+  // Claim the bytes of the register's sums in `ledger` under `kind` (given back when the register
+  // goes); a register never claimed is not counted.
+  void claim_memory(MemoryLedger* ledger, const std::string& kind);
   Index num_faces() const;  // coarse faces on the interface, all ranks
   int num_fields() const { return num_fields_; }
   const IntVect& ratio() const { return ratio_; }
@@ -151,6 +155,7 @@ class FluxRegister {
   std::vector<FieldSet> coarse_sum_;
   std::vector<FieldSet> fine_at_coarse_;
   std::vector<FieldSet> fine_sum_;
+  MemoryClaim memory_;
 };
 
 }  // namespace strata

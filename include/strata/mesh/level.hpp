@@ -4,10 +4,12 @@
 
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "strata/core/box.hpp"
 #include "strata/core/field.hpp"
+#include "strata/core/memory.hpp"
 #include "strata/mesh/geometry.hpp"
 #include "strata/parallel/comm.hpp"
 #include "strata/parallel/exchange.hpp"
@@ -16,10 +18,22 @@ namespace strata {
 
 // What the mesh needs to know of a field, nothing more: its name and, for the components of a
 // vector, which component it is (reflecting boundaries flip the normal one).
+// `kind` is the label its bytes are filed under in a MemoryLedger ("group.what"; the ghost cells
+// go under "group.ghosts"), given by the owner of the field; empty: "unlabelled".
 struct FieldInfo {
+  FieldInfo() = default;
+  FieldInfo(std::string field_name, int component = -1, std::string ledger_kind = {})
+      : name(std::move(field_name)), vector_component(component), kind(std::move(ledger_kind)) {}
   std::string name;
   int vector_component = -1;
+  std::string kind;
 };
+
+// Claims the bytes of one patch's arrays `data` of `fields`: each field's interior cells under its
+// kind, its ghost cells under the kind's group (the kind up to its first '.') + ".ghosts"; or
+// everything under `as` when it is given.
+void claim_fields(MemoryClaim& claim, const FieldSet& data, const std::vector<FieldInfo>& fields,
+                  const std::string& as = "");
 
 // Split `domain` into tiles of at most `max_size` cells per side whose sides are multiples of
 // `blocking` (the domain's sides must be). Unused dimensions (length 1) stay whole.
@@ -32,7 +46,8 @@ using InflowFill = std::function<void(FieldSet& data, int dim, int side, const B
 class Level {
  public:
   Level(const Geometry& geometry, int index, const IntVect& ratio_to_root, std::vector<Box> boxes,
-        std::vector<int> owner, const IntVect& ghosts, std::vector<FieldInfo> fields, const Comm& comm);
+        std::vector<int> owner, const IntVect& ghosts, std::vector<FieldInfo> fields, const Comm& comm,
+        MemoryLedger* ledger = nullptr);  // the patch arrays' bytes are claimed there (claim_fields)
 
   int index() const { return index_; }
   const Geometry& geometry() const { return geometry_; }
@@ -85,6 +100,7 @@ class Level {
   std::vector<int> local_;
   std::vector<FieldSet> data_;
   std::vector<CopyOp> ghost_plan_;
+  MemoryClaim memory_;
 };
 
 }  // namespace strata

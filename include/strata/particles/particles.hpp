@@ -118,6 +118,14 @@ class Particles {
 
   std::size_t size() const { return id_.size(); }
   bool empty() const { return id_.empty(); }
+  // Bytes the per-particle arrays hold (their capacities): what a MemoryLedger is told.
+  std::size_t bytes() const {
+    std::size_t n = id_.capacity() * sizeof(std::int64_t) + mass_.capacity() * sizeof(double) +
+                    (level_.capacity() + patch_.capacity()) * sizeof(int);
+    for (int d = 0; d < 3; ++d) n += (x_[static_cast<std::size_t>(d)].capacity() + v_[static_cast<std::size_t>(d)].capacity()) * sizeof(double);
+    for (const auto& a : attr_) n += a.capacity() * sizeof(double);
+    return n;
+  }
   void reserve(std::size_t n);
   void clear();
   // Appends one particle (extra attributes zero, not assigned to any patch); returns its index.
