@@ -107,44 +107,56 @@ HydroSolver::HydroSolver(const HydroConfig& config) : config_(config), sweep_(pi
 
 void HydroSolver::advance(FieldSet& u, const std::array<int, 3>& order, int ndirs, double dt,
                           const std::array<double, 3>& dx, SweepScratch& scratch, const FluxSink& on_fluxes) const {
+  begin_step(u, order, ndirs, scratch);
+  for (int s = 0; s < ndirs; ++s) sweep(u, order, s, dt, dx, scratch, on_fluxes);
+  end_step(u, scratch);
+}
+
+void HydroSolver::begin_step(FieldSet& u, const std::array<int, 3>& order, int ndirs, SweepScratch& scratch) const {
+  scratch.eta2_step = config_.fields.dual_energy && config_.dual_energy_eta2 > 0.0;
+  if (!scratch.eta2_step) return;
+  // The largest E over each interior cell and its face neighbours along the swept directions,
+  // before the step (the ghosts are filled, so this is the same whatever the tiling).
+  const ArrayLayout& L = u.layout();
+  const double* en = u.field(kEnergy);
+  scratch.neighbour_energy.assign(static_cast<std::size_t>(u.field_size()), 0.0);
+  double* m = scratch.neighbour_energy.data();
+  const Box& b = u.interior();
+  for (Index k = b.lo[2]; k <= b.hi[2]; ++k)
+    for (Index j = b.lo[1]; j <= b.hi[1]; ++j) {
+      const Index n0 = L.index(b.lo[0], j, k);
+      for (Index n = n0; n < n0 + b.length(0); ++n) m[n] = en[n];
+      for (int s = 0; s < ndirs; ++s) {
+        const Index st = L.stride[order[static_cast<std::size_t>(s)]];
+        for (Index n = n0; n < n0 + b.length(0); ++n) m[n] = std::max(m[n], std::max(en[n - st], en[n + st]));
+      }
+    }
+}
+
+void HydroSolver::sweep(FieldSet& u, const std::array<int, 3>& order, int s, double dt, const std::array<double, 3>& dx,
+                        SweepScratch& scratch, const FluxSink& on_fluxes) const {
   // Sweep s updates cells interior along the directions already swept and along its own, and
   // the ghost zones along the directions still to come, which those later sweeps read.
-  std::vector<double> faces_flux;
-  const bool eta2 = config_.fields.dual_energy && config_.dual_energy_eta2 > 0.0;
-  if (eta2) {
-    // The largest E over each interior cell and its face neighbours along the swept directions,
-    // before the step (the ghosts are filled, so this is the same whatever the tiling).
-    const ArrayLayout& L = u.layout();
-    const double* en = u.field(kEnergy);
-    scratch.neighbour_energy.assign(static_cast<std::size_t>(u.field_size()), 0.0);
-    double* m = scratch.neighbour_energy.data();
-    const Box& b = u.interior();
-    for (Index k = b.lo[2]; k <= b.hi[2]; ++k)
-      for (Index j = b.lo[1]; j <= b.hi[1]; ++j) {
-        const Index n0 = L.index(b.lo[0], j, k);
-        for (Index n = n0; n < n0 + b.length(0); ++n) m[n] = en[n];
-        for (int s = 0; s < ndirs; ++s) {
-          const Index st = L.stride[order[static_cast<std::size_t>(s)]];
-          for (Index n = n0; n < n0 + b.length(0); ++n) m[n] = std::max(m[n], std::max(en[n - st], en[n + st]));
-        }
-      }
-  }
   Box region = u.grown();
-  for (int s = 0; s < ndirs; ++s) {
-    const int d = order[static_cast<std::size_t>(s)];
-    region.lo[d] = u.interior().lo[d];
-    region.hi[d] = u.interior().hi[d];
-    if (on_fluxes) {
-      scratch.capture = &faces_flux;
-      scratch.capture_faces = u.interior();
-      scratch.capture_faces.hi[d] += 1;
-      faces_flux.assign(static_cast<std::size_t>(scratch.capture_faces.cells() * u.num_fields()), 0.0);
-    }
-    sweep_(u, region, d, dt / dx[static_cast<std::size_t>(d)], config_, scratch);
-    scratch.capture = nullptr;
-    if (on_fluxes) on_fluxes(d, scratch.capture_faces, faces_flux);
+  for (int t = 0; t <= s; ++t) {
+    const int e = order[static_cast<std::size_t>(t)];
+    region.lo[e] = u.interior().lo[e];
+    region.hi[e] = u.interior().hi[e];
   }
-  synchronise_internal_energy(u, config_, eta2 ? scratch.neighbour_energy.data() : nullptr);
+  const int d = order[static_cast<std::size_t>(s)];
+  if (on_fluxes) {
+    scratch.capture = &scratch.captured;
+    scratch.capture_faces = u.interior();
+    scratch.capture_faces.hi[d] += 1;
+    scratch.captured.assign(static_cast<std::size_t>(scratch.capture_faces.cells() * u.num_fields()), 0.0);
+  }
+  sweep_(u, region, d, dt / dx[static_cast<std::size_t>(d)], config_, scratch);
+  scratch.capture = nullptr;
+  if (on_fluxes) on_fluxes(d, scratch.capture_faces, scratch.captured);
+}
+
+void HydroSolver::end_step(FieldSet& u, SweepScratch& scratch) const {
+  synchronise_internal_energy(u, config_, scratch.eta2_step ? scratch.neighbour_energy.data() : nullptr);
 }
 
 double HydroSolver::signal_rate(const FieldSet& u, const std::array<bool, 3>& active,

@@ -53,6 +53,8 @@ struct SweepScratch {
   // `capture_faces` = the patch interior with hi[dir] + 1, x fastest (the FluxRegister layout).
   std::vector<double>* capture = nullptr;
   Box capture_faces;
+  std::vector<double> captured;  // HydroSolver::sweep's capture buffer
+  bool eta2_step = false;         // begin_step filled neighbour_energy for this step
   std::vector<unsigned char> flags;
   std::vector<double> neighbour_energy;  // dual energy: max E over each cell and its neighbours
   long long fallback_faces = 0;  // faces whose flux fell back to first order (reported, never silent)
@@ -77,6 +79,13 @@ class HydroSolver {
   using FluxSink = std::function<void(int dir, const Box& faces, const std::vector<double>& flux)>;
   void advance(FieldSet& u, const std::array<int, 3>& order, int ndirs, double dt, const std::array<double, 3>& dx,
                SweepScratch& scratch, const FluxSink& on_fluxes = {}) const;
+  // advance in its pieces, for a caller that times each direction: begin_step, then sweep(s) for
+  // s = 0, ..., ndirs − 1 (the s-th direction of `order`), then end_step, on the same patch and
+  // scratch; the same arithmetic as advance.
+  void begin_step(FieldSet& u, const std::array<int, 3>& order, int ndirs, SweepScratch& scratch) const;
+  void sweep(FieldSet& u, const std::array<int, 3>& order, int s, double dt, const std::array<double, 3>& dx,
+             SweepScratch& scratch, const FluxSink& on_fluxes = {}) const;
+  void end_step(FieldSet& u, SweepScratch& scratch) const;
 
   // max over cells and active dimensions of (|v_d| + c) / dx_d: the CFL step is cfl / rate.
   // Infinite when a cell has a non-positive or non-finite density or pressure.
