@@ -147,9 +147,19 @@ class StrataData(Data):
         self.mass_msun_h = snap.units["mass_unit_g"] * h / MSUN_G
         self.mu = float(f.attrs["mean_molecular_weight"]) if "mean_molecular_weight" in f.attrs else 0.6
         energy_unit = snap.units["specific_energy_unit_erg_g"]
+        if "density" in snap.levels[0].field_names:
+            self._read_gas(snap, lo=snap.domain_lo, side=extent[0], energy_unit=energy_unit)
+        # else a particles-only run (hydro.enabled = false): no gas fields; has_gas is False
+        lo, side = snap.domain_lo, extent[0]
+        parts = snap.particles
+        if parts and "position" in parts and len(parts["position"]):
+            self.dm_pos = np.mod((np.asarray(parts["position"], float).reshape(-1, 3) - lo) / side, 1.0)
+            self.dm_mass = np.asarray(parts["mass"], float).reshape(-1)
+        self.levels = len(snap.levels)
+
+    def _read_gas(self, snap, lo, side, energy_unit):
         names = ["density"] + (["internal_energy"] if "internal_energy" in snap.levels[0].field_names else [])
         leaves = snap.leaf_cells(names)
-        lo, side = snap.domain_lo, extent[0]
         self.gas_pos = np.mod((leaves["centre"] - lo) / side, 1.0)
         self.gas_volume = leaves["volume"] / side**3              # fraction of the box
         self.gas_dx = leaves["dx"] / side
@@ -165,11 +175,6 @@ class StrataData(Data):
                                     / K_B)
         else:
             self.gas_temperature = np.full(rho.shape, np.nan)
-        parts = snap.particles
-        if parts and "position" in parts and len(parts["position"]):
-            self.dm_pos = np.mod((np.asarray(parts["position"], float).reshape(-1, 3) - lo) / side, 1.0)
-            self.dm_mass = np.asarray(parts["mass"], float).reshape(-1)
-        self.levels = len(snap.levels)
 
     def gas_delta_k(self, n):
         if self.dimensionality != 3:

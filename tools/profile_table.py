@@ -1,9 +1,18 @@
 #!/usr/bin/env python3
 """Run every problem file for a few cycles with `strata run --profile` and print a markdown table:
-per problem, the share of the evolution time of each operator it runs, and what its pipeline skips
-(from `strata check`). Used for docs/performance.md ("What each problem runs").
+per problem, the share of the evolution time of each operator it runs, the bytes per cell it
+allocated, and what its pipeline skips (from `strata check`). Used for docs/performance.md
+("What each problem runs").
 
 usage: /usr/bin/python3 tools/profile_table.py [--cycles N] [--strata build/bin/strata] [PROBLEM.toml ...]
+
+Shares are of the evolution: the run's wall time less set-up (`initialise`) and snapshots
+(`output`). Operator groups: "sweeps x/y/z" are the per-direction parts of hydro_sweeps (the
+rest of it is the dual-energy passes); "gravity" is deposit + Poisson + accelerations + gas
+sources (+ the multigrid set-up); "particles" is kick + drift + migration + interpolation;
+"expansion" is the gas expansion sources + the background a, H of each step. "bytes/cell" is the
+ledger's peak of all allocated kinds together (profile.json "memory": the busiest rank's peak
+times the rank count), per cell of the final hierarchy.
 """
 import argparse
 import glob
@@ -13,23 +22,39 @@ import subprocess
 import sys
 import tempfile
 
-# Shares of the evolution: set-up and the final snapshot (which dominate a few cycles of a 1D run)
-# are left out.
-COLUMNS = ["hydro_sweeps", "ghost_fill", "timestep", "regrid", "restriction", "reflux", "gravity_poisson",
-           "gravity_deposit", "particle_kick"]
+GROUPS = [
+    ("hydro_sweeps", ["hydro_sweeps"]),
+    ("sweeps x/y/z", None),  # special: three shares
+    ("ghost_fill", ["ghost_fill"]),
+    ("timestep", ["timestep"]),
+    ("AMR (regrid, restriction, reflux)", ["regrid", "restriction", "reflux"]),
+    ("gravity", ["gravity_deposit", "gravity_poisson", "gravity_accel", "gravity_source", "gravity_setup"]),
+    ("particles", ["particle_kick", "particle_drift", "particle_migrate", "particle_accel"]),
+    ("expansion", ["expansion", "expansion_background"]),
+]
 
 
-def skips_of(strata, path):
+def check_of(strata, path):
     text = subprocess.run([strata, "check", path], check=True, capture_output=True, text=True).stdout
-    skips, on = [], False
+    skips, never, on = [], "", False
     for line in text.splitlines():
         if line.startswith("# skips:"):
             on = True
+        elif line.startswith("# never allocated:"):
+            on = False
+            never = line.split(":", 1)[1].strip()
         elif line.startswith("# resolved"):
             break
         elif on and line.startswith("#   "):
-            skips.append(line[4:].split(":")[0])
-    return skips
+            skips.append(line[4:].split(":")[0].split(" —")[0])
+    return skips, never
+
+
+def share(ops, names, evolve):
+    calls = sum(ops[n]["calls"] for n in names)
+    if calls == 0:
+        return "—"
+    return "%.0f%%" % (100.0 * sum(ops[n]["max_seconds"] for n in names) / max(evolve, 1e-30))
 
 
 def main(argv=None):
@@ -39,22 +64,32 @@ def main(argv=None):
     ap.add_argument("--strata", default=os.path.join(os.path.dirname(__file__), "..", "build", "bin", "strata"))
     a = ap.parse_args(argv)
     problems = a.problems or sorted(glob.glob(os.path.join(os.path.dirname(__file__), "..", "problems", "*", "*.toml")))
-    print("| problem | cycles | " + " | ".join(COLUMNS) + " | skips |")
-    print("|" + " --- |" * (len(COLUMNS) + 3))
+    header = [g for g, _ in GROUPS] + ["bytes/cell"]
+    print("| problem | cycles | " + " | ".join(header) + " | skips |")
+    print("|" + " --- |" * (len(header) + 3))
     for path in problems:
         with tempfile.TemporaryDirectory() as out:
-            subprocess.run([a.strata, "run", path, "--quiet", "--profile", "--output", out,
-                            "--set", "time.max_cycles=%d" % a.cycles], check=True, capture_output=True)
+            run = subprocess.run([a.strata, "run", path, "--quiet", "--profile", "--output", out,
+                                  "--set", "time.max_cycles=%d" % a.cycles], capture_output=True, text=True)
+            if run.returncode != 0:
+                print("| %s | failed: %s |" % (path, (run.stderr.strip().splitlines() or ["?"])[-1]), flush=True)
+                continue
             with open(os.path.join(out, "profile.json")) as f:
                 prof = json.load(f)
         ops = prof["operators"]
-        total = sum(v["max_seconds"] for k, v in ops.items() if k not in ("initialise", "output"))
+        evolve = prof["wall_seconds"] - ops["initialise"]["max_seconds"] - ops["output"]["max_seconds"]
         cells = []
-        for c in COLUMNS:
-            v = ops[c]
-            cells.append("—" if v["calls"] == 0 else "%.0f%%" % (100.0 * v["max_seconds"] / max(total, 1e-30)))
+        for group, names in GROUPS:
+            if names is None:
+                cells.append("/".join(share(ops, ["hydro_sweep_" + d], evolve) for d in "xyz"))
+            else:
+                cells.append(share(ops, names, evolve))
+        mem = prof["memory"]
+        # (the busiest rank's peak times the ranks: exact on 1 rank, an upper bound on more)
+        cells.append("%.0f" % (mem["peak_bytes"] * prof["ranks"] / max(prof["cells"], 1)))
+        skips, _ = check_of(a.strata, path)
         name = os.path.relpath(path, os.path.join(os.path.dirname(__file__), "..", "problems"))
-        print("| %s | %d | %s | %s |" % (name, prof["cycles"], " | ".join(cells), ", ".join(skips_of(a.strata, path))))
+        print("| %s | %d | %s | %s |" % (name, prof["cycles"], " | ".join(cells), ", ".join(skips)), flush=True)
     return 0
 
 

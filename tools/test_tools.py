@@ -358,10 +358,11 @@ BOX_CM = 50.0 * cosmology.MPC_CM / 0.7
 
 
 def write_cosmo_snapshot(path, root, levels, density, energy=None, particles=None, redshift=0.0, mass_unit_g=1e48,
-                         time_unit_s=4e17):
+                         time_unit_s=4e17, gas=True):
     """A 3D cosmological format-v1 snapshot on the unit cube with `root`^3 root cells. `levels` lists the
     (lo, hi) boxes of each level (level 0 first; refinement ratio 2); density(lo, hi) and energy(lo, hi)
-    give the cell averages of a cell with corners lo, hi (arrays [..., 3]); particles: dict of arrays."""
+    give the cell averages of a cell with corners lo, hi (arrays [..., 3]); particles: dict of arrays.
+    gas=False writes what a particles-only run (hydro.enabled = false) writes: no gas datasets."""
     with h5py.File(path, "w") as f:
         attrs = dict(code="strata", format_version=1, time=1.0, cycle=7, scale_factor=1.0 / (1.0 + redshift),
                      redshift=redshift, dimensionality=3, gamma=5.0 / 3.0, problem="cosmotest",
@@ -380,6 +381,9 @@ def write_cosmo_snapshot(path, root, levels, density, energy=None, particles=Non
             boxes = np.asarray(boxes, np.int64).reshape(-1, 2, 3)
             g["boxes"] = boxes
             g["offsets"] = np.concatenate([[0], np.cumsum(np.prod(boxes[:, 1] - boxes[:, 0] + 1, axis=1))])
+            if not gas:
+                g["potential"] = np.zeros(int(g["offsets"][-1]))
+                continue
             rho, e = [], []
             for b_lo, b_hi in boxes:
                 k, j, i = np.meshgrid(*[np.arange(b_lo[a], b_hi[a] + 1) for a in (2, 1, 0)], indexing="ij")
@@ -473,6 +477,24 @@ class CosmologyTest(TempDirCase):
         raw = abs(delta_k[0, 0, m]) ** 2 / (amplitude / 2) ** 2
         self.assertAlmostEqual(float(window[0, 0, m]) ** 2, np.sinc(m / n) ** 4, places=12)
         self.assertAlmostEqual(raw / np.sinc(m / n) ** 4, 1.0, delta=0.03)
+
+    def test_particles_only_snapshot(self):
+        """A snapshot without gas datasets (a particles-only run): it loads with no gas, and its dark-matter P(k)
+        recovers a planted mode as with gas present; the total is the dark matter's."""
+        rng = np.random.default_rng(5)
+        pos = rng.random((200000, 3))
+        m, amplitude = 3, 0.5
+        mass = (1 + amplitude * np.cos(2 * np.pi * m * pos[:, 0])) / len(pos)
+        path = write_cosmo_snapshot(self.out("dm_only.h5"), 16, [whole(16)], None,
+                                    particles={"mass": mass, "position": pos}, gas=False)
+        data = cosmology.load(path)
+        self.assertFalse(data.has_gas)
+        self.assertTrue(data.has_dm)
+        spec = cosmology.power_spectra(data, 32)
+        self.assertTrue(np.all(np.isnan(spec["P_gas"])))
+        np.testing.assert_allclose(spec["P_total"], spec["P_dm"], rtol=1e-12)
+        expected = 2 * data.box**3 * (amplitude / 2) ** 2 / spec["n_modes"][m - 1]
+        self.assertAlmostEqual(spec["P_dm"][m - 1] / expected, 1.0, delta=0.1)
 
     def test_power_poisson_shot_noise(self):
         """Poisson particles (DM-only snapshot): P(k) = L^3/N_p at low k and, at every k, the aliased CIC shot noise

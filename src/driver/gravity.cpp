@@ -62,10 +62,11 @@ void Simulation::setup_gravity() {
     for (Boundary& b : faces)
       if (b == Boundary::Inflow) b = Boundary::Outflow;
   const int width = gradient_order_ == GradientOrder::Fourth ? 2 : 1;
-  std::vector<FieldInfo> fields = {{"potential", -1}, {"poisson_source", -1}, {"acceleration_x", 0},
-                                   {"acceleration_y", 1}, {"acceleration_z", 2}};
+  std::vector<FieldInfo> fields = {{"potential", -1, "gravity.potential"}, {"poisson_source", -1, "gravity.density"},
+                                   {"acceleration_x", 0, "gravity.acceleration"}, {"acceleration_y", 1, "gravity.acceleration"},
+                                   {"acceleration_z", 2, "gravity.acceleration"}};
   gravity_ = std::make_unique<Hierarchy>(g, params_.get_int("amr.refinement_ratio"), std::move(fields), width,
-                                         root().boxes(), comm_);
+                                         root().boxes(), comm_, &memory_);
   if (gravity_->level(0).owner() != root().owner()) throw std::logic_error("gravity: root patches distributed differently");
   try {
     poisson_ = std::make_unique<PoissonFFT>(gravity_->level(0), bc == "isolated" ? PoissonFFT::Boundaries::Isolated
@@ -73,6 +74,7 @@ void Simulation::setup_gravity() {
   } catch (const std::invalid_argument& e) {
     params_.fail("gravity.boundary", e.what());
   }
+  memory_.set("gravity.fft", poisson_->bytes());
   if (particles_) deposit_plan_ = std::make_unique<gravity::DepositPlan>(gravity_->level(0), deposit_kernel_);
   update_gravity(0, 1.0, scale_factor(time_));
   sync_gravity_levels(1);
@@ -92,6 +94,7 @@ void Simulation::create_particles() {
   if (distributed || comm_.root())
     for (const ParticleInit& p : init) particles_->add(p.id, p.mass, p.position, p.velocity);
   particles_->assign_to_hierarchy(*hierarchy_);
+  memory_.set("particles", particles_->bytes());
   const std::int64_t total = distributed ? comm_.sum(static_cast<std::int64_t>(init.size())) : std::int64_t(init.size());
   log::info(log::format("particles: ", total, " (", gravity::to_string(deposit_kernel_), " deposit)"));
 }
@@ -293,6 +296,9 @@ void Simulation::particle_accelerations() {
     else gravity_->fill_ghosts(l, 1.0);
     gravity::interpolate_acceleration(gravity_->level(l), kAcceleration, *particles_, particle_accel_, deposit_kernel_);
   }
+  std::size_t bytes = 0;
+  for (const auto& g : particle_accel_) bytes += g.capacity() * sizeof(double);
+  memory_.set("particles.acceleration", bytes);
 }
 
 void Simulation::particle_kick(double dt, double a, double hubble) {
@@ -309,6 +315,7 @@ void Simulation::drift_particles(double dt, double a) {
   }
   ScopedTimer t(timers_, "particle_migrate");
   particles_->assign_to_hierarchy(*hierarchy_);
+  memory_.set("particles", particles_->bytes());
 }
 
 double Simulation::gravity_timestep(int l) const {
@@ -373,6 +380,7 @@ void Simulation::restore_gravity(const io::SnapshotData& data, const std::string
                       {data.particle_position[3 * i], data.particle_position[3 * i + 1], data.particle_position[3 * i + 2]},
                       {data.particle_velocity[3 * i], data.particle_velocity[3 * i + 1], data.particle_velocity[3 * i + 2]});
   particles_->assign_to_hierarchy(*hierarchy_);
+  memory_.set("particles", particles_->bytes());
   particle_accelerations();
 }
 

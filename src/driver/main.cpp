@@ -121,6 +121,12 @@ int cmd_check(const Args& a) {
   for (const std::string& r : pipeline.runs) std::cout << "#   " << r << "\n";
   std::cout << "# skips:\n";
   for (const std::string& r : pipeline.skips) std::cout << "#   " << r << "\n";
+  std::string never;
+  for (const std::string& k : pipeline.unallocated) never += (never.empty() ? "" : ", ") + k;
+  std::cout << "# never allocated: " << (never.empty() ? "(every kind may be)" : never) << "\n";
+  std::string idle;
+  for (const std::string& k : pipeline.idle) idle += (idle.empty() ? "" : ", ") + k;
+  std::cout << "# never called: " << (idle.empty() ? "(none)" : idle) << "\n";
   std::cout << "# resolved parameters:\n" << params.resolved_toml();
   return 0;
 }

@@ -1,19 +1,39 @@
 // The operator pipeline of a run, from its parameters, and the profile of a finished run.
 #include "strata/driver/pipeline.hpp"
 
+#include <algorithm>
 #include <cstdio>
 
 #include "strata/driver/simulation.hpp"
 
 namespace strata {
 
+namespace {
+// The particle overdensity criterion's scratch deposit exists only with AMR, particles and that
+// criterion.
+bool no_particle_criterion(const Params& params) {
+  return params.get_int("amr.max_level") == 0 || !params.get_bool("particles.enabled") ||
+         params.get_real_list("amr.criteria.overdensity.particles").empty();
+}
+}  // namespace
+
 const std::vector<std::string>& known_operators() {
   static const std::vector<std::string> ops = {
-      "initialise",    "timestep",       "ghost_fill",     "hydro_sweeps",  "floors",         "gravity_deposit",
-      "gravity_setup", "gravity_poisson", "gravity_accel", "gravity_source", "expansion", "particle_kick", "particle_drift", "particle_migrate",
+      "initialise",    "timestep",       "ghost_fill",     "hydro_sweeps",  "hydro_sweep_x",  "hydro_sweep_y",
+      "hydro_sweep_z", "floors",         "gravity_deposit",
+      "gravity_setup", "gravity_poisson", "gravity_accel", "gravity_source", "expansion_background", "expansion", "particle_kick", "particle_drift", "particle_migrate",
       "particle_accel", "restriction",    "reflux",         "regrid",        "state_check",    "output",
       "checkpoint",     "restart"};
   return ops;
+}
+
+const std::vector<std::string>& memory_kinds() {
+  static const std::vector<std::string> kinds = {
+      "hydro.state",       "hydro.dual_energy",  "hydro.scalars",        "hydro.ghosts",      "hydro.old_state",
+      "hydro.flux_registers", "hydro.sweep_scratch", "gravity.potential", "gravity.density", "gravity.acceleration",
+      "gravity.ghosts",    "gravity.old_state",  "gravity.fft",          "particles",         "particles.acceleration",
+      "particles.density_scratch"};
+  return kinds;
 }
 
 Pipeline describe_pipeline(const Params& params) {
@@ -30,16 +50,33 @@ Pipeline describe_pipeline(const Params& params) {
       flat += std::string(flat.empty() ? "" : "/") + names[d];
     }
   }
-  p.runs.push_back("hydro: " + params.get_string("hydro.reconstruction") + "+" + params.get_string("hydro.riemann") +
-                   " sweeps along " + axes + ", one ghost fill per step");
+  const bool hydro = params.get_bool("hydro.enabled");
+  if (hydro) {
+    p.runs.push_back("hydro: " + params.get_string("hydro.reconstruction") + "+" + params.get_string("hydro.riemann") +
+                     " sweeps along " + axes + ", one ghost fill per step");
+  } else {
+    p.skips.push_back("hydro: off (particles only) — no gas fields, no sweeps, no ghost fill, no flux registers, no "
+                      "floors, no gas time-step limit, no gas expansion sources; snapshots hold no gas datasets");
+    p.idle.insert(p.idle.end(), {"hydro_sweeps", "hydro_sweep_x", "hydro_sweep_y", "hydro_sweep_z", "ghost_fill",
+                                 "floors", "state_check", "expansion", "gravity_source"});
+    for (const std::string& kind : memory_kinds())
+      if (kind.rfind("hydro.", 0) == 0) p.unallocated.push_back(kind);
+  }
+  for (std::size_t d = 0; d < 3; ++d)
+    if (dims[d] == 1 && hydro) p.idle.push_back(std::string("hydro_sweep_") + names[d]);
   if (!flat.empty())
     p.skips.push_back("dimensionality " + std::to_string(dimensionality) + ": no " + flat +
                       " sweeps, no ghost zones or loops along " + flat);
-  if (params.get_bool("hydro.dual_energy")) p.runs.push_back("dual energy: ρe evolved beside E (one more field)");
-  else p.skips.push_back("dual energy: off — no ρe field");
-  if (params.get_real("hydro.density_floor") > 0 || params.get_real("hydro.pressure_floor") > 0)
-    p.runs.push_back("floors: density/pressure floors after each step (counted)");
-  else p.skips.push_back("floors: off — no floor pass");
+  if (hydro) {
+    if (params.get_bool("hydro.dual_energy")) p.runs.push_back("dual energy: ρe evolved beside E (one more field)");
+    else {
+      p.skips.push_back("dual energy: off — no ρe field");
+      p.unallocated.push_back("hydro.dual_energy");
+    }
+    if (params.get_real("hydro.density_floor") > 0 || params.get_real("hydro.pressure_floor") > 0)
+      p.runs.push_back("floors: density/pressure floors after each step (counted)");
+    else p.skips.push_back("floors: off — no floor pass");
+  }
   const long long max_level = params.get_int("amr.max_level");
   if (max_level > 0) {
     std::string criteria;
@@ -60,7 +97,10 @@ Pipeline describe_pipeline(const Params& params) {
     p.skips.push_back("AMR: off — no flagging, clustering or regridding, no inter-level interpolation, restriction "
                       "or refluxing, no flux capture");
     p.idle.insert(p.idle.end(), {"restriction", "reflux", "regrid", "gravity_setup"});
+    for (const char* kind : {"hydro.old_state", "hydro.flux_registers", "gravity.old_state"})
+      if (std::find(p.unallocated.begin(), p.unallocated.end(), kind) == p.unallocated.end()) p.unallocated.push_back(kind);
   }
+  if (no_particle_criterion(params)) p.unallocated.push_back("particles.density_scratch");
   const bool gravity = params.get_bool("gravity.enabled");
   const bool particles = params.get_bool("particles.enabled");
   if (gravity) {
@@ -68,12 +108,15 @@ Pipeline describe_pipeline(const Params& params) {
     p.runs.push_back("gravity: " + params.get_string("gravity.boundary") + " FFT Poisson solve on the root level" +
                      (max_level > 0 ? ", hypre multigrid on refined levels" : "") + ", accelerations of order " +
                      std::to_string(params.get_int("gravity.gradient_order")) +
-                     (gas ? ", gas sources (half kicks around the sweeps)" : "; the gas neither gravitates nor feels gravity"));
-    if (!gas) p.idle.push_back("gravity_source");
+                     (gas ? ", gas sources (half kicks around the sweeps)"
+                          : hydro ? "; the gas neither gravitates nor feels gravity" : "; particles only (no gas)"));
+    if (!gas && hydro) p.idle.push_back("gravity_source");  // (particles only: idle already)
   } else {
     p.skips.push_back("gravity: off — no deposit, no Poisson solve, no potential or acceleration arrays");
     p.idle.insert(p.idle.end(), {"gravity_deposit", "gravity_poisson", "gravity_accel", "gravity_source"});
     if (max_level > 0) p.idle.push_back("gravity_setup");  // (a uniform grid has it idle already)
+    for (const std::string& kind : memory_kinds())
+      if (kind.rfind("gravity.", 0) == 0 && (max_level > 0 || kind != "gravity.old_state")) p.unallocated.push_back(kind);
   }
   if (particles) {
     p.runs.push_back("particles: " + params.get_string("particles.deposit") +
@@ -81,19 +124,23 @@ Pipeline describe_pipeline(const Params& params) {
   } else {
     p.skips.push_back("particles: none — no particle arrays, push or migration");
     p.idle.insert(p.idle.end(), {"particle_kick", "particle_drift", "particle_migrate", "particle_accel"});
+    p.unallocated.insert(p.unallocated.end(), {"particles", "particles.acceleration"});
   }
   if (params.get_bool("cosmology.enabled")) {
-    p.runs.push_back("cosmology: a(t) from the Friedmann equation, 1/a on fluxes, drift and forces, expansion sources "
-                     "(half steps around the sweeps), particle drag, Poisson source over a, step limit da/a <= " +
+    p.runs.push_back(std::string("cosmology: a(t) from the Friedmann equation for each step's pieces, 1/a on ") +
+                     (hydro ? "fluxes, " : "") + "drift and forces, " +
+                     (hydro ? "gas expansion sources (half steps around the sweeps), " : "") +
+                     "particle drag, Poisson source over a, step limit da/a <= " +
                      std::to_string(params.get_real("cosmology.max_expansion")));
   } else {
     p.skips.push_back("cosmology: off — no expansion terms (a = 1)");
-    p.idle.push_back("expansion");
+    p.idle.push_back("expansion_background");
+    if (hydro) p.idle.push_back("expansion");
   }
   if (params.get_int("output.checkpoint_interval") > 0 || params.get_real("output.checkpoint_minutes") > 0)
     p.runs.push_back("checkpoints: every " + std::to_string(params.get_int("output.checkpoint_interval")) +
                      " cycles / " + std::to_string(params.get_real("output.checkpoint_minutes")) + " minutes");
-  if (!(params.get_real("hydro.density_floor") > 0 || params.get_real("hydro.pressure_floor") > 0))
+  if (hydro && !(params.get_real("hydro.density_floor") > 0 || params.get_real("hydro.pressure_floor") > 0))
     p.idle.push_back("floors");
   return p;
 }
@@ -102,8 +149,13 @@ std::string profile_json(const Simulation& sim) {
   const Comm& comm = Comm::world();
   std::string s = "{\n  \"problem\": \"" + sim.params().get_string("problem.name") + "\",\n";
   char buf[256];
-  std::snprintf(buf, sizeof buf, "  \"ranks\": %d,\n  \"cycles\": %lld,\n  \"levels\": %d,\n  \"cell_updates\": %.17g,\n",
-                comm.size(), sim.cycle(), sim.num_levels(), sim.cell_updates());
+  Index cells = 0;
+  for (int l = 0; l < sim.num_levels(); ++l) cells += sim.hierarchy().level(l).cells();
+  std::snprintf(buf, sizeof buf,
+                "  \"ranks\": %d,\n  \"cycles\": %lld,\n  \"levels\": %d,\n  \"cells\": %lld,\n  \"cell_updates\": %.17g,\n"
+                "  \"wall_seconds\": %.6g,\n",
+                comm.size(), sim.cycle(), sim.num_levels(), (long long)cells, sim.cell_updates(),
+                comm.max(sim.wall_seconds_so_far()));
   s += buf;
   s += "  \"operators\": {\n";
   const auto& ops = known_operators();
@@ -115,7 +167,20 @@ std::string profile_json(const Simulation& sim) {
                   ops[n].c_str(), calls, worst, mean, n + 1 < ops.size() ? "," : "");
     s += buf;
   }
-  s += "  }\n}\n";
+  s += "  },\n  \"memory\": {\n";
+  const MemoryLedger& memory = sim.memory();
+  std::snprintf(buf, sizeof buf, "    \"peak_bytes\": %.17g,\n    \"kinds\": {\n",
+                comm.max(static_cast<double>(memory.peak())));
+  s += buf;
+  const auto& kinds = memory_kinds();
+  for (std::size_t n = 0; n < kinds.size(); ++n) {
+    const double peak = comm.max(static_cast<double>(memory.peak(kinds[n])));
+    const double allocated = comm.sum(static_cast<double>(memory.allocated(kinds[n])));
+    std::snprintf(buf, sizeof buf, "      \"%s\": {\"peak_bytes\": %.17g, \"allocated_bytes\": %.17g}%s\n", kinds[n].c_str(),
+                  peak, allocated, n + 1 < kinds.size() ? "," : "");
+    s += buf;
+  }
+  s += "    }\n  }\n}\n";
   return s;
 }
 

@@ -47,6 +47,9 @@ ParamSchema build_schema() {
                    return (c > 0.0 && c <= 1.0) ? "" : "must be in (0, 1]";
                  }));
 
+  s.declare(spec("hydro.enabled", T::Bool, V{true},
+                 "evolve the gas (false: particles only — no gas fields, sweeps, ghost fill, flux registers or gas "
+                 "time-step limit; needs particles, gravity.gas = false, a uniform grid and no other hydro key)"));
   s.declare(spec("hydro.gamma", T::Real, V{5.0 / 3.0}, "adiabatic index of the ideal gas", -1, {}, check_greater(1.0)));
   s.declare(spec("hydro.reconstruction", T::String, V{std::string("ppm")}, "spatial reconstruction (PPM: Colella & Woodward 1984)", -1,
                  {"pcm", "plm", "ppm"}));
@@ -262,6 +265,23 @@ Params load_parameters(const std::string& path, const std::vector<std::string>& 
       params.fail("amr.criteria.overdensity.particles", "needs particles.enabled = true");
     if (!params.get_bool("gravity.gas") && !params.get_bool("particles.enabled"))
       params.fail("gravity.gas", "with gravity.gas = false only particles gravitate: set particles.enabled = true");
+  }
+  if (!params.get_bool("hydro.enabled")) {
+    // Particles only: nothing may need the gas.
+    if (!params.get_bool("particles.enabled"))
+      params.fail("hydro.enabled", "without the gas there is nothing to evolve: set particles.enabled = true");
+    if (params.get_bool("gravity.gas"))
+      params.fail("hydro.enabled", "the gas gravitates and feels gravity (gravity.gas = true): it must be evolved");
+    if (params.get_int("amr.max_level") > 0)
+      params.fail("hydro.enabled", "a particles-only run is a uniform grid (amr.max_level = 0)");
+    for (const std::string& key : params.given_keys())
+      if (key.rfind("hydro.", 0) == 0 && key != "hydro.enabled")
+        params.fail(key, "configures the gas, which hydro.enabled = false does not evolve; leave it out");
+    for (int d = 0; d < 3; ++d) {
+      const std::string bkey = std::string("domain.boundary.") + axis[d];
+      for (const std::string& b : params.get_string_list(bkey))
+        if (b == "inflow") params.fail(bkey, "an inflow boundary feeds the gas, which hydro.enabled = false does not evolve");
+    }
   }
   if (params.get_bool("cosmology.enabled")) {
     if (params.get_real("cosmology.omega_baryon") > params.get_real("cosmology.omega_matter"))

@@ -6,12 +6,14 @@
 #include <cstdio>
 #include <csignal>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <tuple>
 
 #include "strata/core/error.hpp"
 #include "strata/core/sum.hpp"
 #include "strata/core/log.hpp"
+#include "strata/driver/pipeline.hpp"
 #include "strata/io/xdmf.hpp"
 #include "strata/parallel/distribution.hpp"
 
@@ -77,7 +79,11 @@ Simulation::Simulation(const Params& params, const Comm& comm) : params_(params)
   const ProblemInfo* info = ProblemRegistry::instance().find(params_.get_string("problem.name"));
   problem_ = info->create(ProblemContext{params_, geometry_, hydro_config_.gamma, cosmology_.get()});
   hydro_config_.fields.scalars = problem_->scalars();
-  hydro_ = std::make_unique<HydroSolver>(hydro_config_);
+  // Particles only (hydro.enabled = false): no solver, no gas fields, nothing of the gas runs.
+  hydro_enabled_ = params_.get_bool("hydro.enabled");
+  if (hydro_enabled_) hydro_ = std::make_unique<HydroSolver>(hydro_config_);
+  else if (!hydro_config_.fields.scalars.empty())
+    params_.fail("hydro.enabled", "problem " + info->name + " advects passive scalars with the gas, which would not be evolved");
   for (int d = 0; d < 3; ++d)
     for (int side = 0; side < 2; ++side)
       if (geometry_.boundary[static_cast<std::size_t>(d)][static_cast<std::size_t>(side)] == Boundary::Inflow &&
@@ -132,21 +138,29 @@ void Simulation::initialise() {
     tiles = tile_box(domain, max_patch, blocking);
   }
 
-  std::vector<FieldInfo> fields = {{"density", -1}, {"momentum_x", 0}, {"momentum_y", 1}, {"momentum_z", 2},
-                                   {"energy", -1}};
-  if (hydro_config_.fields.dual_energy) fields.push_back({"internal_energy_density", -1});
-  for (const std::string& name : hydro_config_.fields.scalars) fields.push_back({name + "_density", -1});
+  // Each field's bytes go to the ledger under its kind (memory_kinds(): the ghost cells under
+  // "hydro.ghosts", old states under "hydro.old_state").
+  // Without the gas the hierarchy has no fields: only the patches gravity and particles live on.
+  std::vector<FieldInfo> fields;
+  if (hydro_enabled_) {
+    fields = {{"density", -1, "hydro.state"}, {"momentum_x", 0, "hydro.state"}, {"momentum_y", 1, "hydro.state"},
+              {"momentum_z", 2, "hydro.state"}, {"energy", -1, "hydro.state"}};
+    if (hydro_config_.fields.dual_energy) fields.push_back({"internal_energy_density", -1, "hydro.dual_energy"});
+    for (const std::string& name : hydro_config_.fields.scalars) fields.push_back({name + "_density", -1, "hydro.scalars"});
+  }
   const Index ratio = params_.get_int("amr.refinement_ratio");
-  hierarchy_ = std::make_unique<Hierarchy>(geometry_, ratio, std::move(fields), hydro_->ghosts(), std::move(tiles), comm_);
+  const Index ghost_width = hydro_ ? hydro_->ghosts() : 0;
+  hierarchy_ = std::make_unique<Hierarchy>(geometry_, ratio, std::move(fields), ghost_width, std::move(tiles), comm_,
+                                           &memory_);
   // The coarse cells under a fine level's ghost zones and their slope stencil must be interior
   // cells of the parent (Hierarchy::properly_nested).
-  nest_buffer_ = (hydro_->ghosts() + ratio - 1) / ratio + 1;
+  nest_buffer_ = (ghost_width + ratio - 1) / ratio + 1;
   if (max_level_ > 0)
     hierarchy_->set_prolong_fix([this](const FieldSet& coarse, FieldSet& fine, const Box& region, const IntVect& r) {
       prolong_fallbacks_ += keep_positive(coarse, fine, region, r);
     });
   problem_->prepare(root(), comm_);
-  set_initial_state(root());
+  if (hydro_enabled_) set_initial_state(root());
   level_time_.assign(1, time_);
   step_start_.assign(1, time_);
   step_end_.assign(1, time_);
@@ -189,7 +203,10 @@ void Simulation::initialise() {
       } else {
         hierarchy_->regrid(k + 1, std::move(boxes), {});
       }
-      if (particles_) particles_->assign_to_hierarchy(*hierarchy_);
+      if (particles_) {
+        particles_->assign_to_hierarchy(*hierarchy_);
+        memory_.set("particles", particles_->bytes());
+      }
       level_time_.push_back(time_);
       step_start_.push_back(time_);
       step_end_.push_back(time_);
@@ -207,7 +224,8 @@ void Simulation::initialise() {
   log::info(log::format("strata: problem ", params_.get_string("problem.name"), ", ", geometry_.dimensionality(), "D, root ",
                         geometry_.root_dims[0], "x", geometry_.root_dims[1], "x", geometry_.root_dims[2], ", ",
                         num_levels(), " level(s) (", levels, ") on ", comm_.size(), " rank(s), ",
-                        to_string(hydro_config_.reconstruction), "+", to_string(hydro_config_.riemann)));
+                        hydro_ ? std::string(to_string(hydro_config_.reconstruction)) + "+" + to_string(hydro_config_.riemann)
+                               : std::string("particles only (no gas)")));
 }
 
 void Simulation::set_initial_state(Level& level) {
@@ -307,7 +325,8 @@ void Simulation::expand(int l, double dt, double hubble, bool old_state) {
 double Simulation::compute_dt() {
   ScopedTimer t(timers_, "timestep");
   // Comoving: Δt ≤ C a Δx / max(|v| + c) (the fluxes carry 1/a), and Δa/a ≤ max_expansion.
-  double dt = cfl_ * scale_factor(time_) / level_rate(0);
+  // Particles only: no gas, no CFL limit from it.
+  double dt = hydro_ ? cfl_ * scale_factor(time_) / level_rate(0) : std::numeric_limits<double>::infinity();
   if (gravity_) dt = std::min(dt, gravity_timestep());
   if (cosmology_) dt = std::min(dt, max_expansion_ / hubble_rate(time_));
   if (time_ + dt > stop_time_) dt = stop_time_ - time_;
@@ -389,13 +408,17 @@ void Simulation::level_step(int l, double dt, double t_new) {
   const bool has_child = l + 1 < num_levels();
   // Split step (Strang): expansion ½Δt, gravity kick ½Δt, sweeps Δt, kick ½Δt, expansion ½Δt; each
   // piece takes a and H at its own middle (step_background).
-  const StepBackground bg = step_background(level_time_[ul], dt);
-  if (cosmology_) expand(l, 0.5 * dt, bg.h_open);
+  StepBackground bg;
+  if (cosmology_) {
+    ScopedTimer t(timers_, "expansion_background");
+    bg = step_background(level_time_[ul], dt);
+  }
+  if (cosmology_ && hydro_) expand(l, 0.5 * dt, bg.h_open);
   if (gravity_) {  // opening half-kick with g^n (src/driver/gravity.cpp)
     gravity_kick(l, 0.5 * dt, bg.a_open);
     if (l == 0) particle_kick(0.5 * dt, bg.a_open, bg.h_open);
   }
-  fill_level_ghosts(l);
+  if (hydro_) fill_level_ghosts(l);
   if (has_child) {
     // The state at t^n for the finer levels' time interpolation: the opening pieces taken back out.
     hierarchy_->save_old_state(l);
@@ -403,7 +426,7 @@ void Simulation::level_step(int l, double dt, double t_new) {
     if (cosmology_) expand(l, -0.5 * dt, bg.h_open, true);
     registers_[ul + 1]->reset();
   }
-  {
+  if (hydro_) {
     ScopedTimer t(timers_, "hydro_sweeps");
     std::array<int, 3> order{};
     int n = 0;
@@ -414,22 +437,36 @@ void Simulation::level_step(int l, double dt, double t_new) {
     const double dt_flux = cosmology_ ? dt / bg.a_mid : dt;  // the fluxes' 1/a
     FluxRegister* as_fine = l > 0 ? registers_[ul].get() : nullptr;
     FluxRegister* as_coarse = has_child ? registers_[ul + 1].get() : nullptr;
+    // Each direction's sweeps over the level are timed apart (hydro_sweep_x/y/z: one call per
+    // level step); hydro_sweeps holds them and the dual-energy passes before and after.
+    std::array<double, 3> sweep_seconds{0.0, 0.0, 0.0};
     for (int p : level.local_patches()) {
       const bool fine_faces = as_fine && as_fine->has_fine_faces(p);
       const bool coarse_faces = as_coarse && as_coarse->has_coarse_faces(p);
-      if (!fine_faces && !coarse_faces) {
-        hydro_->advance(level.data(p), order, n, dt_flux, dx, scratch_);
-        continue;
-      }
       // The fluxes through coarse-fine faces go to the flux registers (refluxing).
-      hydro_->advance(level.data(p), order, n, dt_flux, dx, scratch_,
-                      [&](int dir, const Box& faces, const std::vector<double>& flux) {
-                        if (fine_faces) as_fine->add_fine(p, dir, faces, flux.data(), dt_flux);
-                        if (coarse_faces) as_coarse->add_coarse(p, dir, faces, flux.data(), dt_flux);
-                      });
+      HydroSolver::FluxSink sink;
+      if (fine_faces || coarse_faces)
+        sink = [&](int dir, const Box& faces, const std::vector<double>& flux) {
+          if (fine_faces) as_fine->add_fine(p, dir, faces, flux.data(), dt_flux);
+          if (coarse_faces) as_coarse->add_coarse(p, dir, faces, flux.data(), dt_flux);
+        };
+      FieldSet& u = level.data(p);
+      hydro_->begin_step(u, order, n, scratch_);
+      for (int s = 0; s < n; ++s) {
+        const double start = wall_seconds();
+        hydro_->sweep(u, order, s, dt_flux, dx, scratch_, sink);
+        sweep_seconds[static_cast<std::size_t>(order[static_cast<std::size_t>(s)])] += wall_seconds() - start;
+      }
+      hydro_->end_step(u, scratch_);
     }
+    static const char* sweep_timer[3] = {"hydro_sweep_x", "hydro_sweep_y", "hydro_sweep_z"};
+    for (int s = 0; s < n; ++s) {
+      const int d = order[static_cast<std::size_t>(s)];
+      timers_.add(sweep_timer[d], sweep_seconds[static_cast<std::size_t>(d)]);
+    }
+    note_sweep_scratch();
   }
-  if (hydro_config_.density_floor > 0.0 || hydro_config_.pressure_floor > 0.0) {
+  if (hydro_ && (hydro_config_.density_floor > 0.0 || hydro_config_.pressure_floor > 0.0)) {
     ScopedTimer t(timers_, "floors");
     long long raised = 0;
     for (int p : level.local_patches()) raised += apply_floors(level.data(p), hydro_config_);
@@ -446,7 +483,7 @@ void Simulation::level_step(int l, double dt, double t_new) {
                    scale_factor(t_new));
     gravity_kick(l, 0.5 * dt, bg.a_close);
   }
-  if (cosmology_) expand(l, 0.5 * dt, bg.h_close);
+  if (cosmology_ && hydro_) expand(l, 0.5 * dt, bg.h_close);
   cell_updates_ += double(level.cells());
   ++level_steps_[ul];
   step_start_[ul] = level_time_[ul];
@@ -469,7 +506,10 @@ void Simulation::level_step(int l, double dt, double t_new) {
   const bool parent_rebuilds = l > 0 && t_new == step_end_[ul - 1] && level_steps_[ul - 1] % regrid_interval_ == 0;
   if (l < max_level_ && level_steps_[ul] % regrid_interval_ == 0 && !parent_rebuilds) regrid(l);
   if (particles_ && l == 0) {  // closing particle half-kick, every level's g at t^{n+1}
-    if (max_level_ > 0) particles_->assign_to_hierarchy(*hierarchy_);  // the levels may have changed
+    if (max_level_ > 0) {
+      particles_->assign_to_hierarchy(*hierarchy_);  // the levels may have changed
+      memory_.set("particles", particles_->bytes());
+    }
     particle_accelerations();
     particle_kick(0.5 * dt, bg.a_close, bg.h_close);
   }
@@ -536,15 +576,27 @@ void Simulation::rebuild_registers(int from) {
   // may be rebuilt (a regrid of the levels above `base` happens while level base-1 is mid-step).
   registers_.resize(static_cast<std::size_t>(num_levels()));
   registers_[0].reset();
-  for (int l = std::max(1, from); l < num_levels(); ++l)
+  for (int l = std::max(1, from); l < num_levels(); ++l) {
     registers_[static_cast<std::size_t>(l)] =
         std::make_unique<FluxRegister>(hierarchy_->level(l - 1), hierarchy_->level(l), hierarchy_->num_fields());
+    registers_[static_cast<std::size_t>(l)]->claim_memory(&memory_, "hydro.flux_registers");
+  }
+}
+
+void Simulation::note_sweep_scratch() {
+  // The sweep's reused buffers grow to the largest patch and stay: their size after a step.
+  std::size_t bytes = (scratch_.flags.capacity() + 0) * sizeof(unsigned char) +
+                      (scratch_.neighbour_energy.capacity() + scratch_.captured.capacity()) * sizeof(double);
+  for (hydro::PencilBuffer* b : {&scratch_.cells, &scratch_.left, &scratch_.right, &scratch_.flux})
+    bytes += static_cast<std::size_t>(b->view().num_vars) * static_cast<std::size_t>(b->length()) * sizeof(double);
+  memory_.set("hydro.sweep_scratch", bytes);
 }
 
 std::unique_ptr<Level> Simulation::particle_density(int k) const {
   const Level& level = hierarchy_->level(k);
   auto density = std::make_unique<Level>(geometry_, k, level.ratio_to_root(), level.boxes(), level.owner(), IntVect{0, 0, 0},
-                                         std::vector<FieldInfo>{{"particle_density", -1}}, comm_);
+                                         std::vector<FieldInfo>{{"particle_density", -1, "particles.density_scratch"}}, comm_,
+                                         &memory_);
   gravity::deposit(*density, 0, *particles_, gravity::DepositKernel::CIC, gravity::DepositMode::Replace);
   return density;
 }
@@ -714,6 +766,7 @@ void Simulation::fill_inflow(const Level& level, double t, FieldSet& u, int dim,
 }
 
 void Simulation::check_state() {
+  if (!hydro_) return;  // particles only: no gas state to check
   std::string message;
   for (int l = 0; l < num_levels() && message.empty(); ++l) {
     const Level& level = hierarchy_->level(l);
@@ -776,6 +829,17 @@ io::SnapshotInfo Simulation::snapshot_info() const {
 std::vector<io::OutputVariable> Simulation::output_variables() const {
   std::vector<io::OutputVariable> vars;
   const HydroConfig cfg = hydro_config_;
+  if (!hydro_) {  // particles only: no gas fields; the potential below
+    if (gravity_) {
+      const Hierarchy* g = gravity_.get();
+      vars.push_back({"potential", {}, [g](const Level& level, int p, double* out) {
+                        const FieldSet& w = g->level(level.index()).data(p);
+                        Index at = 0;
+                        for_each_cell(w.interior(), [&](Index i, Index j, Index k) { out[at++] = w(kPotential, i, j, k); });
+                      }});
+    }
+    return vars;
+  }
   auto each = [](const FieldSet& u, double* out, auto&& f) {
     Index at = 0;
     for_each_cell(u.interior(), [&](Index i, Index j, Index k) { out[at++] = f(u.layout().index(i, j, k)); });
@@ -941,6 +1005,7 @@ Totals Simulation::totals() const {
   // Per patch, the sum over its cells not covered by the next finer level, in cell order; gathered
   // per patch and summed in level and patch order (the same on any number of ranks).
   const int nf = hierarchy_->num_fields();
+  if (nf == 0) return Totals{};  // particles only: no gas
   std::vector<CompensatedSum> total(static_cast<std::size_t>(nf));
   for (int l = 0; l < num_levels(); ++l) {
     const Level& level = hierarchy_->level(l);
@@ -1030,7 +1095,7 @@ void Simulation::run() {
       write_output();
     }
   }
-  {
+  if (hydro_) {
     ScopedTimer t(timers_, "state_check");
     check_state();
   }
@@ -1040,7 +1105,7 @@ void Simulation::run() {
   char buf[300];
   std::snprintf(buf, sizeof buf, "conservation: mass %.3e, energy %.3e (relative change over the run)",
                 rel(start.mass, end.mass), rel(start.energy, end.energy));
-  log::info(buf);
+  if (hydro_) log::info(buf);
   if (floor_cells_ > 0) log::warning(log::format("floors acted on ", floor_cells_, " cell updates in this run"));
   if (mg_solves_ > 0) {
     char mg[200];
@@ -1066,6 +1131,38 @@ void Simulation::run() {
     log::warning(log::format("first-order flux correction replaced ", fallbacks,
                              " face fluxes in this run (cells the high-order update would have left non-positive)"));
   log::info(timing_table());
+  log::info(memory_table());
+}
+
+std::string Simulation::memory_table() const {
+  // Per kind: the most bytes held at once on the busiest rank, and every claim summed over ranks.
+  std::string s = "memory kind                   peak MB    allocated MB\n";
+  std::string never;
+  for (const std::string& kind : memory_kinds()) {
+    const double peak = comm_.max(static_cast<double>(memory_.peak(kind)));
+    const double allocated = comm_.sum(static_cast<double>(memory_.allocated(kind)));
+    if (allocated == 0.0) {
+      never += (never.empty() ? "" : ", ") + kind;
+      continue;
+    }
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "%-26s %10.3f %15.3f\n", kind.c_str(), peak / 1e6, allocated / 1e6);
+    s += buf;
+  }
+  for (const auto& [kind, k] : memory_.kinds())
+    if (std::find(memory_kinds().begin(), memory_kinds().end(), kind) == memory_kinds().end())
+      log::warning("memory kind " + kind + " is not in memory_kinds()");
+  Index cells = 0;
+  for (int l = 0; l < num_levels(); ++l) cells += hierarchy_->level(l).cells();
+  const double peak_sum = comm_.sum(static_cast<double>(memory_.peak()));
+  char buf[300];
+  std::snprintf(buf, sizeof buf, "peak of all kinds together %.3f MB on the busiest rank; %.1f bytes per cell (the ranks' "
+                "peaks over the %lld cells of the final hierarchy)",
+                comm_.max(static_cast<double>(memory_.peak())) / 1e6, peak_sum / double(std::max<Index>(cells, 1)),
+                (long long)cells);
+  s += buf;
+  if (!never.empty()) s += "\nnever allocated: " + never;
+  return s;
 }
 
 std::string Simulation::timing_table() const {

@@ -6,7 +6,7 @@ set -euo pipefail
 strata="$1"; problem="$2"; work="$3"
 rm -rf "$work"; mkdir -p "$work"
 # The gas gravitates too, so every coupling (gas deposit, gas kicks, particle kicks) is exercised.
-common=(--quiet --set gravity.gas=true --set problem.two_body.gas_density=1e-2 --set problem.two_body.gas_pressure=1e-3)
+common=(--quiet --set hydro.enabled=true --set gravity.gas=true --set problem.two_body.gas_density=1e-2 --set problem.two_body.gas_pressure=1e-3)
 newest() { ls "$1"/checkpoint_[0-9][0-9][0-9][0-9].h5 | sort | tail -n 1; }
 echo "== restart midway on the same rank count: bit for bit"
 "$strata" run "$problem" "${common[@]}" --output "$work/full" --set time.max_cycles=40

@@ -178,7 +178,7 @@ TEST(GravityCoupling, GivenGasAndParticlesInAPeriodicBox_ThenTheTotalMomentumIsC
   // force (gas–gas, gas–particle, particle–particle) is equal and opposite.
   auto sim = make("problems/gravity/two_body.toml",
                   {"domain.boundary.x=[\"periodic\", \"periodic\"]", "domain.boundary.y=[\"periodic\", \"periodic\"]",
-                   "domain.boundary.z=[\"periodic\", \"periodic\"]", "gravity.boundary=\"periodic\"", "gravity.gas=true",
+                   "domain.boundary.z=[\"periodic\", \"periodic\"]", "gravity.boundary=\"periodic\"", "hydro.enabled=true", "gravity.gas=true",
                    "problem.two_body.gas_density=0.05", "problem.two_body.gas_pressure=0.01", "problem.two_body.mass_ratio=0.5",
                    "time.max_cycles=40"},
                   "coupling");
@@ -210,7 +210,8 @@ TEST(GravityCoupling, GivenGasAndParticlesInAPeriodicBox_ThenTheTotalMomentumIsC
 TEST(GravityAmr, GivenTheTwoBodyOrbitInsideARefinedLevel_ThenTheParticlesUseItsForceAndKeepEnergyAndMomentum) {
   // Three orbits with the particles owned by a level of twice the root's resolution.
   std::unique_ptr<Simulation> sim;
-  const Orbit o = two_body_orbit({"amr.max_level=1", "amr.criteria.region.boxes=[0.25,0.25,0.25,0.75,0.75,0.75]",
+  // (particles-only runs are uniform grids: the gas is on, decoupled, as before that mode existed)
+  const Orbit o = two_body_orbit({"hydro.enabled=true", "amr.max_level=1", "amr.criteria.region.boxes=[0.25,0.25,0.25,0.75,0.75,0.75]",
                                   "mesh.max_patch_size=32", "time.stop_time=6.6643244"},
                                  "two_body_amr", sim);
   std::printf("two-body on a refined level, %lld steps, %.3f orbits: max |dE/E| %.3e, max |total momentum| %.3e of m v, "

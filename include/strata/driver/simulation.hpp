@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "strata/core/memory.hpp"
 #include "strata/core/params.hpp"
 #include "strata/core/timer.hpp"
 #include "strata/driver/refine.hpp"
@@ -68,12 +69,17 @@ class Simulation {
   const Hierarchy& hierarchy() const { return *hierarchy_; }
   int num_levels() const { return hierarchy_->num_levels(); }
   const Timers& timers() const { return timers_; }
+  // Allocated array bytes per kind on this rank (MemoryLedger; the kinds are memory_kinds()).
+  const MemoryLedger& memory() const { return memory_; }
+  std::string memory_table() const;  // collective: per kind, the peak and allocated bytes
   const Params& params() const { return params_; }
   const Problem& problem() const { return *problem_; }
+  bool hydro_enabled() const { return hydro_ != nullptr; }  // false: particles only, no gas fields
   const Geometry& geometry() const { return geometry_; }
   const std::string& last_output() const { return last_output_; }
   const std::string& last_checkpoint() const { return last_checkpoint_; }
   std::string timing_table() const;
+  double wall_seconds_so_far() const { return wall_seconds() - start_wall_; }  // since construction
   std::vector<const Level*> levels() const;  // every level, root first
 
   // Self-gravity (gravity.enabled): the driver's own fields on the root patches, never part of the
@@ -119,6 +125,7 @@ class Simulation {
   // what the particle overdensity criterion and its mean read.
   std::unique_ptr<Level> particle_density(int k) const;
   void rebuild_registers(int from);
+  void note_sweep_scratch();  // the sweep scratch's bytes into the ledger
   void reflux(int l);  // level l from the register of level l+1 (ρe guarded, see the definition)
   // Hierarchy::ProlongFix: coarse values where prolongation left a fine cell unphysical; returns
   // how many fine cells were replaced.
@@ -143,11 +150,13 @@ class Simulation {
   void restore_gravity(const io::SnapshotData& data, const std::string& checkpoint);
   io::SnapshotInfo snapshot_info() const;  // the attributes of a snapshot of the current state
 
+  mutable MemoryLedger memory_;  // bookkeeping, also of const methods' scratch; first: destroyed after everything that claims bytes in it
   Params params_;
   Comm comm_;
   Geometry geometry_;
   hydro::HydroConfig hydro_config_;
-  std::unique_ptr<hydro::HydroSolver> hydro_;
+  std::unique_ptr<hydro::HydroSolver> hydro_;  // null with hydro.enabled = false (particles only)
+  bool hydro_enabled_ = true;
   std::unique_ptr<CosmologyContext> cosmology_;  // before problem_: the problem keeps a pointer to it
   double max_expansion_ = 0.01;
   std::unique_ptr<Problem> problem_;
