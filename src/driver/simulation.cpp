@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <optional>
 #include <tuple>
 
 #include "strata/core/error.hpp"
@@ -126,7 +127,10 @@ Simulation::Simulation(const Params& params, const Comm& comm) : params_(params)
 Simulation::~Simulation() = default;
 
 void Simulation::initialise() {
-  ScopedTimer t(timers_, "initialise");
+  // "initialise" is the mesh, the initial state and the particles; the first gravity solve is
+  // counted under the gravity operators it runs (so no time is counted twice).
+  std::optional<ScopedTimer> t;
+  t.emplace(timers_, "initialise");
   const Box domain = geometry_.root_box();
   // Tiles of at most mesh.max_patch_size; halved while there are fewer tiles than ranks, so every
   // rank has work (the solution does not depend on the tiling).
@@ -216,6 +220,7 @@ void Simulation::initialise() {
     for (int k = hierarchy_->num_levels() - 1; k >= 1; --k) hierarchy_->restrict_to_parent(k);
     rebuild_registers(1);
   }
+  t.reset();
   if (params_.get_bool("gravity.enabled")) setup_gravity();  // nothing of gravity exists otherwise
   std::string levels;
   for (int l = 0; l < num_levels(); ++l)
