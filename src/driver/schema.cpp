@@ -49,7 +49,7 @@ ParamSchema build_schema() {
 
   s.declare(spec("hydro.enabled", T::Bool, V{true},
                  "evolve the gas (false: particles only — no gas fields, sweeps, ghost fill, flux registers or gas "
-                 "time-step limit; needs particles, gravity.gas = false, a uniform grid and no other hydro key)"));
+                 "time-step limit; needs particles, gravity.gas = false, a uniform grid and no other hydro key nor time.cfl)"));
   s.declare(spec("hydro.gamma", T::Real, V{5.0 / 3.0}, "adiabatic index of the ideal gas", -1, {}, check_greater(1.0)));
   s.declare(spec("hydro.reconstruction", T::String, V{std::string("ppm")}, "spatial reconstruction (PPM: Colella & Woodward 1984)", -1,
                  {"pcm", "plm", "ppm"}));
@@ -290,7 +290,7 @@ Params load_parameters(const std::string& path, const std::vector<std::string>& 
     if (params.get_int("amr.max_level") > 0)
       params.fail("hydro.enabled", "a particles-only run is a uniform grid (amr.max_level = 0)");
     for (const std::string& key : params.given_keys())
-      if (key.rfind("hydro.", 0) == 0 && key != "hydro.enabled")
+      if ((key.rfind("hydro.", 0) == 0 && key != "hydro.enabled") || key == "time.cfl")
         params.fail(key, "configures the gas, which hydro.enabled = false does not evolve; leave it out");
     for (int d = 0; d < 3; ++d) {
       const std::string bkey = std::string("domain.boundary.") + axis[d];

@@ -189,6 +189,7 @@ TEST(Pipeline, GivenHydroDisabled_WhenAnythingNeedsTheGas_ThenTheParametersAreRe
   rejects({"hydro.enabled=false", "particles.enabled=false", "gravity.gas=true"}, "hydro.enabled");
   rejects({"hydro.enabled=false", "hydro.dual_energy=true"}, "hydro.dual_energy");
   rejects({"hydro.enabled=false", "hydro.reconstruction=\"plm\""}, "hydro.reconstruction");
+  rejects({"hydro.enabled=false", "time.cfl=0.5"}, "time.cfl");
   rejects({"hydro.enabled=false", "amr.max_level=1", "amr.criteria.overdensity.particles=[2.0]"}, "hydro.enabled");
   // The same file with the gas on is valid (the gas is then evolved, decoupled).
   EXPECT_NO_THROW(load_parameters(test::problem_path(file), {"hydro.enabled=true"}));
