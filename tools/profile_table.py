@@ -6,8 +6,11 @@ allocated, and what its pipeline skips (from `strata check`). Used for docs/perf
 
 usage: /usr/bin/python3 tools/profile_table.py [--cycles N] [--strata build/bin/strata] [PROBLEM.toml ...]
 
-Shares are of the evolution: the run's wall time less set-up (`initialise`) and snapshots
-(`output`). Operator groups: "sweeps x/y/z" are the per-direction parts of hydro_sweeps (the
+Shares are of the evolution: the sum of the timed operators less set-up (`initialise`) and
+snapshots (`output`), each operator counted once (hydro_sweep_x/y/z are parts of hydro_sweeps
+and not added again). With AMR and gravity, a regrid's multigrid set-up and first solves of new
+levels are counted under both "AMR" and "gravity", so such a row may add up to more than 100%.
+Operator groups: "sweeps x/y/z" are the per-direction parts of hydro_sweeps (the
 rest of it is the dual-energy passes); "gravity" is deposit + Poisson + accelerations + gas
 sources (+ the multigrid set-up); "particles" is kick + drift + migration + interpolation;
 "expansion" is the gas expansion sources + the background a, H of each step. "bytes/cell" is the
@@ -61,6 +64,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("problems", nargs="*")
     ap.add_argument("--cycles", type=int, default=10)
+    ap.add_argument("--keep", help="copy each profile.json here (as <group>_<problem>.json)")
     ap.add_argument("--strata", default=os.path.join(os.path.dirname(__file__), "..", "build", "bin", "strata"))
     a = ap.parse_args(argv)
     problems = a.problems or sorted(glob.glob(os.path.join(os.path.dirname(__file__), "..", "problems", "*", "*.toml")))
@@ -76,8 +80,14 @@ def main(argv=None):
                 continue
             with open(os.path.join(out, "profile.json")) as f:
                 prof = json.load(f)
+            if a.keep:
+                os.makedirs(a.keep, exist_ok=True)
+                tag = os.path.relpath(path, os.path.join(os.path.dirname(__file__), "..", "problems"))
+                with open(os.path.join(a.keep, tag.replace("/", "_").replace(".toml", ".json")), "w") as f:
+                    json.dump(prof, f)
         ops = prof["operators"]
-        evolve = prof["wall_seconds"] - ops["initialise"]["max_seconds"] - ops["output"]["max_seconds"]
+        nested = ("initialise", "output", "hydro_sweep_x", "hydro_sweep_y", "hydro_sweep_z")
+        evolve = sum(v["max_seconds"] for k, v in ops.items() if k not in nested)
         cells = []
         for group, names in GROUPS:
             if names is None:
