@@ -535,28 +535,21 @@ SnapshotData read_snapshot(const std::string& path) {
     info.geometry.boundary[static_cast<std::size_t>(d)] = {b, b};
   }
 
-  if (H5Lexists(file, "checkpoint", H5P_DEFAULT) > 0) {
-    H5Id cp(H5Gopen2(file, "checkpoint", H5P_DEFAULT), H5Gclose);
+  // Every attribute of an optional group, read as doubles by name (the group absent: nothing).
+  auto read_group_attrs = [&](const char* group, std::map<std::string, double>& into) {
+    if (H5Lexists(file, group, H5P_DEFAULT) <= 0) return;
+    H5Id g(H5Gopen2(file, group, H5P_DEFAULT), H5Gclose);
     H5O_info_t oinfo;
-    H5Oget_info(cp, &oinfo);
+    H5Oget_info(g, &oinfo);
     for (hsize_t a = 0; a < oinfo.num_attrs; ++a) {
-      H5Id attr(H5Aopen_by_idx(cp, ".", H5_INDEX_NAME, H5_ITER_INC, a, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
+      H5Id attr(H5Aopen_by_idx(g, ".", H5_INDEX_NAME, H5_ITER_INC, a, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
       char name[256];
       H5Aget_name(attr, sizeof name, name);
-      info.checkpoint_state[name] = read_attr_double(cp, name, path);
+      into[name] = read_attr_double(g, name, path);
     }
-  }
-  if (H5Lexists(file, "outflow", H5P_DEFAULT) > 0) {
-    H5Id out(H5Gopen2(file, "outflow", H5P_DEFAULT), H5Gclose);
-    H5O_info_t oinfo;
-    H5Oget_info(out, &oinfo);
-    for (hsize_t a = 0; a < oinfo.num_attrs; ++a) {
-      H5Id attr(H5Aopen_by_idx(out, ".", H5_INDEX_NAME, H5_ITER_INC, a, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-      char name[256];
-      H5Aget_name(attr, sizeof name, name);
-      info.outflow[name] = read_attr_double(out, name, path);
-    }
-  }
+  };
+  read_group_attrs("checkpoint", info.checkpoint_state);
+  read_group_attrs("outflow", info.outflow);
   if (H5Lexists(file, "levels", H5P_DEFAULT) <= 0) throw InputError(path + ": missing group /levels");
   H5Id lv(H5Gopen2(file, "levels", H5P_DEFAULT), H5Gclose);
   const std::int64_t count = read_attr_int(lv, "count", path);

@@ -457,46 +457,45 @@ std::pair<double, double> gas_and_potential_energy(const Simulation& sim) {
 }
 }  // namespace
 
-TEST(GravityEnergy, GivenTheStableJeansOscillation_ThenGasPlusGravitationalEnergyIsConservedAsTheyExchange) {
+// One period of the stable Jeans oscillation (G = π/4): the largest swing of the gravitational
+// energy W and the largest drift of gas + gravitational energy from their start, and the start's
+// gas energy.
+struct JeansEnergy {
+  double swing = 0, drift = 0, gas0 = 0;
+};
+JeansEnergy jeans_energy_over_a_period(const std::vector<std::string>& extra, const std::string& name) {
   const double G = kPi / 4, omega = 2 * kPi * std::sqrt(0.75);
-  auto sim = make("problems/gravity/jeans.toml",
-                  {"gravity.gravitational_constant=" + std::to_string(G), "problem.jeans.growing_mode=false",
-                   "problem.jeans.amplitude=0.01", "time.stop_time=" + std::to_string(2 * kPi / omega)},
-                  "jeans_energy");
+  std::vector<std::string> sets = {"gravity.gravitational_constant=" + std::to_string(G), "problem.jeans.growing_mode=false",
+                                   "problem.jeans.amplitude=0.01", "time.stop_time=" + std::to_string(2 * kPi / omega)};
+  sets.insert(sets.end(), extra.begin(), extra.end());
+  auto sim = make("problems/gravity/jeans.toml", sets, name);
   const auto [e0, w0] = gas_and_potential_energy(*sim);
-  double swing = 0, drift = 0;
+  JeansEnergy r;
+  r.gas0 = e0;
   while (sim->time() < sim->params().get_real("time.stop_time")) {
     sim->step();
     const auto [e, w] = gas_and_potential_energy(*sim);
-    swing = std::max(swing, std::fabs(w - w0));
-    drift = std::max(drift, std::fabs(e + w - e0 - w0));
+    r.swing = std::max(r.swing, std::fabs(w - w0));
+    r.drift = std::max(r.drift, std::fabs(e + w - e0 - w0));
   }
+  return r;
+}
+
+TEST(GravityEnergy, GivenTheStableJeansOscillation_ThenGasPlusGravitationalEnergyIsConservedAsTheyExchange) {
+  const JeansEnergy r = jeans_energy_over_a_period({}, "jeans_energy");
   std::printf("stable Jeans wave, one period: gravitational energy swings by %.3e, gas + gravitational energy by %.3e "
-              "(%.2e of the swing)\n", swing, drift, drift / swing);
-  EXPECT_LT(drift / swing, 0.02);
+              "(%.2e of the swing)\n", r.swing, r.drift, r.drift / r.swing);
+  EXPECT_LT(r.drift / r.swing, 0.02);
 }
 
 TEST(GravityEnergy, GivenTheMassFluxEnergySource_ThenGasPlusGravitationalEnergyIsConservedToRoundOff) {
   // −F·∇φ̄ at the faces with φ̄ the step average: Σ_faces F Δφ̄ = Σ_i φ̄_i Δρ_i = ΔW exactly for the
   // FFT's symmetric Green's function (periodic: the mean drops out since Σ Δρ = 0).
-  const double G = kPi / 4, omega = 2 * kPi * std::sqrt(0.75);
-  auto sim = make("problems/gravity/jeans.toml",
-                  {"gravity.gravitational_constant=" + std::to_string(G), "problem.jeans.growing_mode=false",
-                   "problem.jeans.amplitude=0.01", "gravity.energy_source=\"mass_flux\"",
-                   "time.stop_time=" + std::to_string(2 * kPi / omega)},
-                  "jeans_energy_flux");
-  const auto [e0, w0] = gas_and_potential_energy(*sim);
-  double swing = 0, drift = 0;
-  while (sim->time() < sim->params().get_real("time.stop_time")) {
-    sim->step();
-    const auto [e, w] = gas_and_potential_energy(*sim);
-    swing = std::max(swing, std::fabs(w - w0));
-    drift = std::max(drift, std::fabs(e + w - e0 - w0));
-  }
+  const JeansEnergy r = jeans_energy_over_a_period({"gravity.energy_source=\"mass_flux\""}, "jeans_energy_flux");
   std::printf("stable Jeans wave, one period, mass-flux energy source: gravitational energy swings by %.3e, gas + "
-              "gravitational energy by %.3e (%.2e of the swing, %.2e of the gas energy)\n", swing, drift, drift / swing,
-              drift / std::fabs(e0));
-  EXPECT_LT(drift, 1e-12 * std::fabs(e0));
+              "gravitational energy by %.3e (%.2e of the swing, %.2e of the gas energy)\n", r.swing, r.drift,
+              r.drift / r.swing, r.drift / std::fabs(r.gas0));
+  EXPECT_LT(r.drift, 1e-12 * std::fabs(r.gas0));
 }
 
 namespace {
