@@ -1092,15 +1092,19 @@ void Simulation::count_outflow(int l, int p, int dir, const Box& faces, const st
   double area = dt_flux;
   for (int d = 0; d < 3; ++d)
     if (d != dir && geometry_.active(d)) area *= level.dx(d);
-  std::vector<Box> covers;
-  if (l + 1 < num_levels())
-    for (const Box& b : hierarchy_->level(l + 1).boxes()) covers.push_back(b.coarsened(hierarchy_->refinement_ratio()));
   const FieldSet* phi = gravity_ ? &gravity_->level(l).data(p) : nullptr;
   for (int side = 0; side < 2; ++side) {
     const Index edge = side == 0 ? level.domain().lo[dir] : level.domain().hi[dir];
     if ((side == 0 ? box.lo[dir] : box.hi[dir]) != edge) continue;
     Box cells = box;  // the boundary layer of cells; the face is on its outer side
     cells.lo[dir] = cells.hi[dir] = edge;
+    // The finer level's boxes over this layer (the finer level counts those faces itself).
+    std::vector<Box> covers;
+    if (l + 1 < num_levels())
+      for (const Box& b : hierarchy_->level(l + 1).boxes()) {
+        const Box c = b.coarsened(hierarchy_->refinement_ratio());
+        if (c.intersects(cells)) covers.push_back(c);
+      }
     const double sign = side == 0 ? -1.0 : 1.0;
     const Index to_face = side == 0 ? 0 : 1;
     for_each_cell(cells, [&](Index i, Index j, Index k) {
