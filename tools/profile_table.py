@@ -86,7 +86,8 @@ def main(argv=None):
                 with open(os.path.join(a.keep, tag.replace("/", "_").replace(".toml", ".json")), "w") as f:
                     json.dump(prof, f)
         ops = prof["operators"]
-        nested = ("initialise", "output", "hydro_sweep_x", "hydro_sweep_y", "hydro_sweep_z")
+        nested = ("initialise", "output", "hydro_sweep_x", "hydro_sweep_y", "hydro_sweep_z", "regrid_flag", "regrid_cluster",
+                  "regrid_reuse")
         evolve = sum(v["max_seconds"] for k, v in ops.items() if k not in nested)
         cells = []
         for group, names in GROUPS:

@@ -22,7 +22,8 @@ const std::vector<std::string>& known_operators() {
       "initialise",    "timestep",       "ghost_fill",     "hydro_sweeps",  "hydro_sweep_x",  "hydro_sweep_y",
       "hydro_sweep_z", "floors",         "gravity_deposit",
       "gravity_setup", "gravity_poisson", "gravity_accel", "gravity_source", "expansion_background", "expansion", "particle_kick", "particle_drift", "particle_migrate",
-      "particle_accel", "restriction",    "reflux",         "regrid",        "state_check",    "output",
+      "particle_accel", "restriction",    "reflux",         "regrid",        "regrid_flag",   "regrid_cluster",
+      "regrid_reuse",   "state_check",    "output",
       "checkpoint",     "restart"};
   return ops;
 }
@@ -32,7 +33,7 @@ const std::vector<std::string>& memory_kinds() {
       "hydro.state",       "hydro.dual_energy",  "hydro.scalars",        "hydro.ghosts",      "hydro.old_state",
       "hydro.flux_registers", "hydro.sweep_scratch", "gravity.potential", "gravity.density", "gravity.acceleration",
       "gravity.ghosts",    "gravity.old_state",  "gravity.fft",          "particles",         "particles.acceleration",
-      "particles.density_scratch"};
+      "particles.density_scratch", "amr.cluster_memo"};
   return kinds;
 }
 
@@ -92,12 +93,13 @@ Pipeline describe_pipeline(const Params& params) {
     p.runs.push_back("AMR: up to " + std::to_string(max_level) + " levels above the root, ratio " +
                      std::to_string(params.get_int("amr.refinement_ratio")) + ", sub-cycled; flags (" + criteria +
                      "), regrid every " + std::to_string(params.get_int("amr.regrid_interval")) +
-                     " steps of a level, coarse-fine interpolation, restriction, refluxing");
+                     " steps of a level (the clustering reused while the flags are unchanged), coarse-fine interpolation, "
+                     "restriction, refluxing");
   } else {
     p.skips.push_back("AMR: off — no flagging, clustering or regridding, no inter-level interpolation, restriction "
                       "or refluxing, no flux capture");
-    p.idle.insert(p.idle.end(), {"restriction", "reflux", "regrid", "gravity_setup"});
-    for (const char* kind : {"hydro.old_state", "hydro.flux_registers", "gravity.old_state"})
+    p.idle.insert(p.idle.end(), {"restriction", "reflux", "regrid", "regrid_flag", "regrid_cluster", "regrid_reuse", "gravity_setup"});
+    for (const char* kind : {"hydro.old_state", "hydro.flux_registers", "gravity.old_state", "amr.cluster_memo"})
       if (std::find(p.unallocated.begin(), p.unallocated.end(), kind) == p.unallocated.end()) p.unallocated.push_back(kind);
   }
   if (no_particle_criterion(params)) p.unallocated.push_back("particles.density_scratch");

@@ -616,6 +616,7 @@ std::unique_ptr<Level> Simulation::particle_density(int k) const {
 
 std::vector<Box> Simulation::refined_boxes(int k) {
   Level& level = hierarchy_->level(k);
+  std::optional<ScopedTimer> flag_timer(std::in_place, timers_, "regrid_flag");
   if (criteria_.stencil() > 0) fill_level_ghosts(k);
   const IntVect ratio = hierarchy_->refinement_ratio();
   // Flag every local patch; every rank then sees every flagged cell (the clustering runs on all
@@ -683,7 +684,18 @@ std::vector<Box> Simulation::refined_boxes(int k) {
   for (std::size_t n = 0; n < all.size(); n += 3) flags.set(all[n], all[n + 1], all[n + 2]);
   flags.grow(flag_buffer_, level.domain());
   for (const Box& b : keep) flags.set(b);
+  flag_timer.reset();
 
+  // The boxes are a function of the flags and of level k's boxes (the nesting) alone: when
+  // neither changed since the last clustering of this level, its boxes are the answer.
+  const std::size_t uk = static_cast<std::size_t>(k);
+  if (cluster_memo_.size() <= uk) cluster_memo_.resize(uk + 1);
+  ClusterMemo& memo = cluster_memo_[uk];
+  if (memo.valid && memo.flags == flags && memo.parent_boxes == level.boxes()) {
+    timers_.add("regrid_reuse", 0.0);
+    return memo.boxes;
+  }
+  ScopedTimer cluster_timer(timers_, "regrid_cluster");
   // Cluster in level k's index space with the blocking factor of level k+1 coarsened, so that the
   // refined boxes are multiples of mesh.blocking_factor and at most mesh.max_patch_size.
   const Index r = ratio[0] > 1 ? ratio[0] : (ratio[1] > 1 ? ratio[1] : ratio[2]);
@@ -698,6 +710,14 @@ std::vector<Box> Simulation::refined_boxes(int k) {
                                      geometry_.active(2) && geometry_.periodic(2)};
   if (k > 0) boxes = enforce_nesting(std::move(boxes), level.boxes(), nest_buffer_, level.domain(), blocking, periodic);
   for (Box& b : boxes) b = b.refined(ratio);
+  memo.valid = true;
+  memo.flags = std::move(flags);
+  memo.parent_boxes = level.boxes();
+  memo.boxes = boxes;
+  std::size_t bytes = 0;
+  for (const ClusterMemo& m : cluster_memo_)
+    bytes += m.flags.bytes() + (m.parent_boxes.capacity() + m.boxes.capacity()) * sizeof(Box);
+  memory_.set("amr.cluster_memo", bytes);
   return boxes;
 }
 

@@ -109,6 +109,42 @@ TEST(AmrPulse, GivenAPulseAdvectedThroughCoarseFineBoundaries_ThenL1IsWithin1Poi
   EXPECT_LE(a.far_max, 1e-3);
 }
 
+// A regrid whose flags did not change since the last one must change nothing: with a static
+// refined region the flags never change, so the run that regrids every second step (each time
+// reusing the last clustering, no rebuild) ends bit-identical to the run that never regrids.
+TEST(AmrRegridSkip, GivenAStaticRegion_WhenRegridding_ThenTheClusteringRunsOnceAndTheRunEqualsOneThatNeverRegrids) {
+  const std::vector<std::string> sets = {"amr.criteria.slope.threshold=[]",
+                                         "amr.criteria.region.boxes=[0.25, 0.25, 0.0, 0.75, 0.75, 1.0, 0.375, 0.375, 0.0, "
+                                         "0.625, 0.625, 1.0]",
+                                         "time.stop_time=0.1"};
+  auto regrids = test::run_problem("problems/hydro/pulse2d_amr.toml", sets, "amr_skip_regrid");
+  auto never = test::run_problem("problems/hydro/pulse2d_amr.toml",
+                                 [&] {
+                                   auto s = sets;
+                                   s.push_back("amr.regrid_interval=1000000");
+                                   return s;
+                                 }(),
+                                 "amr_skip_never");
+  ASSERT_EQ(regrids->num_levels(), 3);
+  const Timers& t = regrids->timers();
+  std::printf("static region: %lld regrids, %lld flaggings, %lld clusterings, %lld reused\n", t.calls("regrid"),
+              t.calls("regrid_flag"), t.calls("regrid_cluster"), t.calls("regrid_reuse"));
+  EXPECT_GT(t.calls("regrid"), 10);
+  EXPECT_EQ(t.calls("regrid_cluster"), 2);  // the initial hierarchy's two levels, never again
+  EXPECT_EQ(t.calls("regrid_reuse"), t.calls("regrid_flag") - 2);
+  EXPECT_EQ(never->timers().calls("regrid"), 0);
+  ASSERT_EQ(regrids->cycle(), never->cycle());
+  for (int l = 0; l < 3; ++l) {
+    const Level& a = regrids->hierarchy().level(l);
+    const Level& b = never->hierarchy().level(l);
+    ASSERT_EQ(a.boxes(), b.boxes());
+    for (int p : a.local_patches())
+      for_each_cell(a.box(p), [&](Index i, Index j, Index k) {
+        for (int v = 0; v < a.data(p).num_fields(); ++v) ASSERT_EQ(a.data(p)(v, i, j, k), b.data(p)(v, i, j, k));
+      });
+  }
+}
+
 namespace {
 // Radius of the density maximum of a radial profile (bins of `width`), refined by the parabola
 // through the peak bin and its neighbours.

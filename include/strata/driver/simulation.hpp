@@ -17,6 +17,7 @@
 #include "strata/gravity/poisson_mg.hpp"
 #include "strata/hydro/hydro.hpp"
 #include "strata/io/snapshot.hpp"
+#include "strata/mesh/cluster.hpp"
 #include "strata/mesh/hierarchy.hpp"
 #include "strata/mesh/interlevel.hpp"
 #include "strata/mesh/level.hpp"
@@ -132,6 +133,14 @@ class Simulation {
   double time_fraction(int l) const;       // where level l's time lies in its parent's step
   void regrid(int base);                   // rebuild levels base+1 ... from the flags
   std::vector<Box> refined_boxes(int k);   // the new level-(k+1) boxes from level k's flags
+  // Per level k, the input of its last clustering (the grown flags and level k's boxes, which the
+  // nesting reads) and the boxes it gave: a regrid whose flags did not change reuses them.
+  struct ClusterMemo {
+    bool valid = false;
+    FlagField flags;
+    std::vector<Box> parent_boxes, boxes;
+  };
+  std::vector<ClusterMemo> cluster_memo_;
   // The particles' CIC density on level k's patches (a scratch level of one field, no ghosts):
   // what the particle overdensity criterion and its mean read.
   std::unique_ptr<Level> particle_density(int k) const;

@@ -39,6 +39,10 @@ class FlagField {
   // fine cells is.
   FlagField coarsened(const IntVect& ratio) const;
 
+  // The same box and the same flags.
+  bool operator==(const FlagField& other) const { return box_ == other.box_ && flags_ == other.flags_; }
+  std::size_t bytes() const { return flags_.capacity(); }
+
  private:
   std::size_t offset(Index i, Index j, Index k) const {
     return static_cast<std::size_t>(((k - box_.lo[2]) * box_.length(1) + (j - box_.lo[1])) * box_.length(0) +
