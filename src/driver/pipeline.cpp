@@ -23,7 +23,7 @@ const std::vector<std::string>& known_operators() {
       "hydro_sweep_z", "floors",         "gravity_deposit",
       "gravity_setup", "gravity_poisson", "gravity_accel", "gravity_source", "expansion_background", "expansion", "particle_kick", "particle_drift", "particle_migrate",
       "particle_accel", "restriction",    "reflux",         "regrid",        "regrid_flag",   "regrid_cluster",
-      "regrid_reuse",   "state_check",    "output",
+      "regrid_reuse",   "regrid_rebuild",   "state_check",    "output",
       "checkpoint",     "restart"};
   return ops;
 }
@@ -98,7 +98,8 @@ Pipeline describe_pipeline(const Params& params) {
   } else {
     p.skips.push_back("AMR: off — no flagging, clustering or regridding, no inter-level interpolation, restriction "
                       "or refluxing, no flux capture");
-    p.idle.insert(p.idle.end(), {"restriction", "reflux", "regrid", "regrid_flag", "regrid_cluster", "regrid_reuse", "gravity_setup"});
+    p.idle.insert(p.idle.end(), {"restriction", "reflux", "regrid", "regrid_flag", "regrid_cluster", "regrid_reuse",
+                                 "regrid_rebuild", "gravity_setup"});
     for (const char* kind : {"hydro.old_state", "hydro.flux_registers", "gravity.old_state", "amr.cluster_memo"})
       if (std::find(p.unallocated.begin(), p.unallocated.end(), kind) == p.unallocated.end()) p.unallocated.push_back(kind);
   }

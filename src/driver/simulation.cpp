@@ -390,10 +390,10 @@ InflowFill Simulation::inflow_of(int l) {
   };
 }
 
-void Simulation::fill_level_ghosts(int l) {
+void Simulation::fill_level_ghosts(int l, Index width) {
   ScopedTimer t(timers_, "ghost_fill");
   if (l == 0) {
-    hierarchy_->fill_ghosts(0, 1.0, inflow_of(0));
+    hierarchy_->fill_ghosts(0, 1.0, width, inflow_of(0));
     return;
   }
   // The parent's boundary rule is evaluated at this level's time.
@@ -405,7 +405,7 @@ void Simulation::fill_level_ghosts(int l) {
       fill_inflow(*parent, t, u, dim, side, region);
     };
   }
-  hierarchy_->fill_ghosts(l, time_fraction(l), inflow_of(l), coarse);
+  hierarchy_->fill_ghosts(l, time_fraction(l), width, inflow_of(l), coarse);
 }
 
 void Simulation::level_step(int l, double dt, double t_new) {
@@ -617,7 +617,8 @@ std::unique_ptr<Level> Simulation::particle_density(int k) const {
 std::vector<Box> Simulation::refined_boxes(int k) {
   Level& level = hierarchy_->level(k);
   std::optional<ScopedTimer> flag_timer(std::in_place, timers_, "regrid_flag");
-  if (criteria_.stencil() > 0) fill_level_ghosts(k);
+  // The criteria read one neighbour on each side: only that layer of ghost cells is filled.
+  if (criteria_.stencil() > 0) fill_level_ghosts(k, criteria_.stencil());
   const IntVect ratio = hierarchy_->refinement_ratio();
   // Flag every local patch; every rank then sees every flagged cell (the clustering runs on all
   // ranks alike, so the new boxes do not depend on the decomposition).
@@ -745,7 +746,10 @@ void Simulation::regrid(int base) {
       };
     }
     const bool added = k + 1 == num_levels();
-    hierarchy_->regrid(k + 1, std::move(boxes), coarse);
+    {
+      ScopedTimer rebuild(timers_, "regrid_rebuild");
+      hierarchy_->regrid(k + 1, std::move(boxes), coarse);
+    }
     if (added) {
       level_time_.push_back(level_time_[uk]);
       step_start_.push_back(level_time_[uk]);
@@ -761,6 +765,7 @@ void Simulation::regrid(int base) {
   level_steps_.resize(n);
   if (changed) {
     ++regrids_;
+    ScopedTimer rebuild(timers_, "regrid_rebuild");
     rebuild_registers(base + 1);
     if (gravity_) sync_gravity_levels(base + 1);
   }

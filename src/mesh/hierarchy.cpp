@@ -151,6 +151,8 @@ void Hierarchy::set_level(int l, std::unique_ptr<Level> level) {
     old_memory_.emplace_back();
     old_valid_.push_back(false);
     plans_.emplace_back();
+    thin_plans_.emplace_back();
+    thin_ghosts_.emplace_back();
   } else {
     levels_[at(l)] = std::move(level);
     old_[at(l)].clear();
@@ -159,7 +161,11 @@ void Hierarchy::set_level(int l, std::unique_ptr<Level> level) {
   }
   // The plan of level l reads levels l-1 and l; that of l+1 reads l.
   plans_[at(l)].reset();
-  if (l + 1 < num_levels()) plans_[at(l + 1)].reset();
+  thin_plans_[at(l)].reset();
+  if (l + 1 < num_levels()) {
+    plans_[at(l + 1)].reset();
+    thin_plans_[at(l + 1)].reset();
+  }
 }
 
 void Hierarchy::truncate(int num_levels) {
@@ -170,6 +176,8 @@ void Hierarchy::truncate(int num_levels) {
   old_memory_.resize(at(num_levels));
   old_valid_.resize(at(num_levels));
   plans_.resize(at(num_levels));
+  thin_plans_.resize(at(num_levels));
+  thin_ghosts_.resize(at(num_levels));
 }
 
 // ---- nesting ------------------------------------------------------------------------------------
@@ -264,9 +272,9 @@ const FieldSet& Hierarchy::old_data(int l, int patch) const {
 // ---- coarse-fine ghost fill ---------------------------------------------------------------------
 
 Hierarchy::CoarseFinePlan Hierarchy::build_plan(const Level& fine, const Level& coarse, bool interior,
-                                                const std::vector<Box>& keep) const {
+                                                const std::vector<Box>& keep, const IntVect* ghosts) const {
   const int l = fine.index();
-  const IntVect g = fine.ghosts();
+  const IntVect g = ghosts ? *ghosts : fine.ghosts();
   const IntVect stencil = slope_stencil(ratio_);
   const std::vector<IntVect> fine_shifts = periodic_shifts(geometry_, fine.domain());
   const std::vector<IntVect> coarse_shifts = periodic_shifts(geometry_, coarse.domain());
@@ -344,6 +352,27 @@ void Hierarchy::fill_ghosts(int l, double alpha, const InflowFill& inflow, const
   interpolate_from_parent(*plans_[at(l)], fine, alpha, coarse_inflow, [&](int p) -> FieldSet& { return fine.data(p); });
   // (a) sibling copies, then (c) physical faces.
   fine.fill_ghosts(inflow);
+}
+
+void Hierarchy::fill_ghosts(int l, double alpha, Index width, const InflowFill& inflow, const InflowFill& coarse_inflow) {
+  check_level(l, "fill_ghosts");
+  Level& fine = level(l);
+  const IntVect g = fine.ghosts_within(width);
+  if (g == fine.ghosts()) {
+    fill_ghosts(l, alpha, inflow, coarse_inflow);
+    return;
+  }
+  if (l > 0) {
+    // The fine ghost cells nearer than `width` get what the full fill gives them: sibling values,
+    // or the interpolation, cell by cell, of the same coarse cells and slopes.
+    if (!thin_plans_[at(l)] || !(thin_ghosts_[at(l)] == g)) {
+      thin_plans_[at(l)] = std::make_unique<CoarseFinePlan>(build_plan(fine, level(l - 1), false, {}, &g));
+      thin_ghosts_[at(l)] = g;
+    }
+    interpolate_from_parent(*thin_plans_[at(l)], fine, alpha, coarse_inflow,
+                            [&](int p) -> FieldSet& { return fine.data(p); });
+  }
+  fine.fill_ghosts(inflow, width);
 }
 
 void Hierarchy::interpolate_from_parent(const CoarseFinePlan& plan, const Level& fine, double alpha,

@@ -1,6 +1,8 @@
 // A level's patches and its ghost fill (same-level exchange, periodic images, physical faces).
 #include "strata/mesh/level.hpp"
 
+#include <algorithm>
+
 #include <stdexcept>
 
 namespace strata {
@@ -66,7 +68,7 @@ Level::Level(const Geometry& geometry, int index, const IntVect& ratio_to_root, 
     data_.emplace_back(boxes_[p], ghosts_, num_fields());
     claim_fields(memory_, data_.back(), fields_);
   }
-  build_ghost_plan();
+  ghost_plan_ = ghost_plan(ghosts_);
 }
 
 Index Level::cells() const {
@@ -85,38 +87,65 @@ std::size_t Level::local_bytes() const {
   return n;
 }
 
-void Level::build_ghost_plan() {
-  ghost_plan_.clear();
-  if (ghosts_ == IntVect{0, 0, 0}) return;
+std::vector<CopyOp> Level::ghost_plan(const IntVect& ghosts) const {
+  std::vector<CopyOp> plan;
+  if (ghosts == IntVect{0, 0, 0}) return plan;
   // Periodic images of the whole level: shifts by the domain length in periodic dimensions.
   const std::vector<IntVect> shifts = periodic_shifts(geometry_, domain_);
   const int me = comm_.rank();
   for (int dst = 0; dst < num_patches(); ++dst) {
-    const Box grown = box(dst).grown(ghosts_);
+    const Box grown = box(dst).grown(ghosts);
     for (int src = 0; src < num_patches(); ++src) {
       if (owner_[static_cast<std::size_t>(dst)] != me && owner_[static_cast<std::size_t>(src)] != me) continue;
       for (const IntVect& shift : shifts) {
         if (src == dst && shift == IntVect{0, 0, 0}) continue;
         const Box region = intersect(grown, box(src).shifted(shift));
-        if (!region.empty()) ghost_plan_.push_back({src, dst, region, shift});
+        if (!region.empty()) plan.push_back({src, dst, region, shift});
       }
     }
   }
+  return plan;
+}
+
+IntVect Level::ghosts_within(Index width) const {
+  IntVect g;
+  for (int d = 0; d < 3; ++d) g[d] = std::min(ghosts_[d], width);
+  return g;
 }
 
 void Level::fill_ghosts(const InflowFill& inflow) {
   exchange(ghost_plan_, owner_, [this](int p) { return is_local(p) ? &data(p) : nullptr; }, 0, num_fields(), comm_);
-  fill_physical_boundaries(inflow);
+  fill_physical_boundaries(inflow, ghosts_);
 }
 
-void Level::fill_physical_boundaries(const InflowFill& inflow) {
-  for (int p : local_) fill_physical_boundaries(data(p), inflow);
+void Level::fill_ghosts(const InflowFill& inflow, Index width) {
+  const IntVect g = ghosts_within(width);
+  if (g == ghosts_) {
+    fill_ghosts(inflow);
+    return;
+  }
+  if (!(thin_ghosts_ == g)) {
+    thin_plan_ = ghost_plan(g);
+    thin_ghosts_ = g;
+  }
+  exchange(thin_plan_, owner_, [this](int p) { return is_local(p) ? &data(p) : nullptr; }, 0, num_fields(), comm_);
+  fill_physical_boundaries(inflow, g);
 }
 
-void Level::fill_physical_boundaries(FieldSet& u, const InflowFill& inflow) const {
+void Level::fill_physical_boundaries(const InflowFill& inflow, const IntVect& ghosts) {
+  const bool whole = ghosts == ghosts_;
+  for (int p : local_) {
+    const Box limit = box(p).grown(ghosts);
+    fill_physical_boundaries(data(p), inflow, whole ? nullptr : &limit);
+  }
+}
+
+void Level::fill_physical_boundaries(FieldSet& u, const InflowFill& inflow, const Box* limit) const {
   // Dimension by dimension over the full grown extent of the others, so that edges and corners
   // outside the domain in several dimensions end up filled consistently (x, then y, then z).
-  const Box& g = u.grown();
+  // Within a limit, each cell still reads only cells within it (the mirror of a cell k layers out
+  // is k layers in; the edge cell of an outflow face is inside).
+  const Box g = limit ? intersect(u.grown(), *limit) : u.grown();
   for (int d = 0; d < 3; ++d) {
     if (!geometry_.active(d) || geometry_.periodic(d)) continue;
     for (int side = 0; side < 2; ++side) {

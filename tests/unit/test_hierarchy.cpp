@@ -462,6 +462,63 @@ INSTANTIATE_TEST_SUITE_P(Layouts, RankIndependence, ::testing::Combine(::testing
                                   (std::get<1>(info.param) ? "boundaries" : "interior");
                          });
 
+class NarrowFill : public ::testing::TestWithParam<std::tuple<int, bool, int>> {};
+
+TEST_P(NarrowFill, GivenRandomData_WhenFilledWithinAWidth_ThenThoseGhostsMatchTheFullFillAndNoOtherIsWritten) {
+  const auto [dim, boundaries, width] = GetParam();
+  // GIVEN two copies of a three-level hierarchy with the same random data, every top-level ghost NaN
+  const Comm comm = Comm::world();
+  auto full = boundaries ? boundary_layout(dim, 3, comm) : interior_layout(dim, 2, 3, comm);
+  auto thin = boundaries ? boundary_layout(dim, 3, comm) : interior_layout(dim, 2, 3, comm);
+  set_random(*full, kNaN);
+  set_random(*thin, kNaN);
+  for (int l : {0, 2}) {
+    // WHEN one is filled whole and the other only within `width` cells of each patch
+    full->fill_ghosts(l, 0.3, inflow_fill);
+    thin->fill_ghosts(l, 0.3, Index(width), inflow_fill);
+    const Level& a = full->level(l);
+    const Level& b = thin->level(l);
+    const IntVect g = b.ghosts_within(Index(width));
+    if (l == 2) {
+      EXPECT_EQ(g, (IntVect{Index(width), dim >= 2 ? Index(width) : 0, dim >= 3 ? Index(width) : 0}));
+    }
+    Index narrow = 0, beyond = 0;
+    for (int p : b.local_patches()) {
+      const FieldSet& x = a.data(p);
+      const FieldSet& y = b.data(p);
+      const Box near = b.box(p).grown(g);
+      for (int f = 0; f < y.num_fields(); ++f)
+        for_each_cell(y.grown(), [&](Index i, Index j, Index k) {
+          const IntVect c{i, j, k};
+          if (y.interior().contains(c)) return;
+          if (near.contains(c)) {
+            // THEN the ghosts within the width hold the full fill's bits
+            ++narrow;
+            const double xv = x(f, i, j, k), yv = y(f, i, j, k);
+            ASSERT_EQ(std::memcmp(&xv, &yv, sizeof(double)), 0)
+                << "level " << l << " patch " << p << " field " << f << " cell " << i << "," << j << "," << k;
+          } else if (l == 2) {
+            // AND the fill wrote nothing farther out (those top-level ghosts are still NaN)
+            ++beyond;
+            ASSERT_TRUE(std::isnan(y(f, i, j, k))) << "level " << l << " patch " << p << " cell " << i << "," << j;
+          }
+        });
+    }
+    EXPECT_GT(comm.sum(std::int64_t{narrow}), 0);
+    if (l == 2) {
+      EXPECT_GT(comm.sum(std::int64_t{beyond}), 0);
+    }
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Layouts, NarrowFill,
+                         ::testing::Combine(::testing::Values(1, 2, 3), ::testing::Bool(), ::testing::Values(1, 2)),
+                         [](const auto& info) {
+                           return std::to_string(std::get<0>(info.param)) + "D_" +
+                                  (std::get<1>(info.param) ? "boundaries" : "interior") + "_width" +
+                                  std::to_string(std::get<2>(info.param));
+                         });
+
 TEST(CoarseFineFill, GivenConstantData_WhenFilled_ThenConservativeInterpolationKeepsTheConstant) {
   // GIVEN a three-level 3D hierarchy holding one constant per field on every level and state
   const Comm comm = Comm::world();

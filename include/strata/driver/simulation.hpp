@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -129,7 +130,8 @@ class Simulation {
   // and refluxing, and a regrid of the finer levels when due.
   void level_step(int l, double dt, double t_new);
   void evolve_level(int l, double t_end);  // sub-steps of level l >= 1 until it reaches t_end
-  void fill_level_ghosts(int l);
+  // Ghost cells of level l within `width` of its patches (all of them by default).
+  void fill_level_ghosts(int l, Index width = std::numeric_limits<Index>::max());
   double time_fraction(int l) const;       // where level l's time lies in its parent's step
   void regrid(int base);                   // rebuild levels base+1 ... from the flags
   std::vector<Box> refined_boxes(int k);   // the new level-(k+1) boxes from level k's flags

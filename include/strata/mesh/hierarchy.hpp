@@ -107,6 +107,9 @@ class Hierarchy {
   // The copy plans of (b) are built at the first fill after a change of level l or l-1 and kept.
   // Throws std::logic_error when level l is not nested deeply enough for (b).
   void fill_ghosts(int l, double alpha, const InflowFill& inflow = {}, const InflowFill& coarse_inflow = {});
+  // The same for the ghost cells within `width` cells of each patch only (Level::fill_ghosts with
+  // a width): what a one-cell stencil needs, for instance the refinement criteria's.
+  void fill_ghosts(int l, double alpha, Index width, const InflowFill& inflow = {}, const InflowFill& coarse_inflow = {});
 
   // Collective: volume-average level l onto the level l-1 cells it covers (average_down).
   void restrict_to_parent(int l);
@@ -144,7 +147,9 @@ class Hierarchy {
   void check_boxes(int l, const std::vector<Box>& boxes) const;
   // The gather plan of `fine` (level l, installed or about to be) from `coarse` (level l-1): for its
   // uncovered ghost cells, or (interior) for its interior cells outside the boxes `keep`.
-  CoarseFinePlan build_plan(const Level& fine, const Level& coarse, bool interior, const std::vector<Box>& keep) const;
+  // `ghosts`: the widths of the ghost cells to fill (not interior); the fine level's by default.
+  CoarseFinePlan build_plan(const Level& fine, const Level& coarse, bool interior, const std::vector<Box>& keep,
+                            const IntVect* ghosts = nullptr) const;
   // Gather level l-1 at time fraction alpha along `plan` and prolong into target_of(patch) for each
   // local patch of `fine` (a level-l level).
   void interpolate_from_parent(const CoarseFinePlan& plan, const Level& fine, double alpha,
@@ -162,6 +167,9 @@ class Hierarchy {
   MemoryLedger* ledger_ = nullptr;
   std::vector<bool> old_valid_;
   std::vector<std::unique_ptr<CoarseFinePlan>> plans_;  // per level (null: not built)
+  // Per level, the plan of the last narrower fill and the widths it was built for.
+  std::vector<std::unique_ptr<CoarseFinePlan>> thin_plans_;
+  std::vector<IntVect> thin_ghosts_;
   ProlongFix prolong_fix_;
 };
 

@@ -77,14 +77,21 @@ class Level {
 
   // Same-level copies (incl. periodic images), then physical boundaries, for all fields.
   void fill_ghosts(const InflowFill& inflow = {});
+  // The same for the ghost cells within `width` cells of each patch (along the level's ghosted
+  // dimensions) only: the values fill_ghosts gives those cells, at a fraction of the copies. A
+  // width of at least the ghost width is fill_ghosts.
+  void fill_ghosts(const InflowFill& inflow, Index width);
   // The physical-boundary step of fill_ghosts on any field set in this level's index space (a
-  // patch's data or a gathered buffer): its cells beyond the domain's non-periodic faces.
-  void fill_physical_boundaries(FieldSet& data, const InflowFill& inflow) const;
+  // patch's data or a gathered buffer): its cells beyond the domain's non-periodic faces, within
+  // `limit` when it is given (else the whole grown box).
+  void fill_physical_boundaries(FieldSet& data, const InflowFill& inflow, const Box* limit = nullptr) const;
+  // The ghost widths of a fill of `width` cells: min(width, ghost width) per dimension.
+  IntVect ghosts_within(Index width) const;
   const Comm& comm() const { return comm_; }
 
  private:
-  void build_ghost_plan();
-  void fill_physical_boundaries(const InflowFill& inflow);
+  std::vector<CopyOp> ghost_plan(const IntVect& ghosts) const;  // the same-level copies into ghosts
+  void fill_physical_boundaries(const InflowFill& inflow, const IntVect& ghosts);
 
   Geometry geometry_;
   int index_;
@@ -100,6 +107,9 @@ class Level {
   std::vector<int> local_;
   std::vector<FieldSet> data_;
   std::vector<CopyOp> ghost_plan_;
+  // The plan of the last narrower fill and its widths (built at the first such fill).
+  std::vector<CopyOp> thin_plan_;
+  IntVect thin_ghosts_{-1, -1, -1};
   MemoryClaim memory_;
 };
 
