@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 namespace strata {
 
@@ -42,7 +43,6 @@ void flag_cells(const FieldSet& u, const Box& box, const HydroConfig& config, co
   const ArrayLayout& L = u.layout();
   const int l = ctx.level;
   const double* rho = u.field(kDensity);
-  auto pressure = [&](Index n) { return pressure_of(u, config, n); };
   const bool slope_on = !criteria.slope_fields.empty() && !criteria.slope_threshold.empty();
   const double slope_t = slope_on ? threshold_at(criteria.slope_threshold, l) : 0.0;
   bool slope_density = false, slope_pressure = false;
@@ -70,6 +70,21 @@ void flag_cells(const FieldSet& u, const Box& box, const HydroConfig& config, co
   const bool region_on = static_cast<std::size_t>(6 * (l + 1)) <= criteria.regions.size();
   const double* region = region_on ? criteria.regions.data() + 6 * l : nullptr;
   const double pi = 3.14159265358979323846;
+  // The pressure of every cell the criteria read (the box and its face neighbours), once: the
+  // slope, shock and Jeans tests would otherwise evaluate it up to 13 times per cell.
+  const bool need_pressure = (slope_on && slope_pressure) || shock_on || jeans_on;
+  IntVect reach;
+  for (int d = 0; d < 3; ++d) reach[d] = ctx.active[static_cast<std::size_t>(d)] && (slope_on || shock_on) ? 1 : 0;
+  std::vector<double> pressure_scratch;
+  if (need_pressure) {
+    pressure_scratch.resize(static_cast<std::size_t>(L.size()));
+    for_each_cell(box.grown(reach), [&](Index i, Index j, Index k) {
+      const Index n = L.index(i, j, k);
+      pressure_scratch[static_cast<std::size_t>(n)] = pressure_of(u, config, n);
+    });
+  }
+  const double* pr = pressure_scratch.data();
+  auto pressure = [pr](Index n) { return pr[n]; };
 
   for_each_cell(box, [&](Index i, Index j, Index k) {
     const Index n = L.index(i, j, k);

@@ -91,14 +91,20 @@ std::vector<Box> box_difference(const Box& a, const Box& b) {
 std::vector<Box> subtract_boxes(const Box& a, const std::vector<Box>& cut) {
   std::vector<Box> pieces;
   if (!a.empty()) pieces.push_back(a);
+  std::vector<Box> next;
   for (const Box& c : cut) {
     if (pieces.empty()) break;
-    std::vector<Box> next;
+    if (!c.intersects(a)) continue;  // (every piece lies in a: nothing to cut)
+    next.clear();
     for (const Box& p : pieces) {
+      if (!p.intersects(c)) {
+        next.push_back(p);
+        continue;
+      }
       const std::vector<Box> left = box_difference(p, c);
       next.insert(next.end(), left.begin(), left.end());
     }
-    pieces = std::move(next);
+    pieces.swap(next);
   }
   return pieces;
 }
