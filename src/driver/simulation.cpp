@@ -336,17 +336,26 @@ double Simulation::compute_dt() {
   if (gravity_) dt = std::min(dt, gravity_timestep());
   if (cosmology_) dt = std::min(dt, max_expansion_ / hubble_rate(time_));
   if (time_ + dt > stop_time_) dt = stop_time_ - time_;
-  if (next_output_time_ < output_times_.size() && time_ + dt > output_times_[next_output_time_])
-    dt = output_times_[next_output_time_] - time_;
+  const std::size_t next = upcoming_output();
+  if (next < output_times_.size() && time_ + dt > output_times_[next]) dt = output_times_[next] - time_;
   return dt;
+}
+
+std::size_t Simulation::upcoming_output() const {
+  // The first output time after now: run() moves next_output_time_ past the times it has written;
+  // a caller stepping by itself (step()) must not be held at an output time already reached.
+  std::size_t next = next_output_time_;
+  while (next < output_times_.size() && output_times_[next] <= time_) ++next;
+  return next;
 }
 
 void Simulation::step() {
   const double dt = compute_dt();
   double t_new = time_ + dt;
   // Land exactly on requested output times despite rounding in the sum.
-  if (next_output_time_ < output_times_.size() && std::fabs(t_new - output_times_[next_output_time_]) <= 1e-14 * std::max(1.0, std::fabs(t_new)))
-    t_new = output_times_[next_output_time_];
+  const std::size_t next = upcoming_output();
+  if (next < output_times_.size() && std::fabs(t_new - output_times_[next]) <= 1e-14 * std::max(1.0, std::fabs(t_new)))
+    t_new = output_times_[next];
   if (std::fabs(t_new - stop_time_) <= 1e-14 * std::max(1.0, std::fabs(stop_time_))) t_new = stop_time_;
   level_step(0, dt, t_new);
   time_ = t_new;

@@ -110,6 +110,7 @@ class Simulation {
 
  private:
   double compute_dt();
+  std::size_t upcoming_output() const;  // index of the first output time after time_
   double level_rate(int l);  // max signal rate of level l (checks the state when it is not finite)
   void initialise();
   void set_initial_state(Level& level);
