@@ -22,6 +22,14 @@
 // root's symmetric Green's function, and K + U + W is conserved to round-off on the root level
 // (flux_energy_source). The internal energy then takes the O(Δx²) difference of the two
 // sources, which the dual-energy formalism keeps out of the pressure in cold, fast flows.
+// On a hierarchy the coarse–fine faces are made consistent with refluxing (flux_energy_reflux):
+// the uncovered coarse cell next to a finer level takes the source of the fine mass fluxes that
+// crossed its face, with the fine cells' φ̄ of each sub-step inside and its own φ̄ outside, so the
+// gas energy of the leaf cells changes by exactly −Σ φ̄ Δm over them (regression_evrard,
+// EvrardAmr). The faces on open domain boundaries take no source (outflow() counts φ dm there).
+// The kinetic form instead takes the face mass flux as the mean of the two cells' momenta, which
+// differs from the Godunov flux at O(1) in shocks and at the singular centre of a collapse: its
+// energy error is first order in Δx there (docs/gravity.md, Evrard).
 //
 // Refined levels (W-cycle): every level runs the same sequence in each of its own steps, the
 // closing solve of level l using PoissonMG over all its patches with Dirichlet values in its
@@ -61,6 +69,7 @@ void Simulation::setup_gravity() {
   gravity_courant_ = params_.get_real("gravity.courant");
   gas_gravity_ = params_.get_bool("gravity.gas");
   flux_energy_ = gas_gravity_ && params_.get_string("gravity.energy_source") == "mass_flux";
+  rebuild_energy_registers(1);
   gradient_order_ = params_.get_int("gravity.gradient_order") == 4 ? GradientOrder::Fourth : GradientOrder::Second;
   mg_options_.tolerance = params_.get_real("gravity.multigrid_tolerance");
   // Across inflow faces (whose rule is the problem's gas state) the potential's ghosts are copies.
@@ -320,14 +329,23 @@ void Simulation::save_old_potential(int l) {
 }
 
 void Simulation::flux_energy_source(int l) {
-  // E_i += −½ Σ_d [F_{i−½} (φ̄_i − φ̄_{i−1}) + F_{i+½} (φ̄_{i+1} − φ̄_i)] / Δx_d, F the mass through
-  // each face over the step. Summed over cells this is −Σ_faces F Δφ̄ = −Σ_i φ̄_i Δρ_i = −ΔW for
+  // E += −½ F (φ̄_R − φ̄_L) / Δx_d in each of the two cells L, R of every face, F the mass through
+  // the face over the step. Summed over cells this is −Σ_faces F Δφ̄ = −Σ_i φ̄_i Δρ_i = −ΔW for
   // a symmetric Green's function (ΔW = ½(ρ' − ρ)·G(ρ' + ρ)), so K + U + W is conserved on a
   // level solved as one problem (Jiang et al. 2013, ApJS 207, 26; Athena++'s self-gravity source).
+  // Faces on open (non-periodic) domain faces take none: the mass through them leaves W with its
+  // φ, which outflow() counts, and the energy it carries is the flux's (nothing to balance).
+  // With finer levels the coarse–fine faces are put right at refluxing (flux_energy_reflux): the
+  // faces' shares go to the energy registers.
   ScopedTimer t(timers_, "gravity_source");
   Level& hlevel = hierarchy_->level(l);
   const Level& glevel = gravity_->level(l);
   const std::vector<int>& local = hlevel.local_patches();
+  const auto ul = static_cast<std::size_t>(l);
+  FluxRegister* as_fine = l > 0 && ul < energy_registers_.size() ? energy_registers_[ul].get() : nullptr;
+  FluxRegister* as_coarse = ul + 1 < energy_registers_.size() && l + 1 < num_levels() ? energy_registers_[ul + 1].get() : nullptr;
+  const Box& domain = hlevel.domain();
+  std::vector<double> shares;
   for (std::size_t s = 0; s < local.size(); ++s) {
     const int p = local[s];
     FieldSet& u = hlevel.data(p);
@@ -336,29 +354,87 @@ void Simulation::flux_energy_source(int l) {
     const double* phi_old = old_potential_[s].data();
     double* e = u.field(kEnergy);
     const Box& box = hlevel.box(p);
+    const bool fine_faces = as_fine && as_fine->has_fine_faces(p);
+    const bool coarse_faces = as_coarse && as_coarse->has_coarse_faces(p);
     for (int d = 0; d < 3; ++d) {
       if (!geometry_.active(d)) continue;
       const std::vector<double>& flux = step_mass_flux_[s][static_cast<std::size_t>(d)];
       Box faces = box;
       faces.hi[d] += 1;
-      if (flux.size() != static_cast<std::size_t>(faces.cells()))
-        throw std::logic_error("gravity: mass fluxes missing for the energy source");
+      const auto count = static_cast<std::size_t>(faces.cells());
+      if (flux.size() != count) throw std::logic_error("gravity: mass fluxes missing for the energy source");
+      if (fine_faces || coarse_faces) shares.assign(4 * count, 0.0);
+      const bool open = !geometry_.periodic(d);
       const ArrayLayout fl(faces, {0, 0, 0});
-      const Index stride = w.layout().stride[d];
-      const double inv = 0.5 / hlevel.dx(d);
-      for_each_cell(box, [&](Index i, Index j, Index k) {
-        const Index n = w.layout().index(i, j, k);
-        const double here = 0.5 * (phi_old[n] + phi_new[n]);
-        const double below = 0.5 * (phi_old[n - stride] + phi_new[n - stride]);
-        const double above = 0.5 * (phi_old[n + stride] + phi_new[n + stride]);
-        IntVect up{i, j, k};
-        up[d] += 1;
-        const double f_lo = flux[static_cast<std::size_t>(fl.index(i, j, k))];
-        const double f_hi = flux[static_cast<std::size_t>(fl.index(up[0], up[1], up[2]))];
-        e[u.layout().index(i, j, k)] -= inv * (f_lo * (here - below) + f_hi * (above - here));
+      const Index w_stride = w.layout().stride[d], u_stride = u.layout().stride[d];
+      const double inv_dx = 1.0 / hlevel.dx(d);
+      for_each_cell(faces, [&](Index i, Index j, Index k) {
+        const IntVect at{i, j, k};
+        const Index c = at[d];  // the face between cells c − 1 (L) and c (R)
+        if (open && (c == domain.lo[d] || c == domain.hi[d] + 1)) return;
+        const Index nr = w.layout().index(i, j, k), nl = nr - w_stride;
+        const double right = 0.5 * (phi_old[nr] + phi_new[nr]);
+        const double left = 0.5 * (phi_old[nl] + phi_new[nl]);
+        const auto f_at = static_cast<std::size_t>(fl.index(i, j, k));
+        const double f = flux[f_at];
+        const double share = -0.5 * f * (right - left);  // energy per unit area to each side
+        const Index ur = u.layout().index(i, j, k);
+        if (c > box.lo[d]) e[ur - u_stride] += share * inv_dx;
+        if (c <= box.hi[d]) e[ur] += share * inv_dx;
+        if (fine_faces || coarse_faces) {
+          shares[f_at] = share;
+          shares[count + f_at] = f;
+          shares[2 * count + f_at] = f * (c == box.lo[d] ? right : left);  // φ̄ of the cell inside the patch
+          shares[3 * count + f_at] = share;
+        }
       });
+      if (coarse_faces) as_coarse->add_coarse(p, d, faces, shares.data(), 1.0);
+      if (fine_faces) as_fine->add_fine(p, d, faces, shares.data(), 1.0);
     }
   }
+}
+
+void Simulation::flux_energy_reflux(int l) {
+  // For the uncovered coarse cell a next to the fine region, the mass m = Σ F that crossed its face
+  // from the fine cells b changed Σ ρφ by m φ̄_a − Σ F φ̄_b (φ̄_a over the coarse step, φ̄_b over
+  // each fine sub-step: the terms of ΔW on either side). The face's source is minus that; the fine
+  // cells took their shares of it in their sub-steps, so cell a takes the rest, in place of the
+  // share of the coarse face it took in the coarse step. Summed over the hierarchy the source is
+  // then −Σ φ̄ Δρ over the leaf cells with the refluxed (conservative) mass fluxes.
+  ScopedTimer t(timers_, "gravity_source");
+  FluxRegister& reg = *energy_registers_[static_cast<std::size_t>(l + 1)];
+  reg.communicate();
+  Level& level = hierarchy_->level(l);
+  const double inv_volume = reg.inverse_coarse_volume();
+  const std::vector<FluxRegister::Interface>& interfaces = reg.interfaces();
+  for (std::size_t n = 0; n < interfaces.size(); ++n) {
+    const FluxRegister::Interface& face = interfaces[n];
+    if (!level.is_local(face.coarse_patch)) continue;
+    FieldSet& u = level.data(face.coarse_patch);
+    const FieldSet& now = gravity_->level(l).data(face.coarse_patch);
+    const FieldSet& old = gravity_->old_data(l, face.coarse_patch);
+    const FieldSet& coarse = reg.coarse_sum(static_cast<int>(n));
+    const FieldSet& fine = reg.fine_sum_at_coarse(static_cast<int>(n));
+    for_each_cell(face.cells, [&](Index i, Index j, Index k) {
+      const double phi_a = 0.5 * (old(kPotential, i, j, k) + now(kPotential, i, j, k));
+      const double mass = fine(1, i, j, k), mass_phi = fine(2, i, j, k);
+      // Side 0: a below the fine region (F > 0 carries mass from a into it); side 1: above.
+      const double source = face.side == 0 ? mass * phi_a - mass_phi : mass_phi - mass * phi_a;
+      u(kEnergy, i, j, k) += (source - fine(3, i, j, k) - coarse(0, i, j, k)) * inv_volume;
+    });
+  }
+}
+
+void Simulation::rebuild_energy_registers(int from) {
+  if (!flux_energy_) {
+    energy_registers_.clear();
+    return;
+  }
+  energy_registers_.resize(static_cast<std::size_t>(num_levels()));
+  if (!energy_registers_.empty()) energy_registers_[0].reset();
+  for (int l = std::max(1, from); l < num_levels(); ++l)
+    energy_registers_[static_cast<std::size_t>(l)] =
+        std::make_unique<FluxRegister>(hierarchy_->level(l - 1), hierarchy_->level(l), 4);
 }
 
 void Simulation::particle_accelerations() {

@@ -137,7 +137,9 @@ ParamSchema build_schema() {
   s.declare(spec("gravity.energy_source", T::String, V{std::string("kinetic")},
                  "gas energy source of gravity: kinetic (E changes by the kick's kinetic energy change, rho v.g at "
                  "cell centres) or mass_flux (-F.grad(phi) at the faces with the hydro mass fluxes F and phi averaged "
-                 "over the step: K + U + W conserved to round-off on the root level)", -1, {"kinetic", "mass_flux"}));
+                 "over the step: K + U + W conserved to round-off on the root level; on refined levels the coarse-fine "
+                 "faces take the refluxed fine fluxes, so the gas energy changes by -sum(phi dm) over the leaf cells)",
+                 -1, {"kinetic", "mass_flux"}));
   s.declare(spec("gravity.gas", T::Bool, V{true},
                  "the gas gravitates and feels gravity (false: only particles do; the gas is a passive background)"));
   s.declare(spec("particles.enabled", T::Bool, V{false},

@@ -440,6 +440,7 @@ void Simulation::level_step(int l, double dt, double t_new) {
     if (gravity_) unkick_old_state(l, 0.5 * dt, bg.a_open);
     if (cosmology_) expand(l, -0.5 * dt, bg.h_open, true);
     registers_[ul + 1]->reset();
+    if (flux_energy_) energy_registers_[ul + 1]->reset();
   }
   if (hydro_) {
     ScopedTimer t(timers_, "hydro_sweeps");
@@ -560,6 +561,7 @@ void Simulation::reflux(int l) {
     });
   }
   reg.reflux(level);
+  if (flux_energy_) flux_energy_reflux(l);  // before the checks: a reverted cell takes back this too
   for (std::size_t c = 0; c < cells.size(); ++c) {
     FieldSet& u = level.data(cells[c].first);
     const Index n = cells[c].second;
@@ -603,6 +605,7 @@ void Simulation::rebuild_registers(int from) {
         std::make_unique<FluxRegister>(hierarchy_->level(l - 1), hierarchy_->level(l), hierarchy_->num_fields());
     registers_[static_cast<std::size_t>(l)]->claim_memory(&memory_, "hydro.flux_registers");
   }
+  rebuild_energy_registers(from);
 }
 
 void Simulation::note_sweep_scratch() {

@@ -149,6 +149,94 @@ TEST(Evrard, GivenTheCollapse_WhenRunToTheFirstOutput_ThenEnergyIsConservedAndTh
   EXPECT_NEAR(r.shock, 0.133, 2 * 0.0078125);
 }
 
+namespace {
+// The leaf cells of a hierarchy in a fixed order with their mass, gas energy and the potential of
+// their own level (collective sums are taken by the caller).
+struct Leaf {
+  std::vector<double> mass, energy, phi;
+};
+Leaf leaf_state(const Simulation& sim) {
+  Leaf s;
+  const Hierarchy& h = sim.hierarchy();
+  for (int l = 0; l < h.num_levels(); ++l) {
+    const Level& level = h.level(l);
+    const Level& g = *sim.gravity_level(l);
+    const double volume = level.dx(0) * level.dx(1) * level.dx(2);
+    std::vector<Box> covers;
+    if (l + 1 < h.num_levels())
+      for (const Box& b : h.level(l + 1).boxes()) covers.push_back(b.coarsened(h.refinement_ratio()));
+    for (int p : level.local_patches())
+      for_each_cell(level.box(p), [&](Index i, Index j, Index k) {
+        for (const Box& b : covers)
+          if (b.contains(IntVect{i, j, k})) return;
+        s.mass.push_back(level.data(p)(hydro::kDensity, i, j, k) * volume);
+        s.energy.push_back(level.data(p)(hydro::kEnergy, i, j, k) * volume);
+        s.phi.push_back(g.data(p)(Simulation::kPotential, i, j, k));
+      });
+  }
+  return s;
+}
+}  // namespace
+
+TEST(EvrardAmr, GivenTheMassFluxEnergySourceOnTwoLevels_ThenTheGasEnergyChangesByMinusTheSumOfPhiDmOverTheLeafCells) {
+  // The scheme's promise on a hierarchy (src/driver/gravity.cpp): with gravity.energy_source =
+  // "mass_flux" the gas energy of the leaf cells changes in a root step by exactly −Σ φ̄ Δm, the
+  // sum over the leaf cells of their mass change (refluxed) times their own level's step-averaged
+  // potential — the first-order change of W — so that K + U + W is conserved as far as the
+  // potentials form a symmetric operator. Checked to round-off on the Evrard sphere (16³ root on
+  // [−2, 2]³ with reflecting faces, so no mass leaves) with a static level 1 over [−1, 1]³ that
+  // the collapse flows through in every direction. The root steps are held short by output times
+  // so that level 1 takes one sub-step per root step: then its φ̄ is that of the step's ends.
+  std::vector<std::string> sets = {"domain.root_dims=[16,16,16]", "domain.boundary.x=[\"reflecting\",\"reflecting\"]",
+                                   "domain.boundary.y=[\"reflecting\",\"reflecting\"]",
+                                   "domain.boundary.z=[\"reflecting\",\"reflecting\"]", "amr.max_level=1",
+                                   "amr.criteria.overdensity.gas=[]", "amr.criteria.region.boxes=[-1,-1,-1,1,1,1]",
+                                   "gravity.energy_source=\"mass_flux\"", "time.stop_time=0.3",
+                                   "output.dir=\"" + test::temp_output("evrard_two_levels") + "\"",
+                                   "output.progress_interval=0"};
+  std::string times = "output.times=[";
+  for (int n = 1; n <= 30; ++n) {
+    char t[32];
+    std::snprintf(t, sizeof t, "%s%.2f", n > 1 ? "," : "", 0.01 * n);
+    times += t;
+  }
+  times += "]";
+  sets.push_back(times);
+  Params params = load_parameters(test::problem_path("problems/gravity/evrard.toml"), sets);
+  Simulation sim(params, Comm::world());
+  ASSERT_EQ(sim.num_levels(), 2);
+  const std::vector<Box> fine_boxes = sim.hierarchy().level(1).boxes();
+  double worst = 0, largest_change = 0, energy = 0;
+  int steps = 0;
+  while (sim.time() < 0.3 - 1e-12) {
+    const Leaf before = leaf_state(sim);
+    const double updates = sim.cell_updates();
+    sim.step();
+    ASSERT_EQ(sim.hierarchy().level(1).boxes(), fine_boxes);  // a static level
+    ASSERT_EQ(sim.cell_updates() - updates, double(sim.hierarchy().level(0).cells() + sim.hierarchy().level(1).cells()))
+        << "level 1 must take one sub-step per root step (step " << steps << ", t = " << sim.time() << ")";
+    const Leaf after = leaf_state(sim);
+    ASSERT_EQ(after.mass.size(), before.mass.size());
+    std::vector<double> sums(3, 0.0);  // ΔE, Σ φ̄ Δm, Σ E
+    for (std::size_t c = 0; c < after.mass.size(); ++c) {
+      sums[0] += after.energy[c] - before.energy[c];
+      sums[1] += 0.5 * (after.phi[c] + before.phi[c]) * (after.mass[c] - before.mass[c]);
+      sums[2] += after.energy[c];
+    }
+    Comm::world().sum(sums);
+    worst = std::max(worst, std::fabs(sums[0] + sums[1]));
+    largest_change = std::max(largest_change, std::fabs(sums[0]));
+    energy = sums[2];
+    ++steps;
+  }
+  std::printf("Evrard, 16^3 root + a static level over [-1, 1]^3, mass-flux source, %d root steps to t = 0.3: largest "
+              "|dE + sum phi dm| per step %.3e, largest |dE| per step %.3e, gas energy %.4f\n",
+              steps, worst, largest_change, energy);
+  EXPECT_GE(steps, 30);
+  EXPECT_GT(largest_change, 1e-4);    // the gas does gain energy from the collapse ...
+  EXPECT_LT(worst, 1e-13 * energy);   // ... exactly as the leaf cells' −Σ φ̄ Δm
+}
+
 TEST(EvrardSlow, GivenTheCollapse_WhenRunToT3_ThenTotalEnergyIsConservedWithin1Percent) {
   const Collapse r = run_evrard({}, 3.0, "evrard_slow");
   report("Evrard 32^3 + 4 levels", r);

@@ -165,6 +165,12 @@ class Simulation {
   void keep_mass_flux(int l, int p, int dir, const Box& faces, const std::vector<double>& flux, double dt_flux);
   void save_old_potential(int l);
   void flux_energy_source(int l);
+  // The same source across the coarse–fine faces of level l's children, after refluxing: the
+  // uncovered coarse cell next to a finer level takes, instead of its share of the coarse face's
+  // source, the whole −Σ F (φ̄_out − φ̄_in) of the fine fluxes that crossed it, with the fine
+  // cells' φ̄ inside and its own φ̄ outside, less what the fine cells already took.
+  void flux_energy_reflux(int l);
+  void rebuild_energy_registers(int from);
   void particle_accelerations();        // g at every particle from the level that owns it
   void particle_kick(double dt, double a = 1.0, double hubble = 0.0);  // velocities by g·dt/a, with the drag −Hv
   void drift_particles(double dt, double a = 1.0);  // particle positions by v·dt/a, then migration
@@ -219,6 +225,10 @@ class Simulation {
   bool flux_energy_ = false;  // gravity.energy_source = "mass_flux"
   std::vector<std::array<std::vector<double>, 3>> step_mass_flux_;  // [local slot][dir], level being stepped
   std::vector<std::vector<double>> old_potential_;                  // [local slot]: φⁿ with its ghosts
+  // mass_flux on AMR, [l] between levels l-1 and l: per interface face the coarse cell's share of
+  // the coarse source (field 0) and, from the fine side, Σ F, Σ F φ̄_fine and the fine cells' share
+  // (fields 1-3), all as energy or mass (the register's A·dt weights; F already holds Δt/a).
+  std::vector<std::unique_ptr<FluxRegister>> energy_registers_;
 
   double time_ = 0.0;
   double start_time_ = 0.0;  // where this run (or restart) began: the progress line's estimate

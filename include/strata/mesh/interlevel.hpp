@@ -135,6 +135,12 @@ class FluxRegister {
   void apply(int coarse_patch, FieldSet& coarse, int field_begin = 0) const;
   // Collective: communicate(), then apply() on every local patch of `coarse`.
   void reflux(Level& coarse, int field_begin = 0);
+  // The sums of interface n on its coarse owner, over its cells (after communicate()): C, the
+  // coarse Σ dt·A_c·flux, and F, the fine Σ dt·A_f·flux brought there; 1/V_c. For corrections
+  // that are not a flux difference (the mass-flux gravity energy source, src/driver/gravity.cpp).
+  const FieldSet& coarse_sum(int n) const { return coarse_sum_[static_cast<std::size_t>(n)]; }
+  const FieldSet& fine_sum_at_coarse(int n) const { return fine_at_coarse_[static_cast<std::size_t>(n)]; }
+  double inverse_coarse_volume() const { return inv_volume_; }
 
  private:
   void check_patch(const std::vector<std::vector<int>>& by_patch, int patch, int dir, const char* what) const;
