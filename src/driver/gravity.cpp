@@ -18,7 +18,7 @@
 // untouched by the gravity source (it cannot go negative there) and the momentum and energy
 // updates agree. With gravity.energy_source = "mass_flux" the kicks change the momentum only and
 // E takes, once per step after the closing solve, −F·∇φ̄ at every face (F the step's hydro mass
-// flux, φ̄ = (φⁿ + φⁿ⁺¹)/2, half to each adjacent cell): then Σ ΔE = −Σ_i φ̄_i Δρ_i = −ΔW for the
+// flux, φ̄ = (φⁿ + φⁿ⁺¹)/2, split between the two cells by their masses): then Σ ΔE = −Σ_i φ̄_i Δρ_i = −ΔW for the
 // root's symmetric Green's function, and K + U + W is conserved to round-off on the root level
 // (flux_energy_source). The internal energy then takes the O(Δx²) difference of the two
 // sources, which the dual-energy formalism keeps out of the pressure in cold, fast flows.
@@ -328,9 +328,23 @@ void Simulation::save_old_potential(int l) {
   }
 }
 
+void Simulation::save_step_density(int l) {
+  const Level& hlevel = hierarchy_->level(l);
+  const std::vector<int>& local = hlevel.local_patches();
+  step_density_.resize(local.size());
+  for (std::size_t s = 0; s < local.size(); ++s) {
+    const FieldSet& u = hlevel.data(local[s]);
+    step_density_[s].assign(u.field(kDensity), u.field(kDensity) + u.field_size());
+  }
+}
+
 void Simulation::flux_energy_source(int l) {
-  // E += −½ F (φ̄_R − φ̄_L) / Δx_d in each of the two cells L, R of every face, F the mass through
-  // the face over the step. Summed over cells this is −Σ_faces F Δφ̄ = −Σ_i φ̄_i Δρ_i = −ΔW for
+  // E += S_d w_L / Δx_d and S_d w_R / Δx_d in the two cells L, R of every face, with the face's
+  // source S = −F (φ̄_R − φ̄_L), F the mass through the face over the step, split in proportion
+  // to the cells' masses at the step's start (w_L = ρ_L / (ρ_L + ρ_R), w_R = 1 − w_L): both
+  // cells gain the same energy per unit mass, so a tenuous cell next to a dense one (the edge of
+  // a collapsing sphere) is not charged half the work done on its neighbour's outflow, which
+  // could leave its E negative. (Halves would be Athena++'s split; any split sums to the same.) Summed over cells this is −Σ_faces F Δφ̄ = −Σ_i φ̄_i Δρ_i = −ΔW for
   // a symmetric Green's function (ΔW = ½(ρ' − ρ)·G(ρ' + ρ)), so K + U + W is conserved on a
   // level solved as one problem (Jiang et al. 2013, ApJS 207, 26; Athena++'s self-gravity source).
   // Faces on open (non-periodic) domain faces take none: the mass through them leaves W with its
@@ -352,6 +366,7 @@ void Simulation::flux_energy_source(int l) {
     const FieldSet& w = glevel.data(p);
     const double* phi_new = w.field(kPotential);
     const double* phi_old = old_potential_[s].data();
+    const double* rho = step_density_[s].data();
     double* e = u.field(kEnergy);
     const Box& box = hlevel.box(p);
     const bool fine_faces = as_fine && as_fine->has_fine_faces(p);
@@ -363,7 +378,7 @@ void Simulation::flux_energy_source(int l) {
       faces.hi[d] += 1;
       const auto count = static_cast<std::size_t>(faces.cells());
       if (flux.size() != count) throw std::logic_error("gravity: mass fluxes missing for the energy source");
-      if (fine_faces || coarse_faces) shares.assign(4 * count, 0.0);
+      if (fine_faces || coarse_faces) shares.assign(5 * count, 0.0);
       const bool open = !geometry_.periodic(d);
       const ArrayLayout fl(faces, {0, 0, 0});
       const Index w_stride = w.layout().stride[d], u_stride = u.layout().stride[d];
@@ -377,15 +392,20 @@ void Simulation::flux_energy_source(int l) {
         const double left = 0.5 * (phi_old[nl] + phi_new[nl]);
         const auto f_at = static_cast<std::size_t>(fl.index(i, j, k));
         const double f = flux[f_at];
-        const double share = -0.5 * f * (right - left);  // energy per unit area to each side
+        const double source = -f * (right - left);  // energy per unit area
         const Index ur = u.layout().index(i, j, k);
-        if (c > box.lo[d]) e[ur - u_stride] += share * inv_dx;
-        if (c <= box.hi[d]) e[ur] += share * inv_dx;
+        const double rho_l = rho[ur - u_stride], rho_r = rho[ur];
+        const double w_l = rho_l / (rho_l + rho_r);
+        const double share_l = source * w_l, share_r = source - share_l;
+        if (c > box.lo[d]) e[ur - u_stride] += share_l * inv_dx;
+        if (c <= box.hi[d]) e[ur] += share_r * inv_dx;
         if (fine_faces || coarse_faces) {
-          shares[f_at] = share;
-          shares[count + f_at] = f;
-          shares[2 * count + f_at] = f * (c == box.lo[d] ? right : left);  // φ̄ of the cell inside the patch
-          shares[3 * count + f_at] = share;
+          const bool inside_right = c == box.lo[d];  // the patch's cell of a face on its boundary
+          shares[f_at] = share_l;
+          shares[count + f_at] = share_r;
+          shares[2 * count + f_at] = f;
+          shares[3 * count + f_at] = f * (inside_right ? right : left);
+          shares[4 * count + f_at] = inside_right ? share_r : share_l;
         }
       });
       if (coarse_faces) as_coarse->add_coarse(p, d, faces, shares.data(), 1.0);
@@ -417,10 +437,12 @@ void Simulation::flux_energy_reflux(int l) {
     const FieldSet& fine = reg.fine_sum_at_coarse(static_cast<int>(n));
     for_each_cell(face.cells, [&](Index i, Index j, Index k) {
       const double phi_a = 0.5 * (old(kPotential, i, j, k) + now(kPotential, i, j, k));
-      const double mass = fine(1, i, j, k), mass_phi = fine(2, i, j, k);
-      // Side 0: a below the fine region (F > 0 carries mass from a into it); side 1: above.
+      const double mass = fine(2, i, j, k), mass_phi = fine(3, i, j, k);
+      // Side 0: a below the fine region (F > 0 carries mass from a into it), its share of the
+      // coarse face was the lower cell's; side 1: above.
       const double source = face.side == 0 ? mass * phi_a - mass_phi : mass_phi - mass * phi_a;
-      u(kEnergy, i, j, k) += (source - fine(3, i, j, k) - coarse(0, i, j, k)) * inv_volume;
+      const double taken = coarse(face.side == 0 ? 0 : 1, i, j, k);
+      u(kEnergy, i, j, k) += (source - fine(4, i, j, k) - taken) * inv_volume;
     });
   }
 }
@@ -434,7 +456,7 @@ void Simulation::rebuild_energy_registers(int from) {
   if (!energy_registers_.empty()) energy_registers_[0].reset();
   for (int l = std::max(1, from); l < num_levels(); ++l)
     energy_registers_[static_cast<std::size_t>(l)] =
-        std::make_unique<FluxRegister>(hierarchy_->level(l - 1), hierarchy_->level(l), 4);
+        std::make_unique<FluxRegister>(hierarchy_->level(l - 1), hierarchy_->level(l), 5);
 }
 
 void Simulation::particle_accelerations() {

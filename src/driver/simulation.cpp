@@ -434,6 +434,7 @@ void Simulation::level_step(int l, double dt, double t_new) {
     if (l == 0) particle_kick(0.5 * dt, bg.a_open, bg.h_open);
   }
   if (hydro_) fill_level_ghosts(l);
+  if (flux_energy_) save_step_density(l);  // the energy source's split between the cells of a face
   if (has_child) {
     // The state at t^n for the finer levels' time interpolation: the opening pieces taken back out.
     hierarchy_->save_old_state(l);

@@ -90,8 +90,18 @@ double shock_radius(const Simulation& sim) {
   return where;
 }
 
+// The smallest total energy density E over the leaf cells (collective).
+double smallest_energy_density(const Simulation& sim) {
+  double smallest = HUGE_VAL;
+  test::for_each_composite_cell(sim, [&](const Level&, const FieldSet& u, Index i, Index j, Index k, double) {
+    smallest = std::min(smallest, u(hydro::kEnergy, i, j, k));
+  });
+  return Comm::world().min(smallest);
+}
+
 struct Collapse {
   Energies start, end;
+  double smallest_energy = HUGE_VAL;  // of E over the leaf cells, over the steps
   double worst = 0;  // largest |E(t) − E(0)| / |E(0)| over the steps
   double mass_out = 0;
   double time = 0;
@@ -112,6 +122,7 @@ Collapse run_evrard(std::vector<std::string> sets, double stop, const std::strin
     sim.step();
     const Energies e = energies(sim);
     r.worst = std::max(r.worst, std::fabs(e.total() - r.start.total()) / std::fabs(r.start.total()));
+    r.smallest_energy = std::min(r.smallest_energy, smallest_energy_density(sim));
     r.levels = std::max(r.levels, sim.num_levels());
   }
   r.end = energies(sim);
@@ -134,7 +145,8 @@ TEST(Evrard, GivenTheCollapse_WhenRunToTheFirstOutput_ThenEnergyIsConservedAndTh
   // The problem file as it is (32³ root on [−2, 2]³, 4 levels: Δx = 0.0078 at the centre).
   const Collapse r = run_evrard({}, 0.8, "evrard_fast");
   report("Evrard 32^3 + 4 levels", r);
-  std::printf("Evrard at t = 0.8: shock radius %.4f (1D PPM 0.133, GADGET-4 SPH 0.16)\n", r.shock);
+  std::printf("Evrard at t = 0.8: shock radius %.4f (1D PPM 0.133, GADGET-4 SPH 0.16); smallest E of a cell over the "
+              "run %.3e (the ambient medium's at rest: 5e-7)\n", r.shock, r.smallest_energy);
   EXPECT_NEAR(r.start.potential, -2.0 / 3.0, 0.005 * 2.0 / 3.0);  // the sampled sphere's solved potential
   EXPECT_NEAR(r.start.thermal, 0.05, 1e-3);
   EXPECT_EQ(r.levels, 5);
@@ -145,8 +157,12 @@ TEST(Evrard, GivenTheCollapse_WhenRunToTheFirstOutput_ThenEnergyIsConservedAndTh
   EXPECT_GT(r.end.thermal, 0.35);
   // ... the total is kept ...
   EXPECT_LT(r.worst, 0.01);
-  // ... and the accretion shock is within two finest cells of the 1D PPM radius.
+  // ... and the accretion shock is within two finest cells of the 1D PPM radius. The mass-flux
+  // source, split between the cells of a face by their masses, leaves every cell's E positive
+  // (split in halves, the ambient cells next to the sphere's edge were charged half the work on
+  // the sphere's gas and went negative, and 33 000 faces fell back to first-order fluxes by t = 0.8).
   EXPECT_NEAR(r.shock, 0.133, 2 * 0.0078125);
+  EXPECT_GT(r.smallest_energy, 0.0);
 }
 
 namespace {

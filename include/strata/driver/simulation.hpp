@@ -161,9 +161,11 @@ class Simulation {
   void unkick_old_state(int l, double dt, double a = 1.0);  // the same, backwards, on level l's saved old state
   // gravity.energy_source = "mass_flux": the step's mass fluxes of level l's patches (per local
   // patch, per direction, on the patch's faces, times Δt/a) and its potential at t^n, then the
-  // energy source −F·∇φ̄ at every face with φ̄ = (φⁿ + φⁿ⁺¹)/2, half to each side.
+  // energy source −F·∇φ̄ at every face with φ̄ = (φⁿ + φⁿ⁺¹)/2, split between the two
+  // cells of a face by their masses at the step's start.
   void keep_mass_flux(int l, int p, int dir, const Box& faces, const std::vector<double>& flux, double dt_flux);
   void save_old_potential(int l);
+  void save_step_density(int l);  // ρⁿ of level l's patches with their ghosts (filled)
   void flux_energy_source(int l);
   // The same source across the coarse–fine faces of level l's children, after refluxing: the
   // uncovered coarse cell next to a finer level takes, instead of its share of the coarse face's
@@ -225,9 +227,11 @@ class Simulation {
   bool flux_energy_ = false;  // gravity.energy_source = "mass_flux"
   std::vector<std::array<std::vector<double>, 3>> step_mass_flux_;  // [local slot][dir], level being stepped
   std::vector<std::vector<double>> old_potential_;                  // [local slot]: φⁿ with its ghosts
-  // mass_flux on AMR, [l] between levels l-1 and l: per interface face the coarse cell's share of
-  // the coarse source (field 0) and, from the fine side, Σ F, Σ F φ̄_fine and the fine cells' share
-  // (fields 1-3), all as energy or mass (the register's A·dt weights; F already holds Δt/a).
+  std::vector<std::vector<double>> step_density_;                   // [local slot]: ρⁿ with its ghosts
+  // mass_flux on AMR, [l] between levels l-1 and l: per interface face the shares of the coarse
+  // source of the cells below and above it (fields 0, 1) and, from the fine side, Σ F, Σ F φ̄_fine
+  // and the fine cells' share (fields 2-4), as energy or mass (the register's A·dt weights; F
+  // already holds Δt/a).
   std::vector<std::unique_ptr<FluxRegister>> energy_registers_;
 
   double time_ = 0.0;
