@@ -5,6 +5,11 @@ target_link_libraries(perf_hydro PRIVATE strata_all benchmark::benchmark)
 add_executable(perf_sedov_front sedov_front.cpp)
 target_link_libraries(perf_sedov_front PRIVATE strata_all)
 
+# The Evrard energy budget per root step (docs/gravity.md): a study tool, not a test.
+add_executable(perf_evrard_budget evrard_budget.cpp)
+target_link_libraries(perf_evrard_budget PRIVATE strata_all)
+target_compile_definitions(perf_evrard_budget PRIVATE STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 add_executable(perf_particles perf_particles.cpp)
 target_link_libraries(perf_particles PRIVATE strata_all benchmark::benchmark)
 target_include_directories(perf_particles PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
