@@ -336,17 +336,26 @@ double Simulation::compute_dt() {
   if (gravity_) dt = std::min(dt, gravity_timestep());
   if (cosmology_) dt = std::min(dt, max_expansion_ / hubble_rate(time_));
   if (time_ + dt > stop_time_) dt = stop_time_ - time_;
-  if (next_output_time_ < output_times_.size() && time_ + dt > output_times_[next_output_time_])
-    dt = output_times_[next_output_time_] - time_;
+  const std::size_t next = upcoming_output();
+  if (next < output_times_.size() && time_ + dt > output_times_[next]) dt = output_times_[next] - time_;
   return dt;
+}
+
+std::size_t Simulation::upcoming_output() const {
+  // The first output time after now: run() moves next_output_time_ past the times it has written;
+  // a caller stepping by itself (step()) must not be held at an output time already reached.
+  std::size_t next = next_output_time_;
+  while (next < output_times_.size() && output_times_[next] <= time_) ++next;
+  return next;
 }
 
 void Simulation::step() {
   const double dt = compute_dt();
   double t_new = time_ + dt;
   // Land exactly on requested output times despite rounding in the sum.
-  if (next_output_time_ < output_times_.size() && std::fabs(t_new - output_times_[next_output_time_]) <= 1e-14 * std::max(1.0, std::fabs(t_new)))
-    t_new = output_times_[next_output_time_];
+  const std::size_t next = upcoming_output();
+  if (next < output_times_.size() && std::fabs(t_new - output_times_[next]) <= 1e-14 * std::max(1.0, std::fabs(t_new)))
+    t_new = output_times_[next];
   if (std::fabs(t_new - stop_time_) <= 1e-14 * std::max(1.0, std::fabs(stop_time_))) t_new = stop_time_;
   level_step(0, dt, t_new);
   time_ = t_new;
@@ -425,12 +434,14 @@ void Simulation::level_step(int l, double dt, double t_new) {
     if (l == 0) particle_kick(0.5 * dt, bg.a_open, bg.h_open);
   }
   if (hydro_) fill_level_ghosts(l);
+  if (flux_energy_) save_step_density(l);  // the energy source's split between the cells of a face
   if (has_child) {
     // The state at t^n for the finer levels' time interpolation: the opening pieces taken back out.
     hierarchy_->save_old_state(l);
     if (gravity_) unkick_old_state(l, 0.5 * dt, bg.a_open);
     if (cosmology_) expand(l, -0.5 * dt, bg.h_open, true);
     registers_[ul + 1]->reset();
+    if (flux_energy_) energy_registers_[ul + 1]->reset();
   }
   if (hydro_) {
     ScopedTimer t(timers_, "hydro_sweeps");
@@ -551,6 +562,7 @@ void Simulation::reflux(int l) {
     });
   }
   reg.reflux(level);
+  if (flux_energy_) flux_energy_reflux(l);  // before the checks: a reverted cell takes back this too
   for (std::size_t c = 0; c < cells.size(); ++c) {
     FieldSet& u = level.data(cells[c].first);
     const Index n = cells[c].second;
@@ -594,6 +606,7 @@ void Simulation::rebuild_registers(int from) {
         std::make_unique<FluxRegister>(hierarchy_->level(l - 1), hierarchy_->level(l), hierarchy_->num_fields());
     registers_[static_cast<std::size_t>(l)]->claim_memory(&memory_, "hydro.flux_registers");
   }
+  rebuild_energy_registers(from);
 }
 
 void Simulation::note_sweep_scratch() {
