@@ -87,7 +87,7 @@ def main(argv=None):
                     json.dump(prof, f)
         ops = prof["operators"]
         nested = ("initialise", "output", "hydro_sweep_x", "hydro_sweep_y", "hydro_sweep_z", "regrid_flag", "regrid_cluster",
-                  "regrid_reuse", "regrid_rebuild")
+                  "regrid_reuse", "regrid_rebuild", "dual_energy", "gravity_poisson_fft", "gravity_poisson_mg")
         evolve = sum(v["max_seconds"] for k, v in ops.items() if k not in nested)
         cells = []
         for group, names in GROUPS:

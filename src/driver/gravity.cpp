@@ -198,8 +198,10 @@ void Simulation::update_gravity(int l, double alpha, double a) {
       phi.push_back(&w);
     }
     if (l == 0) {
+      ScopedTimer fft(timers_, "gravity_poisson_fft");
       poisson_->solve(rhs, kPoissonSource, phi, kPotential);
     } else {
+      ScopedTimer mg(timers_, "gravity_poisson_mg");
       // Dirichlet values from the parent; a cold start (zero guess), so the result is a function
       // of the state alone.
       gravity_->fill_ghosts(l, alpha);

@@ -20,8 +20,9 @@ bool no_particle_criterion(const Params& params) {
 const std::vector<std::string>& known_operators() {
   static const std::vector<std::string> ops = {
       "initialise",    "timestep",       "ghost_fill",     "hydro_sweeps",  "hydro_sweep_x",  "hydro_sweep_y",
-      "hydro_sweep_z", "floors",         "gravity_deposit",
-      "gravity_setup", "gravity_poisson", "gravity_accel", "gravity_source", "expansion_background", "expansion", "particle_kick", "particle_drift", "particle_migrate",
+      "hydro_sweep_z", "dual_energy",    "floors",         "gravity_deposit",
+      "gravity_setup", "gravity_poisson", "gravity_poisson_fft", "gravity_poisson_mg", "gravity_accel",
+      "gravity_source", "expansion_background", "expansion", "particle_kick", "particle_drift", "particle_migrate",
       "particle_accel", "restriction",    "reflux",         "regrid",        "regrid_flag",   "regrid_cluster",
       "regrid_reuse",   "regrid_rebuild",   "state_check",    "output",
       "checkpoint",     "restart"};
@@ -58,8 +59,8 @@ Pipeline describe_pipeline(const Params& params) {
   } else {
     p.skips.push_back("hydro: off (particles only) — no gas fields, no sweeps, no ghost fill, no flux registers, no "
                       "floors, no gas time-step limit, no gas expansion sources; snapshots hold no gas datasets");
-    p.idle.insert(p.idle.end(), {"hydro_sweeps", "hydro_sweep_x", "hydro_sweep_y", "hydro_sweep_z", "ghost_fill",
-                                 "floors", "state_check", "expansion", "gravity_source"});
+    p.idle.insert(p.idle.end(), {"hydro_sweeps", "hydro_sweep_x", "hydro_sweep_y", "hydro_sweep_z", "dual_energy",
+                                 "ghost_fill", "floors", "state_check", "expansion", "gravity_source"});
     for (const std::string& kind : memory_kinds())
       if (kind.rfind("hydro.", 0) == 0) p.unallocated.push_back(kind);
   }
@@ -73,6 +74,7 @@ Pipeline describe_pipeline(const Params& params) {
     else {
       p.skips.push_back("dual energy: off — no ρe field");
       p.unallocated.push_back("hydro.dual_energy");
+      p.idle.push_back("dual_energy");
     }
     if (params.get_real("hydro.density_floor") > 0 || params.get_real("hydro.pressure_floor") > 0)
       p.runs.push_back("floors: density/pressure floors after each step (counted)");
@@ -99,7 +101,7 @@ Pipeline describe_pipeline(const Params& params) {
     p.skips.push_back("AMR: off — no flagging, clustering or regridding, no inter-level interpolation, restriction "
                       "or refluxing, no flux capture");
     p.idle.insert(p.idle.end(), {"restriction", "reflux", "regrid", "regrid_flag", "regrid_cluster", "regrid_reuse",
-                                 "regrid_rebuild", "gravity_setup"});
+                                 "regrid_rebuild", "gravity_setup", "gravity_poisson_mg"});
     for (const char* kind : {"hydro.old_state", "hydro.flux_registers", "gravity.old_state", "amr.cluster_memo"})
       if (std::find(p.unallocated.begin(), p.unallocated.end(), kind) == p.unallocated.end()) p.unallocated.push_back(kind);
   }
@@ -118,8 +120,12 @@ Pipeline describe_pipeline(const Params& params) {
     if (!gas && hydro) p.idle.push_back("gravity_source");  // (particles only: idle already)
   } else {
     p.skips.push_back("gravity: off — no deposit, no Poisson solve, no potential or acceleration arrays");
-    p.idle.insert(p.idle.end(), {"gravity_deposit", "gravity_poisson", "gravity_accel", "gravity_source"});
-    if (max_level > 0) p.idle.push_back("gravity_setup");  // (a uniform grid has it idle already)
+    p.idle.insert(p.idle.end(), {"gravity_deposit", "gravity_poisson", "gravity_poisson_fft", "gravity_accel",
+                                 "gravity_source"});
+    if (max_level > 0) {  // (a uniform grid has them idle already)
+      p.idle.push_back("gravity_setup");
+      p.idle.push_back("gravity_poisson_mg");
+    }
     for (const std::string& kind : memory_kinds())
       if (kind.rfind("gravity.", 0) == 0 && (max_level > 0 || kind != "gravity.old_state")) p.unallocated.push_back(kind);
   }

@@ -455,8 +455,10 @@ void Simulation::level_step(int l, double dt, double t_new) {
     FluxRegister* as_fine = l > 0 ? registers_[ul].get() : nullptr;
     FluxRegister* as_coarse = has_child ? registers_[ul + 1].get() : nullptr;
     // Each direction's sweeps over the level are timed apart (hydro_sweep_x/y/z: one call per
-    // level step); hydro_sweeps holds them and the dual-energy passes before and after.
+    // level step), and so are the dual-energy passes before and after them (dual_energy);
+    // hydro_sweeps holds them all.
     std::array<double, 3> sweep_seconds{0.0, 0.0, 0.0};
+    double dual_seconds = 0.0;  // the dual-energy passes (begin_step, end_step), with dual energy
     if (flux_energy_) step_mass_flux_.assign(level.local_patches().size(), {});
     for (int p : level.local_patches()) {
       const bool fine_faces = as_fine && as_fine->has_fine_faces(p);
@@ -473,14 +475,19 @@ void Simulation::level_step(int l, double dt, double t_new) {
           if (flux_energy_) keep_mass_flux(l, p, dir, faces, flux, dt_flux);
         };
       FieldSet& u = level.data(p);
+      double start = wall_seconds();
       hydro_->begin_step(u, order, n, scratch_);
+      dual_seconds += wall_seconds() - start;
       for (int s = 0; s < n; ++s) {
-        const double start = wall_seconds();
+        start = wall_seconds();
         hydro_->sweep(u, order, s, dt_flux, dx, scratch_, sink);
         sweep_seconds[static_cast<std::size_t>(order[static_cast<std::size_t>(s)])] += wall_seconds() - start;
       }
+      start = wall_seconds();
       hydro_->end_step(u, scratch_);
+      dual_seconds += wall_seconds() - start;
     }
+    if (hydro_config_.fields.dual_energy) timers_.add("dual_energy", dual_seconds);
     static const char* sweep_timer[3] = {"hydro_sweep_x", "hydro_sweep_y", "hydro_sweep_z"};
     for (int s = 0; s < n; ++s) {
       const int d = order[static_cast<std::size_t>(s)];
