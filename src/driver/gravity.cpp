@@ -447,6 +447,17 @@ void Simulation::restore_gravity(const io::SnapshotData& data, const std::string
   }
   if (!particles_) return;
   if (!data.has_particles) throw InputError(checkpoint + ": has no /particles (a run without particles?)");
+  // A checkpoint holds no value a run could not go on from: a non-finite one would stop the run
+  // later with an internal error far from its cause.
+  const std::pair<const char*, const std::vector<double>*> values[] = {
+      {"mass", &data.particle_mass}, {"position", &data.particle_position}, {"velocity", &data.particle_velocity}};
+  for (const auto& [name, v] : values) {
+    const std::size_t per = v->size() / std::max<std::size_t>(data.particle_id.size(), 1);
+    for (std::size_t i = 0; i < v->size(); ++i)
+      if (!std::isfinite((*v)[i]))
+        throw InputError(log::format(checkpoint, ": /particles/", name, " of particle ", data.particle_id[i / per], " is ",
+                                     (*v)[i]));
+  }
   particles_->clear();
   if (comm_.root())
     for (std::size_t i = 0; i < data.particle_id.size(); ++i)

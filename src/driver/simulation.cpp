@@ -1035,20 +1035,32 @@ void Simulation::restart(const std::string& checkpoint) {
     }
   }
   const auto& st = data.info.checkpoint_state;
+  // Every value is checked before it is used: a damaged or hand-made checkpoint (its checksum
+  // header sealed again) stops with the key named, never reaching an undefined conversion.
   auto get = [&](const char* key) {
     auto it = st.find(key);
     if (it == st.end()) fail(std::string("checkpoint state lacks ") + key);
+    if (!std::isfinite(it->second)) fail(log::format("checkpoint state ", key, " = ", it->second, " is not finite"));
     return it->second;
   };
+  // Counters: whole numbers from 0 to `most` (2^53 for 64-bit ones: every such double is exact).
+  auto count = [&](const char* key, double most) {
+    const double v = get(key);
+    if (v < 0.0 || v > most || v != std::floor(v))
+      fail(log::format(std::setprecision(17), "checkpoint state ", key, " = ", v, " is not a whole number from 0 to ",
+                       most));
+    return v;
+  };
+  constexpr double kMaxInt = std::numeric_limits<int>::max(), kMaxCount = 0x1p53;
   time_ = get("time");
-  cycle_ = static_cast<long long>(get("cycle"));
-  output_count_ = static_cast<int>(get("output_count"));
-  checkpoint_count_ = static_cast<int>(get("checkpoint_count"));
-  next_output_time_ = static_cast<std::size_t>(get("next_output_time"));
-  floor_cells_ = static_cast<long long>(get("floor_cells"));
-  scratch_.fallback_faces = comm_.root() ? static_cast<long long>(get("fallback_faces")) : 0;
-  cell_updates_ = get("cell_updates");
-  regrids_ = static_cast<long long>(get("regrids"));
+  cycle_ = static_cast<long long>(count("cycle", kMaxCount));
+  output_count_ = static_cast<int>(count("output_count", kMaxInt));
+  checkpoint_count_ = static_cast<int>(count("checkpoint_count", kMaxInt));
+  next_output_time_ = static_cast<std::size_t>(count("next_output_time", kMaxCount));
+  floor_cells_ = static_cast<long long>(count("floor_cells", kMaxCount));
+  scratch_.fallback_faces = comm_.root() ? static_cast<long long>(count("fallback_faces", kMaxCount)) : 0;
+  cell_updates_ = get("cell_updates");  // a sum of cell counts, used only for the rate printed
+  regrids_ = static_cast<long long>(count("regrids", kMaxCount));
   mean_density_ = get("mean_density");
   mean_particle_density_ = get("mean_particle_density");
   // The outflow counters (absent from checkpoints of older versions: 0), held by the root rank.
@@ -1066,7 +1078,8 @@ void Simulation::restart(const std::string& checkpoint) {
   step_start_.assign(n, time_);
   step_end_.assign(n, time_);
   level_steps_.assign(n, 0);
-  for (std::size_t l = 0; l < n; ++l) level_steps_[l] = static_cast<long long>(get(("level_steps_" + std::to_string(l)).c_str()));
+  for (std::size_t l = 0; l < n; ++l)
+    level_steps_[l] = static_cast<long long>(count(("level_steps_" + std::to_string(l)).c_str(), kMaxCount));
   rebuild_registers(1);
   if (gravity_) restore_gravity(data, checkpoint);
   start_time_ = time_;

@@ -126,22 +126,6 @@ std::uint64_t fnv1a(std::istream& in, std::uint64_t& bytes) {
   return h;
 }
 
-bool seal(const std::string& file) {
-  std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
-  if (!f) return false;
-  f.seekg(static_cast<std::streamoff>(kHeaderBytes));
-  std::uint64_t bytes = 0;
-  const std::uint64_t h = fnv1a(f, bytes);
-  f.clear();
-  char header[kHeaderBytes] = {};
-  std::snprintf(header, sizeof header, "%s format=%d size=%llu fnv1a64=%016llx\n", kHeaderMagic, kFormatVersion,
-                static_cast<unsigned long long>(bytes + kHeaderBytes), static_cast<unsigned long long>(h));
-  f.seekp(0);
-  f.write(header, sizeof header);
-  f.flush();
-  return static_cast<bool>(f);
-}
-
 void verify_header(const std::string& path) {
   std::ifstream f(path, std::ios::binary);
   char header[kHeaderBytes + 1] = {};
@@ -163,6 +147,22 @@ void verify_header(const std::string& path) {
   if (h != expected) throw InputError(path + ": corrupted (checksum mismatch)");
 }
 }  // namespace
+
+bool seal_snapshot(const std::string& file) {
+  std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+  if (!f) return false;
+  f.seekg(static_cast<std::streamoff>(kHeaderBytes));
+  std::uint64_t bytes = 0;
+  const std::uint64_t h = fnv1a(f, bytes);
+  f.clear();
+  char header[kHeaderBytes] = {};
+  std::snprintf(header, sizeof header, "%s format=%d size=%llu fnv1a64=%016llx\n", kHeaderMagic, kFormatVersion,
+                static_cast<unsigned long long>(bytes + kHeaderBytes), static_cast<unsigned long long>(h));
+  f.seekp(0);
+  f.write(header, sizeof header);
+  f.flush();
+  return static_cast<bool>(f);
+}
 
 void ensure_output_dir(const std::string& dir, const Comm& comm) {
   std::string problem;
@@ -369,7 +369,7 @@ void write_snapshot(const std::string& path, const SnapshotInfo& info, const std
   std::string problem;
   if (root) {
     std::error_code ec;
-    if (!seal(tmp)) problem = tmp + ": cannot write the checksum header";
+    if (!seal_snapshot(tmp)) problem = tmp + ": cannot write the checksum header";
     if (problem.empty()) std::filesystem::rename(tmp, path, ec);
     if (ec) problem = path + ": cannot rename the finished snapshot (" + ec.message() + ")";
   }

@@ -86,6 +86,11 @@ void copy_dataset(const SnapshotLevel& level, const std::vector<double>& values,
 // wrong-version file.
 SnapshotData read_snapshot(const std::string& path);
 
+// Write the checksum header of a snapshot or checkpoint again (docs/output-format.md), after its
+// HDF5 content was changed in place: for tests and fuzzers that make hand-made files which must
+// get past the integrity check. False if the file cannot be rewritten.
+bool seal_snapshot(const std::string& path);
+
 // Keep the newest `keep` files DIR/checkpoint_NNNN.h5 and delete older ones (rank 0).
 void prune_checkpoints(const std::string& dir, int keep, const Comm& comm);
 
