@@ -1,5 +1,12 @@
 # ctest labels: unit, regression, mpi, slow (DESIGN.md §4).
 set(STRATA_MPI_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
+# Instrumented code runs several times slower (docs/running.md, Sanitizers): in a STRATA_SANITIZE
+# build the tests' time limits scale by this factor (what the tests check is unchanged).
+if(STRATA_SANITIZE)
+  set(STRATA_TIMEOUT_SCALE 5)
+else()
+  set(STRATA_TIMEOUT_SCALE 1)
+endif()
 
 add_library(strata_test_main STATIC support/mpi_main.cpp)
 target_link_libraries(strata_test_main PUBLIC strata_all GTest::gtest)
@@ -23,6 +30,12 @@ foreach(src ${unit_sources})
   add_test(NAME unit.${short} COMMAND unit_${short})
   set_tests_properties(unit.${short} PROPERTIES LABELS unit ENVIRONMENT "${STRATA_MPI_ENV}")
 endforeach()
+
+# The sanitizer build's self-check (tests/sanitize/run_sanitizers.sh): one deliberate defect per
+# sanitizer, which must be reported.
+if(STRATA_SANITIZE)
+  add_executable(sanitizer_canary sanitize/canary.cpp)
+endif()
 
 add_subdirectory(regression)
 if(benchmark_FOUND AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/perf/CMakeLists.txt)
