@@ -25,11 +25,13 @@ add_compile_options(${STRATA_FUZZ_FLAGS})
 add_link_options(-fsanitize=address,undefined)
 add_subdirectory(${STRATA_ROOT} strata EXCLUDE_FROM_ALL)
 
-foreach(harness params snapshot)
+foreach(harness params snapshot checkpoint)
   add_executable(fuzz_${harness} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_${harness}.cpp)
   target_link_libraries(fuzz_${harness} PRIVATE strata_all)
   target_link_options(fuzz_${harness} PRIVATE -fsanitize=fuzzer)
 endforeach()
+# The checkpoint harness starts from runs of problems/ (its base checkpoints).
+target_compile_definitions(fuzz_checkpoint PRIVATE STRATA_SOURCE_DIR="${STRATA_ROOT}")
 # The GADGET reader needs only the core and cosmology layers.
 add_executable(fuzz_gadget ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_gadget.cpp)
 target_link_libraries(fuzz_gadget PRIVATE strata_cosmology)

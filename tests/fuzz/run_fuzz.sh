@@ -16,7 +16,7 @@ if [ ! -f "$BUILD/CMakeCache.txt" ]; then
   cmake -S "$ROOT/tests/fuzz" -B "$BUILD" -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
     > "$BUILD/configure.log" 2>&1 || { cat "$BUILD/configure.log" >&2; exit 1; }
 fi
-cmake --build "$BUILD" -j"$(nproc)" --target fuzz_params fuzz_snapshot fuzz_gadget > "$BUILD/build.log" 2>&1 ||
+cmake --build "$BUILD" -j"$(nproc)" --target fuzz_params fuzz_snapshot fuzz_checkpoint fuzz_gadget > "$BUILD/build.log" 2>&1 ||
   { tail -n 60 "$BUILD/build.log" >&2; exit 1; }
 
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
@@ -25,13 +25,14 @@ export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$ROOT/tests/fuzz/lsan.supp:print_suppressions=0}"
 
 status=0
-for harness in params snapshot gadget; do
+for harness in params snapshot checkpoint gadget; do
   corpus="$BUILD/corpus/$harness"
   artifacts="$BUILD/artifacts/$harness"
   mkdir -p "$corpus" "$artifacts"
   seeds=()
   # The parameter files of problems/ seed the parameter harness; the snapshot and GADGET
-  # harnesses write their own valid seeds into the corpus at start-up.
+  # harnesses write their own valid seeds into the corpus at start-up, and the checkpoint
+  # harness's inputs are edits of the checkpoints it writes at start-up.
   [ "$harness" = params ] && seeds=("$ROOT/problems")
   log="$BUILD/fuzz_$harness.log"
   echo "fuzz: $harness for ${SECONDS_EACH} s (log $log)"
