@@ -36,3 +36,16 @@ target_compile_definitions(fuzz_checkpoint PRIVATE STRATA_SOURCE_DIR="${STRATA_R
 add_executable(fuzz_gadget ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_gadget.cpp)
 target_link_libraries(fuzz_gadget PRIVATE strata_cosmology)
 target_link_options(fuzz_gadget PRIVATE -fsanitize=fuzzer)
+
+# The default suite's sanitizer subset (ctest unit.sanitized): the unit tests of the hostile-input
+# paths (parameters, snapshots and checkpoints, bad input of every kind) built against the same
+# instrumented libraries. The whole suite under GCC's sanitizers is slow.sanitizers.
+find_package(GTest REQUIRED)
+foreach(test params snapshot bad_input)
+  add_executable(sanitized_${test} ${STRATA_ROOT}/tests/unit/test_${test}.cpp ${STRATA_ROOT}/tests/support/mpi_main.cpp)
+  target_include_directories(sanitized_${test} PRIVATE ${STRATA_ROOT}/tests/support)
+  target_link_libraries(sanitized_${test} PRIVATE strata_all GTest::gtest)
+  target_compile_definitions(sanitized_${test} PRIVATE STRATA_SOURCE_DIR="${STRATA_ROOT}")
+endforeach()
+# Its canary: one deliberate defect per sanitizer, which the subset's script must see reported.
+add_executable(sanitized_canary ${STRATA_ROOT}/tests/sanitize/canary.cpp)

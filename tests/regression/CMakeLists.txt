@@ -74,6 +74,15 @@ if(STRATA_CLANGXX)
   set_tests_properties(slow.fuzz PROPERTIES LABELS slow TIMEOUT 3600)
 endif()
 
+# The default suite's sanitizer subset: the hostile-input unit tests built with clang against all
+# of Strata instrumented with ASan + UBSan (the tests/fuzz project, a folder of its own), failing on
+# any report (tests/sanitize/run_sanitized_subset.sh). It shares no folder with slow.fuzz.
+if(NOT STRATA_SANITIZE)
+  add_test(NAME unit.sanitized COMMAND bash ${PROJECT_SOURCE_DIR}/tests/sanitize/run_sanitized_subset.sh
+                                       ${CMAKE_CURRENT_BINARY_DIR}/sanitized)
+  set_tests_properties(unit.sanitized PROPERTIES LABELS unit PROCESSORS 2 TIMEOUT 1500)
+endif()
+
 # The unit, regression and MPI suites under ASan + UBSan: a STRATA_SANITIZE build of its own in a
 # folder of the build tree, every non-slow test of it (exclusions and their reasons in the script),
 # failing on any sanitizer report (tests/sanitize/run_sanitizers.sh; figures in docs/running.md).
