@@ -2,7 +2,6 @@
 #include "strata/mesh/level.hpp"
 
 #include <algorithm>
-
 #include <stdexcept>
 
 namespace strata {
