@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -342,36 +343,26 @@ Hierarchy::CoarseFinePlan Hierarchy::build_plan(const Level& fine, const Level& 
 }
 
 void Hierarchy::fill_ghosts(int l, double alpha, const InflowFill& inflow, const InflowFill& coarse_inflow) {
-  check_level(l, "fill_ghosts");
-  if (l == 0) {
-    level(0).fill_ghosts(inflow);
-    return;
-  }
-  if (!plans_[at(l)]) plans_[at(l)] = std::make_unique<CoarseFinePlan>(build_plan(level(l), level(l - 1), false, {}));
-  Level& fine = level(l);
-  interpolate_from_parent(*plans_[at(l)], fine, alpha, coarse_inflow, [&](int p) -> FieldSet& { return fine.data(p); });
-  // (a) sibling copies, then (c) physical faces.
-  fine.fill_ghosts(inflow);
+  fill_ghosts(l, alpha, std::numeric_limits<Index>::max(), inflow, coarse_inflow);
 }
 
 void Hierarchy::fill_ghosts(int l, double alpha, Index width, const InflowFill& inflow, const InflowFill& coarse_inflow) {
   check_level(l, "fill_ghosts");
   Level& fine = level(l);
-  const IntVect g = fine.ghosts_within(width);
-  if (g == fine.ghosts()) {
-    fill_ghosts(l, alpha, inflow, coarse_inflow);
-    return;
-  }
   if (l > 0) {
-    // The fine ghost cells nearer than `width` get what the full fill gives them: sibling values,
-    // or the interpolation, cell by cell, of the same coarse cells and slopes.
-    if (!thin_plans_[at(l)] || !(thin_ghosts_[at(l)] == g)) {
-      thin_plans_[at(l)] = std::make_unique<CoarseFinePlan>(build_plan(fine, level(l - 1), false, {}, &g));
-      thin_ghosts_[at(l)] = g;
+    // (b) from the parent; a narrower fill has its own plan, and its ghost cells get what the full
+    // fill gives them (sibling values, or the interpolation, cell by cell, of the same coarse
+    // cells and slopes).
+    const IntVect g = fine.ghosts_within(width);
+    const bool whole = g == fine.ghosts();
+    std::unique_ptr<CoarseFinePlan>& plan = whole ? plans_[at(l)] : thin_plans_[at(l)];
+    if (!plan || (!whole && !(thin_ghosts_[at(l)] == g))) {
+      plan = std::make_unique<CoarseFinePlan>(build_plan(fine, level(l - 1), false, {}, &g));
+      if (!whole) thin_ghosts_[at(l)] = g;
     }
-    interpolate_from_parent(*thin_plans_[at(l)], fine, alpha, coarse_inflow,
-                            [&](int p) -> FieldSet& { return fine.data(p); });
+    interpolate_from_parent(*plan, fine, alpha, coarse_inflow, [&](int p) -> FieldSet& { return fine.data(p); });
   }
+  // (a) sibling copies, then (c) physical faces.
   fine.fill_ghosts(inflow, width);
 }
 

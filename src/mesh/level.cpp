@@ -2,6 +2,7 @@
 #include "strata/mesh/level.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <stdexcept>
 
 namespace strata {
@@ -112,22 +113,17 @@ IntVect Level::ghosts_within(Index width) const {
   return g;
 }
 
-void Level::fill_ghosts(const InflowFill& inflow) {
-  exchange(ghost_plan_, owner_, [this](int p) { return is_local(p) ? &data(p) : nullptr; }, 0, num_fields(), comm_);
-  fill_physical_boundaries(inflow, ghosts_);
-}
+void Level::fill_ghosts(const InflowFill& inflow) { fill_ghosts(inflow, std::numeric_limits<Index>::max()); }
 
 void Level::fill_ghosts(const InflowFill& inflow, Index width) {
   const IntVect g = ghosts_within(width);
-  if (g == ghosts_) {
-    fill_ghosts(inflow);
-    return;
-  }
-  if (!(thin_ghosts_ == g)) {
+  const bool whole = g == ghosts_;
+  if (!whole && !(thin_ghosts_ == g)) {
     thin_plan_ = ghost_plan(g);
     thin_ghosts_ = g;
   }
-  exchange(thin_plan_, owner_, [this](int p) { return is_local(p) ? &data(p) : nullptr; }, 0, num_fields(), comm_);
+  exchange(whole ? ghost_plan_ : thin_plan_, owner_, [this](int p) { return is_local(p) ? &data(p) : nullptr; }, 0,
+           num_fields(), comm_);
   fill_physical_boundaries(inflow, g);
 }
 

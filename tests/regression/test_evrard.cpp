@@ -25,31 +25,19 @@ struct Energies {
 // of each cell's own level (the source the solver saw); out = E and φ dm through the faces.
 Energies energies(const Simulation& sim) {
   const double ambient = sim.problem().background_density();
-  const Hierarchy& h = sim.hierarchy();
   Energies e;
-  for (int l = 0; l < h.num_levels(); ++l) {
-    const Level& level = h.level(l);
-    const Level& g = *sim.gravity_level(l);
+  test::for_each_leaf_cell(sim, [&](const Level& level, int p, Index i, Index j, Index k) {
+    const FieldSet& u = level.data(p);
     const double volume = level.dx(0) * level.dx(1) * level.dx(2);
-    std::vector<Box> covers;
-    if (l + 1 < h.num_levels())
-      for (const Box& b : h.level(l + 1).boxes()) covers.push_back(b.coarsened(h.refinement_ratio()));
-    for (int p : level.local_patches()) {
-      const FieldSet& u = level.data(p);
-      const FieldSet& w = g.data(p);
-      for_each_cell(level.box(p), [&](Index i, Index j, Index k) {
-        for (const Box& b : covers)
-          if (b.contains(IntVect{i, j, k})) return;
-        const double rho = u(hydro::kDensity, i, j, k);
-        double m2 = 0;
-        for (int d = 0; d < 3; ++d) m2 += u(hydro::momentum(d), i, j, k) * u(hydro::momentum(d), i, j, k);
-        const double kinetic = 0.5 * m2 / rho;
-        e.kinetic += kinetic * volume;
-        e.thermal += (u(hydro::kEnergy, i, j, k) - kinetic) * volume;
-        e.potential += 0.5 * (rho - ambient) * w(Simulation::kPotential, i, j, k) * volume;
-      });
-    }
-  }
+    const double rho = u(hydro::kDensity, i, j, k);
+    double m2 = 0;
+    for (int d = 0; d < 3; ++d) m2 += u(hydro::momentum(d), i, j, k) * u(hydro::momentum(d), i, j, k);
+    const double kinetic = 0.5 * m2 / rho;
+    e.kinetic += kinetic * volume;
+    e.thermal += (u(hydro::kEnergy, i, j, k) - kinetic) * volume;
+    const double phi = sim.gravity_level(level.index())->data(p)(Simulation::kPotential, i, j, k);
+    e.potential += 0.5 * (rho - ambient) * phi * volume;
+  });
   std::vector<double> v{e.kinetic, e.thermal, e.potential};
   Comm::world().sum(v);
   const Outflow o = sim.outflow();
@@ -173,23 +161,12 @@ struct Leaf {
 };
 Leaf leaf_state(const Simulation& sim) {
   Leaf s;
-  const Hierarchy& h = sim.hierarchy();
-  for (int l = 0; l < h.num_levels(); ++l) {
-    const Level& level = h.level(l);
-    const Level& g = *sim.gravity_level(l);
+  test::for_each_leaf_cell(sim, [&](const Level& level, int p, Index i, Index j, Index k) {
     const double volume = level.dx(0) * level.dx(1) * level.dx(2);
-    std::vector<Box> covers;
-    if (l + 1 < h.num_levels())
-      for (const Box& b : h.level(l + 1).boxes()) covers.push_back(b.coarsened(h.refinement_ratio()));
-    for (int p : level.local_patches())
-      for_each_cell(level.box(p), [&](Index i, Index j, Index k) {
-        for (const Box& b : covers)
-          if (b.contains(IntVect{i, j, k})) return;
-        s.mass.push_back(level.data(p)(hydro::kDensity, i, j, k) * volume);
-        s.energy.push_back(level.data(p)(hydro::kEnergy, i, j, k) * volume);
-        s.phi.push_back(g.data(p)(Simulation::kPotential, i, j, k));
-      });
-  }
+    s.mass.push_back(level.data(p)(hydro::kDensity, i, j, k) * volume);
+    s.energy.push_back(level.data(p)(hydro::kEnergy, i, j, k) * volume);
+    s.phi.push_back(sim.gravity_level(level.index())->data(p)(Simulation::kPotential, i, j, k));
+  });
   return s;
 }
 }  // namespace

@@ -42,29 +42,35 @@ inline std::unique_ptr<Simulation> run_problem(const std::string& relative, std:
   return sim;
 }
 
-// Calls f(level, u, i, j, k, volume_fraction) for every cell of the composite solution held on this
-// rank: each level's cells not covered by the next finer level; volume_fraction is the cell's
-// share of the domain (1 / root cells, divided by the refinement of its level).
+// Calls f(level, patch, i, j, k) for every cell of the composite solution held on this rank (each
+// level's cells not covered by the next finer level), level by level, patch by patch.
 template <class F>
-void for_each_composite_cell(const Simulation& sim, F&& f) {
+void for_each_leaf_cell(const Simulation& sim, F&& f) {
   const Hierarchy& h = sim.hierarchy();
-  const double root_cells = double(h.level(0).cells());
   for (int l = 0; l < h.num_levels(); ++l) {
     const Level& level = h.level(l);
-    const IntVect r = level.ratio_to_root();
-    const double fraction = 1.0 / (root_cells * double(r[0] * r[1] * r[2]));
     std::vector<Box> covers;
     if (l + 1 < h.num_levels())
       for (const Box& b : h.level(l + 1).boxes()) covers.push_back(b.coarsened(h.refinement_ratio()));
-    for (int p : level.local_patches()) {
-      const FieldSet& u = level.data(p);
+    for (int p : level.local_patches())
       for_each_cell(level.box(p), [&](Index i, Index j, Index k) {
         for (const Box& b : covers)
           if (b.contains(IntVect{i, j, k})) return;
-        f(level, u, i, j, k, fraction);
+        f(level, p, i, j, k);
       });
-    }
   }
+}
+
+// Calls f(level, u, i, j, k, volume_fraction) for every cell of the composite solution held on this
+// rank (for_each_leaf_cell); volume_fraction is the cell's share of the domain (1 / root cells,
+// divided by the refinement of its level).
+template <class F>
+void for_each_composite_cell(const Simulation& sim, F&& f) {
+  const double root_cells = double(sim.hierarchy().level(0).cells());
+  for_each_leaf_cell(sim, [&](const Level& level, int p, Index i, Index j, Index k) {
+    const IntVect r = level.ratio_to_root();
+    f(level, level.data(p), i, j, k, 1.0 / (root_cells * double(r[0] * r[1] * r[2])));
+  });
 }
 
 // L1 norm of (density − exact) at cell centres over the whole 1D domain, volume-weighted over the
