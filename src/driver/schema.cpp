@@ -69,6 +69,9 @@ ParamSchema build_schema() {
   s.declare(spec("hydro.dual_energy_eta2", T::Real, V{0.0},
                  "dual energy: reset ρe from E only where ρe_from_E >= η2 × the largest E of the cell and its neighbours "
                  "(Bryan et al. 1995, ENZO: 0.1, as the cosmology problems use; 0: off)", -1, {}, check_range(0.0, 1.0)));
+  s.declare(spec("hydro.internal_energy_budget", T::Bool, V{false},
+                 "dual energy: tally every change of ρe that no face flux explains (the p dV source, the resets from "
+                 "E, floors, refused corrections) over the composite grid, and report ρe's budget at the end of the run"));
   s.declare(spec("hydro.density_floor", T::Real, V{0.0}, "smallest density allowed (0: off); every use is counted",
                  -1, {}, check_at_least(0.0)));
   s.declare(spec("hydro.pressure_floor", T::Real, V{0.0}, "smallest pressure allowed (0: off); every use is counted",
@@ -287,6 +290,8 @@ Params load_parameters(const std::string& path, const std::vector<std::string>& 
                     "deconvolved is not the multigrid levels' operator: use it on a uniform grid (amr.max_level = 0)");
     }
   }
+  if (params.get_bool("hydro.internal_energy_budget") && !params.get_bool("hydro.dual_energy"))
+    params.fail("hydro.internal_energy_budget", "tallies the sources of ρe, which only dual energy evolves (hydro.dual_energy = true)");
   if (!params.get_bool("hydro.enabled")) {
     // Particles only: nothing may need the gas.
     if (!params.get_bool("particles.enabled"))

@@ -63,6 +63,7 @@ Simulation::Simulation(const Params& params, const Comm& comm) : params_(params)
   hydro_config_.dual_energy_eta2 = params_.get_real("hydro.dual_energy_eta2");
   hydro_config_.density_floor = params_.get_real("hydro.density_floor");
   hydro_config_.pressure_floor = params_.get_real("hydro.pressure_floor");
+  internal_energy_budget_ = params_.get_bool("hydro.internal_energy_budget");
 
   if (params_.get_bool("cosmology.enabled")) {
     // Code units from the box (cosmology/units.hpp): 4πG = 1, ρ̄_matter = 1, a = 1 today.
@@ -324,8 +325,21 @@ Simulation::StepBackground Simulation::step_background(double t, double dt) cons
 
 void Simulation::expand(int l, double dt, double hubble, bool old_state) {
   ScopedTimer t(timers_, "expansion");
-  for (int p : hierarchy_->level(l).local_patches())
-    apply_expansion(old_state ? hierarchy_->old_data(l, p) : hierarchy_->level(l).data(p), hydro_config_, dt, hubble);
+  for (int p : hierarchy_->level(l).local_patches()) {
+    if (old_state) {
+      apply_expansion(hierarchy_->old_data(l, p), hydro_config_, dt, hubble);
+      continue;
+    }
+    FieldSet& u = hierarchy_->level(l).data(p);
+    if (!internal_energy_budget_) {
+      apply_expansion(u, hydro_config_, dt, hubble);
+      continue;
+    }
+    const int ie = hydro_config_.fields.internal_energy();
+    const std::vector<double> before(u.field(ie), u.field(ie) + u.field_size());
+    apply_expansion(u, hydro_config_, dt, hubble);
+    tally_internal_energy(l, u, covered_cells(l, p), before);
+  }
 }
 
 double Simulation::compute_dt() {
@@ -466,26 +480,40 @@ void Simulation::level_step(int l, double dt, double t_new) {
       const bool open_faces = touches_open_face(l, p);
       // The fluxes through coarse-fine faces go to the flux registers (refluxing); those through
       // the domain's open faces are counted (outflow()).
+      FieldSet& u = level.data(p);
+      // The budget of ρe: its values before each piece of the step, and the cells that count.
+      std::vector<double> ie_before;
+      std::vector<std::uint8_t> covered;
+      if (internal_energy_budget_) covered = covered_cells(l, p);
+      auto keep_internal_energy = [&] {
+        if (!internal_energy_budget_) return;
+        const double* e = u.field(hydro_config_.fields.internal_energy());
+        ie_before.assign(e, e + u.field_size());
+      };
       HydroSolver::FluxSink sink;
-      if (fine_faces || coarse_faces || open_faces || flux_energy_)
+      if (fine_faces || coarse_faces || open_faces || flux_energy_ || internal_energy_budget_)
         sink = [&](int dir, const Box& faces, const std::vector<double>& flux) {
           if (fine_faces) as_fine->add_fine(p, dir, faces, flux.data(), dt_flux);
           if (coarse_faces) as_coarse->add_coarse(p, dir, faces, flux.data(), dt_flux);
           if (open_faces) count_outflow(l, p, dir, faces, flux, dt_flux);
           if (flux_energy_) keep_mass_flux(l, p, dir, faces, flux, dt_flux);
+          if (internal_energy_budget_)
+            tally_internal_energy(l, u, covered, ie_before, dir, &faces, flux.data(), dt_flux / dx[static_cast<std::size_t>(dir)]);
         };
-      FieldSet& u = level.data(p);
       double start = wall_seconds();
       hydro_->begin_step(u, order, n, scratch_);
       dual_seconds += wall_seconds() - start;
       for (int s = 0; s < n; ++s) {
+        keep_internal_energy();
         start = wall_seconds();
         hydro_->sweep(u, order, s, dt_flux, dx, scratch_, sink);
         sweep_seconds[static_cast<std::size_t>(order[static_cast<std::size_t>(s)])] += wall_seconds() - start;
       }
+      keep_internal_energy();
       start = wall_seconds();
       hydro_->end_step(u, scratch_);
       dual_seconds += wall_seconds() - start;
+      if (internal_energy_budget_) tally_internal_energy(l, u, covered, ie_before);  // the resets from E
     }
     if (hydro_config_.fields.dual_energy) timers_.add("dual_energy", dual_seconds);
     static const char* sweep_timer[3] = {"hydro_sweep_x", "hydro_sweep_y", "hydro_sweep_z"};
@@ -498,7 +526,17 @@ void Simulation::level_step(int l, double dt, double t_new) {
   if (hydro_ && (hydro_config_.density_floor > 0.0 || hydro_config_.pressure_floor > 0.0)) {
     ScopedTimer t(timers_, "floors");
     long long raised = 0;
-    for (int p : level.local_patches()) raised += apply_floors(level.data(p), hydro_config_);
+    for (int p : level.local_patches()) {
+      FieldSet& u = level.data(p);
+      if (!internal_energy_budget_) {
+        raised += apply_floors(u, hydro_config_);
+        continue;
+      }
+      const int ie = hydro_config_.fields.internal_energy();
+      const std::vector<double> before(u.field(ie), u.field(ie) + u.field_size());
+      raised += apply_floors(u, hydro_config_);
+      tally_internal_energy(l, u, covered_cells(l, p), before);
+    }
     raised = comm_.sum(static_cast<std::int64_t>(raised));
     if (raised > 0) {
       floor_cells_ += raised;
@@ -574,6 +612,8 @@ void Simulation::reflux(int l) {
     FieldSet& u = level.data(cells[c].first);
     const Index n = cells[c].second;
     const double* old = before.data() + c * static_cast<std::size_t>(nf);
+    // A refused correction is, for ρe's budget, a change no flux explains.
+    const double refused = ie >= 0 ? u.field(ie)[n] : 0.0;
     if (ie >= 0 && !(u.field(ie)[n] > 0.0)) {
       u.field(ie)[n] = old[ie];
       ++reflux_skips_;
@@ -582,6 +622,8 @@ void Simulation::reflux(int l) {
       for (int f = 0; f < nf; ++f) u.field(f)[n] = old[f];
       ++reflux_reverts_;
     }
+    if (internal_energy_budget_ && u.field(ie)[n] != refused)
+      internal_energy_sources_.add((u.field(ie)[n] - refused) * level.dx(0) * level.dx(1) * level.dx(2));
   }
 }
 
@@ -1204,16 +1246,9 @@ Totals Simulation::totals() const {
     const int np = level.num_patches();
     std::vector<std::vector<double>> per(static_cast<std::size_t>(nf), std::vector<double>(static_cast<std::size_t>(np), 0.0));
     const double volume = level.dx(0) * level.dx(1) * level.dx(2);
-    std::vector<Box> covers;
-    if (l + 1 < num_levels())
-      for (const Box& b : hierarchy_->level(l + 1).boxes()) covers.push_back(b.coarsened(hierarchy_->refinement_ratio()));
     for (int p : level.local_patches()) {
       const FieldSet& u = level.data(p);
-      std::vector<Box> covered;
-      for (const Box& b : covers)
-        if (b.intersects(level.box(p))) covered.push_back(intersect(b, level.box(p)));
-      std::vector<std::uint8_t> skip(static_cast<std::size_t>(u.field_size()), 0);
-      for (const Box& b : covered) for_each_cell(b, [&](Index i, Index j, Index k) { skip[static_cast<std::size_t>(u.layout().index(i, j, k))] = 1; });
+      const std::vector<std::uint8_t> skip = covered_cells(l, p);
       for (int f = 0; f < nf; ++f) {
         CompensatedSum s;
         const double* v = u.field(f);
@@ -1236,6 +1271,46 @@ Totals Simulation::totals() const {
   t.energy = t.fields[4];
   return t;
 }
+
+std::vector<std::uint8_t> Simulation::covered_cells(int l, int p) const {
+  const Level& level = hierarchy_->level(l);
+  const FieldSet& u = level.data(p);
+  std::vector<std::uint8_t> mask(static_cast<std::size_t>(u.field_size()), 0);
+  if (l + 1 >= num_levels()) return mask;
+  for (const Box& fine : hierarchy_->level(l + 1).boxes()) {
+    const Box b = fine.coarsened(hierarchy_->refinement_ratio());
+    if (!b.intersects(level.box(p))) continue;
+    for_each_cell(intersect(b, level.box(p)),
+                  [&](Index i, Index j, Index k) { mask[static_cast<std::size_t>(u.layout().index(i, j, k))] = 1; });
+  }
+  return mask;
+}
+
+void Simulation::tally_internal_energy(int l, const FieldSet& u, const std::vector<std::uint8_t>& covered,
+                                       const std::vector<double>& before, int dir, const Box* faces, const double* flux,
+                                       double dt_dx) {
+  const Level& level = hierarchy_->level(l);
+  const int ie = hydro_config_.fields.internal_energy();
+  const double* e = u.field(ie);
+  // The flux of ρe on the faces (FieldSet order, x fastest: HydroSolver's capture layout).
+  const double* f = flux ? flux + static_cast<Index>(ie) * faces->cells() : nullptr;
+  const ArrayLayout fl = faces ? ArrayLayout(*faces, {0, 0, 0}) : ArrayLayout(u.interior(), {0, 0, 0});
+  const Index up = faces ? fl.stride[dir] : 0;
+  CompensatedSum sum;
+  for_each_cell(u.interior(), [&](Index i, Index j, Index k) {
+    const Index n = u.layout().index(i, j, k);
+    if (covered[static_cast<std::size_t>(n)]) return;
+    double change = e[n] - before[static_cast<std::size_t>(n)];
+    if (f) {
+      const Index m = fl.index(i, j, k);
+      change += dt_dx * (f[m + up] - f[m]);
+    }
+    sum.add(change);
+  });
+  internal_energy_sources_.add(sum.value() * level.dx(0) * level.dx(1) * level.dx(2));
+}
+
+double Simulation::internal_energy_sources() const { return comm_.sum(internal_energy_sources_.value()); }
 
 std::vector<const Level*> Simulation::levels() const {
   std::vector<const Level*> v;
@@ -1298,6 +1373,14 @@ void Simulation::run() {
   std::snprintf(buf, sizeof buf, "conservation: mass %.3e, energy %.3e (relative change over the run)",
                 rel(start.mass, end.mass), rel(start.energy, end.energy));
   if (hydro_) log::info(buf);
+  if (internal_energy_budget_) {
+    const int ie = hydro_config_.fields.internal_energy();
+    const double change = end.fields[static_cast<std::size_t>(ie)] - start.fields[static_cast<std::size_t>(ie)];
+    const double sources = internal_energy_sources();
+    std::snprintf(buf, sizeof buf, "internal energy budget: ρe changed by %.6e, sources (no flux) %.6e, unexplained %.3e "
+                  "of the total", change, sources, std::fabs(change - sources) / std::max(std::fabs(start.fields[static_cast<std::size_t>(ie)]), 1e-300));
+    log::info(buf);
+  }
   if (floor_cells_ > 0) log::warning(log::format("floors acted on ", floor_cells_, " cell updates in this run"));
   if (mg_solves_ > 0) {
     char mg[200];

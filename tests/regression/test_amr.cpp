@@ -23,7 +23,7 @@ TEST(AmrConservation, GivenThePeriodic3DBlastOnThreeLevels_WhenRunFor100RootStep
   const std::vector<std::string> sets = {"domain.root_dims=[12, 12, 12]", "mesh.max_patch_size=16",
                                          "problem.blast.radius=0.15", "time.max_cycles=100", "time.stop_time=100.0",
                                          "amr.regrid_interval=2", "amr.flag_buffer=1",
-                                         "amr.criteria.slope.threshold=[0.6, 0.3]"};
+                                         "amr.criteria.slope.threshold=[0.6, 0.3]", "hydro.internal_energy_budget=true"};
   Params params = load_parameters(test::problem_path("problems/hydro/blast3d_amr.toml"),
                                   [&] {
                                     auto s = sets;
@@ -46,12 +46,21 @@ TEST(AmrConservation, GivenThePeriodic3DBlastOnThreeLevels_WhenRunFor100RootStep
   // Fields: density, momentum xyz, energy, internal energy density, dye density.
   ASSERT_EQ(b.fields.size(), 7u);
   const double dye = relative_change(a.fields[6], b.fields[6], a.fields[6]);
-  std::printf("3 levels, 100 root steps: relative change of mass %.3e, momentum %.3e, energy %.3e, dye %.3e\n", mass,
-              momentum, energy, dye);
+  // ρe is not conserved: dual energy gives it the p dV source and resets it from E where E is
+  // trusted. The run tallies those changes over the composite grid; refluxing, restriction and
+  // regridding must move ρe's total by exactly that, and nothing more.
+  const double ie_change = b.fields[5] - a.fields[5];
+  const double ie_sources = sim->internal_energy_sources();
+  const double ie_unexplained = std::fabs(ie_change - ie_sources) / a.fields[5];
+  std::printf("3 levels, 100 root steps: relative change of mass %.3e, momentum %.3e, energy %.3e, dye %.3e; rho e "
+              "changed by %.4e of its total, its sources %.4e, unexplained %.3e\n",
+              mass, momentum, energy, dye, ie_change / a.fields[5], ie_sources / a.fields[5], ie_unexplained);
   EXPECT_LE(mass, 1e-13);
   EXPECT_LE(momentum, 1e-13);
   EXPECT_LE(energy, 1e-13);
   EXPECT_LE(dye, 1e-13);
+  EXPECT_GT(std::fabs(ie_sources), 1e-3 * a.fields[5]);  // the sources are there to be accounted for
+  EXPECT_LE(ie_unexplained, 1e-13);
 }
 
 TEST(AmrSod, GivenA64CellRootAndThreeLevels_ThenL1IsWithin1Point3TimesTheUniformFinestGrid) {

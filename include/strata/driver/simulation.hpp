@@ -3,6 +3,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <string>
@@ -10,6 +11,7 @@
 
 #include "strata/core/memory.hpp"
 #include "strata/core/params.hpp"
+#include "strata/core/sum.hpp"
 #include "strata/core/timer.hpp"
 #include "strata/driver/refine.hpp"
 #include "strata/gravity/accel.hpp"
@@ -73,6 +75,11 @@ class Simulation {
   bool stopped_early() const { return stopped_early_; }
   Totals totals() const;
   Outflow outflow() const;  // collective: summed over ranks
+  // hydro.internal_energy_budget: the sum over the composite grid's cells (volume-weighted) of
+  // every change of ρe since the start of this run (or restart) that no face flux explains. With
+  // refluxing, restriction and regridding conservative for ρe as for every other field,
+  // totals().fields[ρe] moves by exactly this. Collective; 0 when off.
+  double internal_energy_sources() const;
 
   double time() const { return time_; }
   long long cycle() const { return cycle_; }
@@ -125,6 +132,15 @@ class Simulation {
   };
   StepBackground step_background(double t, double dt) const;
   void expand(int l, double dt, double hubble, bool old_state = false);  // expansion sources of level l
+  // Per cell of patch p of level l: 1 where the next finer level covers it (such a cell's value is
+  // replaced by the restriction), 0 elsewhere (its leaf cells).
+  std::vector<std::uint8_t> covered_cells(int l, int p) const;
+  // hydro.internal_energy_budget: adds to the budget ρe's change in the leaf cells of patch p of
+  // level l from `before` to now, less what the faces' fluxes explain when they are given (those
+  // of the sweep along dir, all fields on `faces`, times dt_dx = Δt/Δx).
+  void tally_internal_energy(int l, const FieldSet& u, const std::vector<std::uint8_t>& covered,
+                             const std::vector<double>& before, int dir = -1, const Box* faces = nullptr,
+                             const double* flux = nullptr, double dt_dx = 0.0);
   void create_particles();  // the problem's particles, assigned to the hierarchy
   void check_state();
   // One step of level l by dt to t_new, then (W-cycle) the finer levels up to t_new, restriction
@@ -219,6 +235,8 @@ class Simulation {
   long long prolong_fallbacks_ = 0;
   long long reflux_skips_ = 0;
   long long reflux_reverts_ = 0;
+  bool internal_energy_budget_ = false;  // hydro.internal_energy_budget
+  CompensatedSum internal_energy_sources_;  // this rank's share of internal_energy_sources()
   Outflow outflow_;  // this rank's share
   long long mg_solves_ = 0, mg_iterations_ = 0;  // refined-level Poisson solves (reported at the end)
   double mg_worst_residual_ = 0.0;
