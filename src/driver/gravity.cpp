@@ -72,6 +72,7 @@ void Simulation::setup_gravity() {
   rebuild_energy_registers(1);
   gradient_order_ = params_.get_int("gravity.gradient_order") == 4 ? GradientOrder::Fourth : GradientOrder::Second;
   mg_options_.tolerance = params_.get_real("gravity.multigrid_tolerance");
+  mg_warm_start_ = params_.get_string("gravity.multigrid_guess") == "previous";
   // Across inflow faces (whose rule is the problem's gas state) the potential's ghosts are copies.
   Geometry g = geometry_;
   for (auto& faces : g.boundary)
@@ -137,7 +138,10 @@ void Simulation::sync_gravity_levels(int from) {
           if (geometry_.active(d) && (b.lo[d] == h.domain().lo[d] || b.hi[d] == h.domain().hi[d]))
             throw RuntimeFailure("isolated gravity: refined levels must keep away from the domain faces (level " +
                                  std::to_string(l) + " touches one)");
-    gravity_->set_level(l, gravity_->make_level(l, h.boxes()));
+    // A rebuilt level starts from the old level's fields where it existed and the parent's,
+    // interpolated, elsewhere: the first guess of its solve.
+    if (mg_warm_start_) gravity_->regrid(l, h.boxes());
+    else gravity_->set_level(l, gravity_->make_level(l, h.boxes()));
     if (gravity_->level(l).owner() != h.owner())
       throw std::logic_error("gravity: level " + std::to_string(l) + " distributed differently from the hydro level");
     level_poisson_.resize(std::max(level_poisson_.size(), static_cast<std::size_t>(l + 1)));
@@ -202,11 +206,13 @@ void Simulation::update_gravity(int l, double alpha, double a) {
       poisson_->solve(rhs, kPoissonSource, phi, kPotential);
     } else {
       ScopedTimer mg(timers_, "gravity_poisson_mg");
-      // Dirichlet values from the parent; a cold start (zero guess), so the result is a function
-      // of the state alone.
+      // Dirichlet values from the parent. The first guess is the level's potential of its last
+      // solve (it is in every checkpoint, so a restart starts each solve from the same guess), or
+      // zero with gravity.multigrid_guess = "zero".
       gravity_->fill_ghosts(l, alpha);
-      for (FieldSet* w : phi)
-        for_each_cell(w->interior(), [&](Index i, Index j, Index k) { (*w)(kPotential, i, j, k) = 0.0; });
+      if (!mg_warm_start_)
+        for (FieldSet* w : phi)
+          for_each_cell(w->interior(), [&](Index i, Index j, Index k) { (*w)(kPotential, i, j, k) = 0.0; });
       const PoissonMGResult r = level_poisson_[static_cast<std::size_t>(l)]->solve(rhs, kPoissonSource, phi, kPotential);
       ++mg_solves_;
       mg_iterations_ += r.iterations;

@@ -137,6 +137,9 @@ ParamSchema build_schema() {
   s.declare(spec("gravity.multigrid_tolerance", T::Real, V{1e-10},
                  "refined levels: stop the multigrid solve at this relative residual |b - A phi| / |b|", -1, {},
                  check_range(1e-14, 1e-2)));
+  s.declare(spec("gravity.multigrid_guess", T::String, V{std::string("previous")},
+                 "refined levels: the solve's first guess, the level's last potential (a rebuilt level's from the old "
+                 "level and its parent) or zero (a cold start)", -1, {"previous", "zero"}));
   s.declare(spec("gravity.energy_source", T::String, V{std::string("kinetic")},
                  "gas energy source of gravity: kinetic (E changes by the kick's kinetic energy change, rho v.g at "
                  "cell centres) or mass_flux (-F.grad(phi) at the faces with the hydro mass fluxes F and phi averaged "

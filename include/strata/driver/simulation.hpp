@@ -245,6 +245,7 @@ class Simulation {
   std::unique_ptr<PoissonFFT> poisson_;
   std::vector<std::unique_ptr<PoissonMG>> level_poisson_;  // [l], l >= 1
   PoissonMGOptions mg_options_;
+  bool mg_warm_start_ = true;  // gravity.multigrid_guess = "previous"
   double mean_source_ = 0.0;  // periodic: the root's mean density, removed on refined levels too
   std::unique_ptr<gravity::DepositPlan> deposit_plan_;
   std::unique_ptr<Particles> particles_;  // null without particles
