@@ -713,6 +713,59 @@ class EvrardToolTest(TempDirCase):
         self.assertEqual(len(err.getvalue().strip().splitlines()), 1)
 
 
+def write_shell_snapshot(path, n, radius, stretch_z=1.0):
+    """A uniform n^3 snapshot on [-0.5, 0.5]^3 whose density is a thin Gaussian shell of the given
+    radius (an ellipsoid stretched by stretch_z along z), over a uniform background of 1."""
+    lo, hi = np.full(3, -0.5), np.full(3, 0.5)
+    dx = (hi - lo) / n
+    c = lo[0] + (np.arange(n) + 0.5) * dx[0]
+    z, y, x = np.meshgrid(c, c, c, indexing="ij")
+    r = np.sqrt(x * x + y * y + (z / stretch_z) ** 2)
+    rho = 1.0 + 4.0 * np.exp(-0.5 * ((r - radius) / (1.5 * dx[0])) ** 2)
+    with h5py.File(path, "w") as f:
+        attrs = dict(code="strata", format_version=1, time=0.065, cycle=7, scale_factor=1.0, redshift=0.0,
+                     dimensionality=3, gamma=1.4, problem="sedov", parameters='[problem]\nname = "sedov"\n',
+                     domain_lo=lo, domain_hi=hi, root_dims=np.full(3, n, np.int64), periodic=np.zeros(3, np.int64),
+                     **UNITS)
+        for key, value in attrs.items():
+            f.attrs[key] = value
+        group = f.create_group("levels")
+        group.attrs["count"] = 1
+        group.attrs["refinement_ratio"] = 2
+        g = group.create_group("0")
+        g.attrs["dx"] = dx
+        g["boxes"] = np.array([[[0, 0, 0], [n - 1, n - 1, n - 1]]], np.int64)
+        g["offsets"] = np.array([0, n**3], np.int64)
+        g["density"] = rho.reshape(-1)
+    return dx[0]
+
+
+class SedovRadiusTest(TempDirCase):
+    """tools/sedov_radius.py: the radius of a known shell, and its spread over direction."""
+
+    def test_sphere_and_ellipsoid(self):
+        import sedov_radius
+        dx = write_shell_snapshot(self.out("sphere.h5"), 64, 0.3)
+        with Snapshot(self.out("sphere.h5")) as snap:
+            radius, spread, cell = sedov_radius.measure(snap)
+        self.assertEqual(cell, dx)
+        self.assertLess(abs(radius - 0.3), 0.1 * dx)
+        self.assertLess(spread, 0.2 * dx)
+        # Stretched by 10% along z: the per-direction radii range over 0.3 .. 0.33, so the spread
+        # is a sizeable fraction of that range and the all-direction radius lies inside it.
+        write_shell_snapshot(self.out("ellipsoid.h5"), 64, 0.3, stretch_z=1.1)
+        with Snapshot(self.out("ellipsoid.h5")) as snap:
+            radius, spread, _ = sedov_radius.measure(snap)
+        self.assertGreater(spread, 0.005)
+        self.assertLess(spread, 0.03)
+        self.assertGreater(radius, 0.3 - dx)
+        self.assertLess(radius, 0.33 + dx)
+        printed = io.StringIO()
+        with contextlib.redirect_stdout(printed):
+            sedov_radius.main([self.out("sphere.h5"), "--exact", "0.3"])
+        self.assertIn("shock radius 0.30", printed.getvalue())
+
+
 class GadgetReferenceTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
