@@ -41,12 +41,40 @@
 // before the ghost fill (so ghosts and interiors agree whatever the tiling); the old state a
 // parent saves for its children's time interpolation has that kick taken back out (t^n exactly).
 //
-// Particles take the root step on every level: kick ½Δt, drift Δt (and migrate) in the root's
-// step, before the finer levels sub-cycle; the closing ½Δt kick comes after the whole W-cycle,
-// when every level's g is at t^{n+1}, each particle reading g from the level that owns it. The
-// root step obeys every level's particle limit. The gas of a refined level thus sees particles
-// at their t^{n+1} positions during its sub-steps (a first-order lag of the gas–particle coupling
-// on refined levels only; the uniform grid is second order).
+// Particles take the steps of the level that owns them (ENZO's way). In each step of level l,
+// t_n → t_n+1 = t_n + Δt_l, only level l's particles are advanced:
+//     kick ½Δt_l with their stored g (gⁿ, from level l at t_n); drift Δt_l; level-local migration;
+//     solve level l at t_n+1; interpolate g from level l; kick ½Δt_l
+// so they are synchronised (x, v and g at one time) at the end of every step of their level.
+// particle_time_[k] is that time for level k: inside the W-cycle the coarser levels' particles
+// are ahead (at the end of their current step), the finer levels' behind (at t_n). The solve of
+// level l deposits every particle at its position extrapolated to t_n+1 with its own x, v and g,
+// x + (Δ/a)(v + ½Δ(g/a − Hv)), Δ = t_n+1 − t_k (a KDK predictor, third-order local error; the
+// stored positions are saved and put back exactly), so the source of every solve is the mass at
+// one time. A solve fills its level's ghost cells afterwards (g included), so its particles can
+// read g at any later point of the W-cycle; each reads g only from a patch of its own level
+// holding it (one ghost layer, TSC/CIC reach one cell: never an unfilled cell).
+// Ownership. The drift's migration (Particles::assign_to_hierarchy with min_level = l and
+// Search::NoFiner) moves a level-l particle to the sibling patch it entered, never to a finer
+// level (those lag behind) and never touches coarser levels' particles. A particle that left
+// every level-l patch (across the coarse–fine boundary, into the parent's nesting buffer or
+// beyond) is caught up (catch_up_particle): its step is lengthened to end at T = particle_time_[k]
+// of the finest coarser level k holding it (opening kick to (t_n + T)/2 with gⁿ, drift to T,
+// closing kick with g of level k at T), still one KDK step, and level k owns it from then on. At
+// the end of level_step(l), after the finer levels' sub-steps, restriction, refluxing and regrid,
+// levels ≥ l are all at t_n+1: their particles go to the finest level ≥ l holding them and read
+// g there (a particle promoted to a finer level starts its next step with that level's g).
+// Time steps: a level's step obeys the particle Courant and free-fall limits of its own
+// particles, and also of its finer levels' particles, whose positions its solve extrapolates and
+// whose levels take its potential as Dirichlet values: particles.timestep = "levels" on its own
+// mesh (Δx_l: the root is no longer held to the finest level's Δx; the finer levels sub-cycle),
+// "root" (the default) on their own finer meshes (a particle-limited hierarchy then takes one
+// step per level per root step, as when every particle took root steps). Sub-cycling costs
+// accuracy for a particle near its level's coarse–fine boundary: the Dirichlet values are
+// interpolated linearly in time from the parent's solves, an O(Δt_parent²) error that the two-body
+// orbit crossing a refined region's edge shows (docs/gravity.md). Checkpoints are written at
+// root-step boundaries, where every particle is synchronised at the root's time; a restart
+// re-reads g from the restored fields (bit for bit: the same fills of the same fields).
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -97,15 +125,20 @@ void Simulation::setup_gravity() {
   }
   memory_.set("gravity.fft", poisson_->bytes());
   if (particles_) deposit_plan_ = std::make_unique<gravity::DepositPlan>(gravity_->level(0), deposit_kernel_);
+  if (particles_) particle_time_.assign(static_cast<std::size_t>(max_level_ + 1), time_);
   update_gravity(0, 1.0, scale_factor(time_));
   sync_gravity_levels(1);
-  if (particles_) particle_accelerations();
+  if (particles_) particle_accelerations(0, true);
 }
 
 void Simulation::create_particles() {
   deposit_kernel_ = gravity::deposit_kernel_from_string(params_.get_string("particles.deposit"));
   particle_courant_ = params_.get_real("particles.courant");
+  particle_level_steps_ = params_.get_string("particles.timestep") == "levels";
   particles_ = std::make_unique<Particles>();
+  // g travels with its particle through migration (the next opening kick reads it).
+  for (int d = 0; d < 3; ++d) accel_attribute_[static_cast<std::size_t>(d)] = particles_->add_attribute("acceleration_" + std::to_string(d));
+  catch_up_attribute_ = particles_->add_attribute("catch_up");
   std::vector<ParticleInit> init;
   // A distributed set-up makes each rank's share (memory O(N / ranks)); otherwise the root adds
   // the one list every rank has. Migration then takes each particle to its owner.
@@ -145,11 +178,12 @@ void Simulation::sync_gravity_levels(int from) {
       ScopedTimer t(timers_, "gravity_setup");
       level_poisson_[static_cast<std::size_t>(l)] = std::make_unique<PoissonMG>(gravity_->level(l), mg_options_);
     }
-    update_gravity(l, 1.0, scale_factor(level_time_[static_cast<std::size_t>(l)]));
+    const double t = level_time_[static_cast<std::size_t>(l)];
+    update_gravity(l, 1.0, scale_factor(t), t);
   }
 }
 
-void Simulation::update_gravity(int l, double alpha, double a) {
+void Simulation::update_gravity(int l, double alpha, double a, double t_solve) {
   Level& glevel = gravity_->level(l);
   const Level& hlevel = hierarchy_->level(l);
   const std::vector<int>& local = glevel.local_patches();
@@ -167,8 +201,51 @@ void Simulation::update_gravity(int l, double alpha, double a) {
         src[w.layout().index(i, j, k)] = (gas_gravity_ ? rho[u.layout().index(i, j, k)] : 0.0) - background;
       });
     }
+    // Each particle at its position extrapolated to the solve time t from t_k, the time its
+    // level's particles are at (positions, velocities and g all at t_k): with Δ = t − t_k,
+    //     x + (Δ / a) (v + ½ Δ (g / a − H v))      (a, H at the middle),
+    // the Taylor series of the orbit to O(Δ³) (what a kick–drift over Δ gives), forwards for
+    // the finer levels' particles, backwards for the coarser levels'. The stored positions are
+    // kept exactly (saved and put back, not shifted back).
+    std::array<std::vector<double>, 3> kept;
+    bool shifted = false;
+    if (particles_ && std::isfinite(t_solve)) {
+      struct Shift {
+        double span = 0, drift = 0, pull = 0, drag = 0;  // Δ, Δ/a, ½Δ/a, ½Δ H
+      };
+      std::vector<Shift> shift(particle_time_.size());
+      for (std::size_t k = 0; k < particle_time_.size(); ++k) {
+        const double span = t_solve - particle_time_[k];
+        if (span == 0.0) continue;
+        const double mid = 0.5 * (t_solve + particle_time_[k]), am = scale_factor(mid);
+        shift[k] = {span, span / am, 0.5 * span / am, 0.5 * span * hubble_rate(mid)};
+        shifted = true;
+      }
+      if (shifted) {
+        for (int d = 0; d < 3; ++d) {
+          const auto ud = static_cast<std::size_t>(d);
+          std::span<double> x = particles_->position(d);
+          const std::span<const double> v = std::as_const(*particles_).velocity(d);
+          const std::vector<double>& g = particle_accel_[ud];
+          kept[ud].assign(x.begin(), x.end());
+          for (std::size_t i = 0; i < x.size(); ++i) {
+            const int k = particles_->level(i);
+            if (k < 0 || static_cast<std::size_t>(k) >= shift.size()) continue;
+            const Shift& s = shift[static_cast<std::size_t>(k)];
+            if (s.span == 0.0) continue;
+            const double gi = i < g.size() ? g[i] : 0.0;
+            x[i] += s.drift * (v[i] + s.pull * gi - s.drag * v[i]);
+          }
+        }
+      }
+    }
     if (particles_ && l == 0) deposit_plan_->deposit(glevel, kPoissonSource, *particles_, gravity::DepositMode::Add);
     else if (particles_) gravity::deposit(glevel, kPoissonSource, *particles_, deposit_kernel_, gravity::DepositMode::Add);
+    if (shifted)
+      for (int d = 0; d < 3; ++d) {
+        std::span<double> x = particles_->position(d);
+        std::copy(kept[static_cast<std::size_t>(d)].begin(), kept[static_cast<std::size_t>(d)].end(), x.begin());
+      }
     if (l == 0 && !isolated && max_level_ > 0) {
       // The mean in a fixed order (per patch, gathered in patch order): the same on any rank count.
       std::vector<double> per(static_cast<std::size_t>(glevel.num_patches()), 0.0);
@@ -227,6 +304,11 @@ void Simulation::update_gravity(int l, double alpha, double a) {
       if (isolated && l == 0) extrapolate_domain_ghosts(w, kPotential, glevel.domain(), active);
       compute_acceleration(w, kPotential, w, kAcceleration, dx, active, gradient_order_);
       if (l > 0 && gradient_order_ == GradientOrder::Fourth) coarse_fine_second_order(glevel, p, dx, active);
+    }
+    // The acceleration's ghosts, which the particle kernels of this level read until its next solve.
+    if (particles_) {
+      if (l == 0) glevel.fill_ghosts();
+      else gravity_->fill_ghosts(l, alpha);
     }
   }
 }
@@ -461,13 +543,14 @@ void Simulation::rebuild_energy_registers(int from) {
         std::make_unique<FluxRegister>(hierarchy_->level(l - 1), hierarchy_->level(l), 5);
 }
 
-void Simulation::particle_accelerations() {
-  // Each particle reads g from the level that owns it (the finest patch containing it), with the
-  // deposit's kernel; g in the ghost cells the kernel reaches comes from siblings and the parent.
+void Simulation::particle_accelerations(int from, bool fill) {
+  // Each particle reads g from the level that owns it, with the deposit's kernel; g in the ghost
+  // cells the kernel reaches comes from siblings and the parent (filled at the level's last solve,
+  // or here).
   ScopedTimer t(timers_, "particle_accel");
-  for (int l = 0; l < gravity_->num_levels(); ++l) {
-    if (l == 0) gravity_->level(0).fill_ghosts();
-    else gravity_->fill_ghosts(l, 1.0);
+  for (int l = from; l < gravity_->num_levels(); ++l) {
+    if (fill && l == 0) gravity_->level(0).fill_ghosts();
+    else if (fill) gravity_->fill_ghosts(l, 1.0);
     gravity::interpolate_acceleration(gravity_->level(l), kAcceleration, *particles_, particle_accel_, deposit_kernel_);
   }
   std::size_t bytes = 0;
@@ -475,21 +558,109 @@ void Simulation::particle_accelerations() {
   memory_.set("particles.acceleration", bytes);
 }
 
-void Simulation::particle_kick(double dt, double a, double hubble) {
+void Simulation::particle_kick(int l, double dt, double a, double hubble) {
   if (!particles_) return;
   ScopedTimer t(timers_, "particle_kick");
-  particles_->kick(dt, particle_accel_, a, hubble * a);
+  particles_->kick(dt, particle_accel_, a, hubble * a, l);
 }
 
-void Simulation::drift_particles(double dt, double a) {
+void Simulation::migrate_particles(int min_level, Particles::Search search) {
+  const std::size_t n = particles_->size();
+  for (std::size_t d = 0; d < 3; ++d) {
+    particle_accel_[d].resize(n, 0.0);
+    std::span<double> attr = particles_->attribute(accel_attribute_[d]);
+    std::copy(particle_accel_[d].begin(), particle_accel_[d].end(), attr.begin());
+  }
+  particles_->assign_to_hierarchy(*hierarchy_, min_level, search);
+  for (std::size_t d = 0; d < 3; ++d) {
+    const std::span<const double> attr = std::as_const(*particles_).attribute(accel_attribute_[d]);
+    particle_accel_[d].assign(attr.begin(), attr.end());
+  }
+  memory_.set("particles", particles_->bytes());
+}
+
+void Simulation::catch_up_particle(std::size_t i, int l, double dt, double t_new, const std::vector<PatchLocator>& locators,
+                                   const std::vector<CellMap>& maps) {
+  // Particle i of level l left every level-l patch in its drift (t_new − dt → t_new). Its step is
+  // lengthened to end at T = particle_time_[k] of the finest coarser level k whose patches hold
+  // it (T ≥ t_new: the coarser levels are ahead): the opening kick (with g^n) is extended to
+  // (t_n + T)/2 and the drift to T, so it stays one kick–drift–kick step, t_n → T; if the longer
+  // drift takes it out of level k too, the next coarser level is tried. Its closing kick, from
+  // (t_n + T)/2 to T with g of level k at T, follows the migration (drift_particles).
+  const double t_n = t_new - dt;
+  double kicked_to = t_new - 0.5 * dt, drifted_to = t_new;
+  const std::array<double, 3> g{particle_accel_[0][i], particle_accel_[1][i], particle_accel_[2][i]};
+  int k = l;
+  while (k > 0) {
+    --k;
+    const double target = particle_time_[static_cast<std::size_t>(k)];
+    const double kick_to = 0.5 * (t_n + target);
+    if (kick_to > kicked_to) {
+      const double mid = 0.5 * (kicked_to + kick_to), a = scale_factor(mid);
+      particles_->kick_one(i, kick_to - kicked_to, g, a, hubble_rate(mid) * a);
+      kicked_to = kick_to;
+    }
+    if (target > drifted_to) {
+      particles_->drift_one(i, target - drifted_to, scale_factor(0.5 * (drifted_to + target)));
+      drifted_to = target;
+    }
+    const std::array<double, 3> x = wrap_periodic(geometry_, particles_->position_of(i));
+    const auto uk = static_cast<std::size_t>(k);
+    if (locators[uk].find(maps[uk].cell(x)) >= 0) break;
+  }
+  particles_->set_level(i, k);
+  particles_->attribute(catch_up_attribute_)[i] = 1.0;
+}
+
+void Simulation::drift_particles(int l, double dt, double t_new, double a) {
   if (!particles_) return;
   {
     ScopedTimer t(timers_, "particle_drift");
-    particles_->drift(dt, a);
+    particles_->drift(dt, a, l);
   }
+  particle_time_[static_cast<std::size_t>(l)] = t_new;
   ScopedTimer t(timers_, "particle_migrate");
-  particles_->assign_to_hierarchy(*hierarchy_);
-  memory_.set("particles", particles_->bytes());
+  // A level-l particle stays with level l (a sibling patch when it crossed into one) while it is
+  // inside the level: its interpolation then reads the patch's cells and one ghost layer only.
+  bool caught = false;
+  if (l > 0) {
+    std::vector<PatchLocator> locators;
+    std::vector<CellMap> maps;
+    for (int k = 0; k <= l; ++k) {
+      locators.emplace_back(hierarchy_->level(k));
+      maps.emplace_back(hierarchy_->level(k));
+    }
+    const auto ul = static_cast<std::size_t>(l);
+    for (std::size_t i = 0; i < particles_->size(); ++i) {
+      if (particles_->level(i) != l) continue;
+      const std::array<double, 3> x = wrap_periodic(geometry_, particles_->position_of(i));
+      if (locators[ul].find(maps[ul].cell(x)) >= 0) continue;
+      catch_up_particle(i, l, dt, t_new, locators, maps);
+      caught = true;
+    }
+  }
+  migrate_particles(l, Particles::Search::NoFiner);
+  if (!comm_.any(caught)) return;
+  // The caught-up particles' closing kicks, with g of their new level at its particle time (its
+  // field was solved then, its ghosts filled).
+  const double t_n = t_new - dt;
+  std::span<double> flag = particles_->attribute(catch_up_attribute_);
+  for (int k = 0; k < l; ++k) {
+    bool any = false;
+    for (std::size_t i = 0; i < particles_->size() && !any; ++i) any = flag[i] != 0.0 && particles_->level(i) == k;
+    if (!any) continue;
+    std::array<std::vector<double>, 3> g;
+    gravity::interpolate_acceleration(gravity_->level(k), kAcceleration, *particles_, g, deposit_kernel_);
+    const double target = particle_time_[static_cast<std::size_t>(k)];
+    const double from = 0.5 * (t_n + target), mid = 0.5 * (from + target), ak = scale_factor(mid);
+    for (std::size_t i = 0; i < particles_->size(); ++i) {
+      if (flag[i] == 0.0 || particles_->level(i) != k) continue;
+      const std::array<double, 3> gi{g[0][i], g[1][i], g[2][i]};
+      particles_->kick_one(i, target - from, gi, ak, hubble_rate(mid) * ak);
+      for (std::size_t d = 0; d < 3; ++d) particle_accel_[d][i] = gi[d];
+      flag[i] = 0.0;
+    }
+  }
 }
 
 double Simulation::gravity_timestep(int l) const {
@@ -507,8 +678,9 @@ double Simulation::gravity_timestep(int l) const {
         g2 = std::max(g2, s);
       });
     }
-  if (particles_ && l == 0)
+  if (particles_)
     for (std::size_t i = 0; i < particles_->size(); ++i) {
+      if (particles_->level(i) < l) continue;
       double s = 0.0;
       for (int d = 0; d < 3; ++d) s += particle_accel_[static_cast<std::size_t>(d)][i] * particle_accel_[static_cast<std::size_t>(d)][i];
       g2 = std::max(g2, s);
@@ -520,9 +692,15 @@ double Simulation::gravity_timestep(int l) const {
   // Comoving: dx/dt = v/a and dv/dt = g/a, so a cell is crossed from rest in ~ a sqrt(Δx / |g|).
   const double a = scale_factor(level_time_.empty() ? time_ : level_time_[static_cast<std::size_t>(l)]);
   double dt = g2 > 0.0 ? gravity_courant_ * a * std::sqrt(h / std::sqrt(g2)) : std::numeric_limits<double>::infinity();
-  // Particles take root steps (on every level): the root step obeys the limit of every level.
-  if (particles_ && l == 0)
-    for (int k = 0; k < num_levels(); ++k) dt = std::min(dt, particles_->timestep(hierarchy_->level(k), particle_courant_, a));
+  // Each level's particles take that level's steps. A step of level l also keeps the particles of
+  // its finer levels within the limits: its solve deposits them at positions extrapolated over its
+  // step, and its potential is their levels' boundary values (see the comment at the top). With
+  // particles.timestep = "levels" on level l's mesh (Δx_l), with "root" on their own finer ones.
+  if (particles_) {
+    dt = std::min(dt, particles_->timestep(hierarchy_->level(l), particle_courant_, a, particle_level_steps_));
+    if (!particle_level_steps_)
+      for (int k = l + 1; k < num_levels(); ++k) dt = std::min(dt, particles_->timestep(hierarchy_->level(k), particle_courant_, a));
+  }
   return dt;
 }
 
@@ -566,7 +744,8 @@ void Simulation::restore_gravity(const io::SnapshotData& data, const std::string
                       {data.particle_velocity[3 * i], data.particle_velocity[3 * i + 1], data.particle_velocity[3 * i + 2]});
   particles_->assign_to_hierarchy(*hierarchy_);
   memory_.set("particles", particles_->bytes());
-  particle_accelerations();
+  particle_time_.assign(static_cast<std::size_t>(max_level_ + 1), time_);
+  particle_accelerations(0, true);
 }
 
 }  // namespace strata

@@ -149,6 +149,12 @@ ParamSchema build_schema() {
                  {"tsc", "cic"}));
   s.declare(spec("particles.courant", T::Real, V{0.5}, "particle time step: dt <= courant * dx / max|v_d|", -1, {},
                  check_range(1e-6, 1.0)));
+  s.declare(spec("particles.timestep", T::String, V{std::string("root")},
+                 "the particle limits of a level's step (each level's particles take that level's steps): "
+                 "\"root\" - its own and every finer level's particles, each on its own mesh (a particle-limited "
+                 "hierarchy steps as one); \"levels\" - its own particles and its finer levels' on its own mesh "
+                 "(finer levels sub-cycle; see docs/gravity.md)",
+                 -1, {"root", "levels"}));
 
   s.declare(spec("cosmology.enabled", T::Bool, V{false},
                  "comoving evolution in an expanding background (DESIGN.md §1): code units from the box, a(t) from "

@@ -431,7 +431,7 @@ void Simulation::level_step(int l, double dt, double t_new) {
   if (cosmology_ && hydro_) expand(l, 0.5 * dt, bg.h_open);
   if (gravity_) {  // opening half-kick with g^n (src/driver/gravity.cpp)
     gravity_kick(l, 0.5 * dt, bg.a_open);
-    if (l == 0) particle_kick(0.5 * dt, bg.a_open, bg.h_open);
+    if (particles_) particle_kick(l, 0.5 * dt, bg.a_open, bg.h_open);  // level l's own particles
   }
   if (hydro_) fill_level_ghosts(l);
   if (flux_energy_) save_step_density(l);  // the energy source's split between the cells of a face
@@ -506,12 +506,19 @@ void Simulation::level_step(int l, double dt, double t_new) {
     }
   }
   if (gravity_) {  // drift, g^{n+1}, closing half-kick
-    if (l == 0) drift_particles(dt, bg.a_mid);
+    if (particles_) drift_particles(l, dt, t_new, bg.a_mid);
     if (has_child) gravity_->save_old_state(l);  // φ at t^n for the finer levels' boundary values
     if (flux_energy_) save_old_potential(l);
     update_gravity(l, l == 0 ? 1.0 : std::clamp((t_new - step_start_[ul - 1]) / (step_end_[ul - 1] - step_start_[ul - 1]), 0.0, 1.0),
-                   scale_factor(t_new));
+                   scale_factor(t_new), t_new);
     gravity_kick(l, 0.5 * dt, bg.a_close);
+    if (particles_) {  // level l's particles: g at t^{n+1} from this level, the closing half-kick
+      {
+        ScopedTimer t(timers_, "particle_accel");
+        gravity::interpolate_acceleration(gravity_->level(l), kAcceleration, *particles_, particle_accel_, deposit_kernel_);
+      }
+      particle_kick(l, 0.5 * dt, bg.a_close, bg.h_close);
+    }
     if (flux_energy_) flux_energy_source(l);
   }
   if (cosmology_ && hydro_) expand(l, 0.5 * dt, bg.h_close);
@@ -536,13 +543,15 @@ void Simulation::level_step(int l, double dt, double t_new) {
   // which the parent rebuilds them anyway (one rebuild instead of two at the same time).
   const bool parent_rebuilds = l > 0 && t_new == step_end_[ul - 1] && level_steps_[ul - 1] % regrid_interval_ == 0;
   if (l < max_level_ && level_steps_[ul] % regrid_interval_ == 0 && !parent_rebuilds) regrid(l);
-  if (particles_ && l == 0) {  // closing particle half-kick, every level's g at t^{n+1}
-    if (max_level_ > 0) {
-      particles_->assign_to_hierarchy(*hierarchy_);  // the levels may have changed
-      memory_.set("particles", particles_->bytes());
+  if (particles_ && gravity_ && l < max_level_) {
+    // Levels l and finer are all at t_new: the particles they own go to the finest level holding
+    // them (the finer levels may also have been rebuilt), with g from that level at t_new.
+    for (std::size_t k = ul + 1; k < particle_time_.size(); ++k) particle_time_[k] = t_new;
+    {
+      ScopedTimer t(timers_, "particle_migrate");
+      migrate_particles(l, Particles::Search::Finest);
     }
-    particle_accelerations();
-    particle_kick(0.5 * dt, bg.a_close, bg.h_close);
+    particle_accelerations(l);
   }
 }
 

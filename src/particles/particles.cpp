@@ -198,7 +198,7 @@ std::int64_t double_to_bits(double d) {
 }
 }  // namespace
 
-MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy) {
+MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy, int min_level, Search search) {
   const Geometry& g = hierarchy.geometry();
   const Comm& comm = hierarchy.comm();
   const int me = comm.rank(), nranks = comm.size();
@@ -215,7 +215,14 @@ MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy) {
   // 1-2: boundaries and the owner of every local particle (−1: removed).
   const std::size_t n = size();
   std::vector<int> dest(n, -1);
+  const int finest = hierarchy.num_levels() - 1;
   for (std::size_t i = 0; i < n; ++i) {
+    if (level_[i] >= 0 && level_[i] < min_level && patch_[i] >= 0) {  // kept by its (unchanged) coarser level
+      if (level_[i] > finest || patch_[i] >= hierarchy.level(level_[i]).num_patches())
+        throw std::logic_error("Particles: a kept particle's patch no longer exists");
+      dest[i] = hierarchy.level(level_[i]).owner()[static_cast<std::size_t>(patch_[i])];
+      continue;
+    }
     std::array<double, 3> x = position_of(i);
     bool keep = true;
     for (int d = 0; d < 3; ++d) {
@@ -246,8 +253,9 @@ MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy) {
     }
     x = wrap_periodic(g, x);
     for (std::size_t d = 0; d < 3; ++d) x_[d][i] = x[d];
+    const int top = search == Search::NoFiner && level_[i] >= 0 ? std::min(level_[i], finest) : finest;
     level_[i] = patch_[i] = -1;
-    for (int l = hierarchy.num_levels() - 1; l >= 0; --l) {
+    for (int l = top; l >= 0; --l) {
       const int p = locators[static_cast<std::size_t>(l)].find(maps[static_cast<std::size_t>(l)].cell(x));
       if (p < 0) continue;
       level_[i] = l;
@@ -355,6 +363,24 @@ void Particles::kick(double dt, const std::array<std::vector<double>, 3>& g, dou
   }
 }
 
+void Particles::kick_one(std::size_t i, double dt, const std::array<double, 3>& g, double a, double adot) {
+  if (!(a > 0.0)) throw std::invalid_argument("Particles::kick_one: scale factor must be positive");
+  double decay = 1.0, gain = dt / a;
+  if (adot != 0.0) {
+    const double h = adot / a;
+    decay = std::exp(-h * dt);
+    gain = -std::expm1(-h * dt) / h / a;
+  }
+  for (std::size_t d = 0; d < 3; ++d)
+    v_[d][i] = adot == 0.0 ? v_[d][i] + g[d] * gain : v_[d][i] * decay + g[d] * gain;
+}
+
+void Particles::drift_one(std::size_t i, double dt, double a) {
+  if (!(a > 0.0)) throw std::invalid_argument("Particles::drift_one: scale factor must be positive");
+  const double step = dt / a;
+  for (std::size_t d = 0; d < 3; ++d) x_[d][i] += v_[d][i] * step;
+}
+
 void Particles::drift(double dt, double a, int level) {
   if (!(a > 0.0)) throw std::invalid_argument("Particles::drift: scale factor must be positive");
   const double step = dt / a;
@@ -371,14 +397,14 @@ void Particles::drift(double dt, double a, int level) {
   }
 }
 
-double Particles::timestep(const Level& level, double courant, double a) const {
+double Particles::timestep(const Level& level, double courant, double a, bool finer_too) const {
   double dt = std::numeric_limits<double>::infinity();
   for (int d = 0; d < 3; ++d) {
     if (!level.geometry().active(d)) continue;
     double vmax = 0.0;
     const auto& v = v_[static_cast<std::size_t>(d)];
     for (std::size_t i = 0; i < size(); ++i)
-      if (level_[i] == level.index()) vmax = std::max(vmax, std::fabs(v[i]));
+      if (level_[i] == level.index() || (finer_too && level_[i] > level.index())) vmax = std::max(vmax, std::fabs(v[i]));
     vmax = level.comm().max(vmax);
     if (vmax > 0.0) dt = std::min(dt, courant * a * level.dx(d) / vmax);
   }

@@ -225,6 +225,37 @@ TEST(GravityAmr, GivenTheTwoBodyOrbitInsideARefinedLevel_ThenTheParticlesUseItsF
   EXPECT_LE(o.momentum, 1e-5);
 }
 
+TEST(GravityAmr, GivenTheTwoBodyOrbitInsideARefinedLevelWithLevelSteps_ThenTheLevelSubCyclesAndKeepsTheEnergyOfRootSteps) {
+  // Ten orbits (separation 4 root cells, 8 refined ones) with the particles owned by a static
+  // refined level. With particles.timestep = "levels" the particles take the refined level's
+  // steps, two per root step (the root step is limited by them on the root's mesh only): opening
+  // and closing kicks in each root step and in each refined step, where the scheme in which every
+  // particle took root steps kicked twice per root step. Sub-cycling must not cost accuracy: the
+  // energy is kept as well as with particles.timestep = "root" (one refined step per root step).
+  const std::vector<std::string> sets = {"hydro.enabled=true", "amr.max_level=1", "amr.criteria.region.boxes=[0.25,0.25,0.25,0.75,0.75,0.75]",
+                                         "mesh.max_patch_size=32", "problem.two_body.separation=0.25", "time.stop_time=7.8539816"};
+  auto with = [&](const char* mode) {
+    std::vector<std::string> s = sets;
+    s.push_back(std::string("particles.timestep=\"") + mode + "\"");
+    return s;
+  };
+  std::unique_ptr<Simulation> sim, ref;
+  const Orbit o = two_body_orbit(with("levels"), "two_body_level_steps", sim);
+  const Orbit r = two_body_orbit(with("root"), "two_body_root_steps", ref);
+  const double kicks = double(sim->timers().calls("particle_kick"));
+  std::printf("two-body on a refined level, level steps: %lld root steps, %.2f kicks per root step, %.3f orbits, max |dE/E| "
+              "%.3e, max |total momentum| %.3e of m v, separation %.5f..%.5f; root steps: %lld, max |dE/E| %.3e\n",
+              o.steps, kicks / double(o.steps), o.turns, o.energy, o.momentum, o.rmin, o.rmax, r.steps, r.energy);
+  EXPECT_EQ(sim->num_levels(), 2);
+  for (std::size_t i = 0; i < sim->particles()->size(); ++i) EXPECT_EQ(sim->particles()->level(i), 1);
+  EXPECT_GE(kicks, 6.0 * double(o.steps) - 2.0);  // the last root step may end with one refined step
+  EXPECT_LT(double(o.steps), 0.75 * double(r.steps));
+  EXPECT_GT(o.turns, 9.9);
+  EXPECT_LE(o.energy, 1e-2);  // the nested-grid force, not the steps, sets it (as with root steps)
+  EXPECT_LE(o.energy, 1.1 * r.energy);
+  EXPECT_LE(o.momentum, 1e-5);
+}
+
 namespace {
 // The amplitude of the cos(kx) mode of δ = ρ/ρ0 − 1 (collective).
 double jeans_amplitude(const Simulation& sim) {

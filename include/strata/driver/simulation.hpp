@@ -166,7 +166,12 @@ class Simulation {
   void sync_gravity_levels(int from);   // gravity levels from, from+1, ... on the hydro levels' boxes
   // Deposit, Poisson solve, accelerations of level l at its current state; a refined level takes
   // its Dirichlet values from the parent potential at time fraction alpha of the parent's step.
-  void update_gravity(int l = 0, double alpha = 1.0, double a = 1.0);
+  // With particles, each is deposited at its position extrapolated to t_solve from the time its
+  // level's particles are at (particle_time_); NaN: at the stored positions. Afterwards the ghost
+  // cells of the level's fields (the acceleration included) are filled, so the level's particles
+  // can read g at any later point of the W-cycle.
+  void update_gravity(int l = 0, double alpha = 1.0, double a = 1.0,
+                      double t_solve = std::numeric_limits<double>::quiet_NaN());
   void coarse_fine_second_order(const Level& level, int p, const std::array<double, 3>& dx, const std::array<bool, 3>& active);
   void gravity_kick(int l, double dt, double a = 1.0);  // gas momentum and energy of level l by g·dt/a
   void unkick_old_state(int l, double dt, double a = 1.0);  // the same, backwards, on level l's saved old state
@@ -184,9 +189,19 @@ class Simulation {
   // cells' φ̄ inside and its own φ̄ outside, less what the fine cells already took.
   void flux_energy_reflux(int l);
   void rebuild_energy_registers(int from);
-  void particle_accelerations();        // g at every particle from the level that owns it
-  void particle_kick(double dt, double a = 1.0, double hubble = 0.0);  // velocities by g·dt/a, with the drag −Hv
-  void drift_particles(double dt, double a = 1.0);  // particle positions by v·dt/a, then migration
+  // g at every particle owned by a level ≥ from, from the level that owns it (fill: the levels'
+  // ghost cells first, parents first, all at alpha = 1: set-up and restart).
+  void particle_accelerations(int from = 0, bool fill = false);
+  // Velocities of level l's particles by g·dt/a, with the drag −Hv.
+  void particle_kick(int l, double dt, double a = 1.0, double hubble = 0.0);
+  // Level l's particles by v·dt/a to t_new, then the level-local migration: a particle that left
+  // every patch of level l (l > 0) is carried to the time of the finest coarser level holding it
+  // (catch_up_particle) and handed to it; see the comment at the top of gravity.cpp.
+  void drift_particles(int l, double dt, double t_new, double a = 1.0);
+  void catch_up_particle(std::size_t i, int l, double dt, double t_new, const std::vector<PatchLocator>& locators,
+                         const std::vector<CellMap>& maps);
+  // assign_to_hierarchy with the stored accelerations carried along (as particle attributes).
+  void migrate_particles(int min_level, Particles::Search search);
   double gravity_timestep(int l = 0) const;  // gravity and particle limits of a step of level l
   void restore_gravity(const io::SnapshotData& data, const std::string& checkpoint);
   io::SnapshotInfo snapshot_info() const;  // the attributes of a snapshot of the current state
@@ -230,10 +245,16 @@ class Simulation {
   double mean_source_ = 0.0;  // periodic: the root's mean density, removed on refined levels too
   std::unique_ptr<gravity::DepositPlan> deposit_plan_;
   std::unique_ptr<Particles> particles_;  // null without particles
-  std::array<std::vector<double>, 3> particle_accel_;
+  std::array<std::vector<double>, 3> particle_accel_;  // g per particle (its level's field at its time)
+  std::array<int, 3> accel_attribute_{-1, -1, -1};      // the attributes g travels in through migration
+  int catch_up_attribute_ = -1;                          // 1: owes its closing kick from its new level
+  // Per level k (max_level + 1 entries): the time the positions and velocities of the particles
+  // owned by level k refer to (the end of level k's current or last step).
+  std::vector<double> particle_time_;
   gravity::DepositKernel deposit_kernel_ = gravity::DepositKernel::TSC;
   GradientOrder gradient_order_ = GradientOrder::Second;
   double gravitational_constant_ = 1.0, gravity_courant_ = 0.3, particle_courant_ = 0.5;
+  bool particle_level_steps_ = false;  // particles.timestep = "levels"
   bool gas_gravity_ = true;
   bool flux_energy_ = false;  // gravity.energy_source = "mass_flux"
   std::vector<std::array<std::vector<double>, 3>> step_mass_flux_;  // [local slot][dir], level being stepped

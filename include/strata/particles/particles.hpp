@@ -170,7 +170,22 @@ class Particles {
   // position), so the storage and every later id-ordered sum are the same on any rank count.
   // Particles outside every patch cannot happen for a hierarchy whose root tiles the domain.
   // Message sizes are MPI ints: at most 2^31 doubles (about 2·10^8 particles) per rank pair.
-  MigrationStats assign_to_hierarchy(const Hierarchy& hierarchy);
+  //
+  // Level steps (the W-cycle) reassign part of the hierarchy only:
+  //  - min_level > 0: particles owned by a level below min_level (with a patch) keep it
+  //    (they are only sent to that patch's owner, normally where they are already); particles of
+  //    levels ≥ min_level (and unassigned ones) take the finest level ≥ min_level containing
+  //    them, or a coarser one when none does;
+  //  - Search::NoFiner: a particle already owned by level k is not promoted above k (the finest
+  //    level ≤ k containing it): what a level-local migration after a drift needs.
+  enum class Search { Finest, NoFiner };
+  MigrationStats assign_to_hierarchy(const Hierarchy& hierarchy, int min_level = 0, Search search = Search::Finest);
+  // Hands particle i to level `level` (no patch yet): the next assign_to_hierarchy with
+  // Search::NoFiner looks its patch up from that level down, whatever min_level.
+  void set_level(std::size_t i, int level) {
+    level_[i] = level;
+    patch_[i] = -1;
+  }
 
   // Kick: v ← solution of dv/dt = −(ȧ/a)v + g/a over dt with a, ȧ and g held fixed, i.e.
   //     v ← v e^{−H dt} + (g/a) (1 − e^{−H dt}) / H,    H = ȧ/a
@@ -180,6 +195,9 @@ class Particles {
   // restricts the kick to the particles owned by that level (the W-cycle kicks level by level);
   // −1 kicks all. Throws std::invalid_argument when g has the wrong size or a ≤ 0.
   void kick(double dt, const std::array<std::vector<double>, 3>& g, double a, double adot, int level = -1);
+  // The same kick and drift for particle i alone, with its acceleration g.
+  void kick_one(std::size_t i, double dt, const std::array<double, 3>& g, double a, double adot);
+  void drift_one(std::size_t i, double dt, double a);
 
   // Drift: x ← x + v dt / a (a at the middle of the drift for second order). Positions may leave
   // their patch or the domain; assign_to_hierarchy brings them back and to their new owner.
@@ -187,9 +205,10 @@ class Particles {
 
   // Collective over level.comm(): the particle time-step limit of level `level`,
   //     Δt = C_p a min_d (Δx_d / max_i |v_d,i|)
-  // over the active dimensions and the particles owned by that level (after assignment);
-  // +infinity when they are all at rest or there are none.
-  double timestep(const Level& level, double courant, double a) const;
+  // over the active dimensions and the particles owned by that level (after assignment), or with
+  // finer_too by that level and every finer one; +infinity when they are all at rest or there
+  // are none.
+  double timestep(const Level& level, double courant, double a, bool finer_too = false) const;
 
  private:
   void resize(std::size_t n);
