@@ -264,6 +264,76 @@ TEST(ParticleTimestep, GivenParticlesOfTwoLevels_WhenLimited_ThenCourantTimesADx
   EXPECT_EQ(none.timestep(h->level(0), 0.5, 1.0), std::numeric_limits<double>::infinity());
 }
 
+TEST(LevelMigration, GivenParticlesThatMovedBetweenLevels_WhenReassignedAboveAMinLevelOrNoFiner_ThenOnlyThoseLevelsChange) {
+  // The W-cycle's migrations: after a level's drift, its particles go to a sibling patch or (having
+  // left the level) down, never up (Search::NoFiner); at the end of a level step only the levels
+  // from min_level up are reassigned.
+  const Comm comm = Comm::world();
+  const Geometry g = periodic_geometry(3, 16);
+  auto h = two_levels(g, comm);
+  const Level& fine = h->level(1);
+  auto at = [&](Index i, Index j, Index k) { return std::array<double, 3>{fine.centre(0, i), fine.centre(1, j), fine.centre(2, k)}; };
+  Particles p;
+  p.add_attribute("tag");
+  if (comm.root()) {
+    p.add(0, 1.0, at(10, 16, 12), {0, 0, 0});  // level 1, patch 0
+    p.add(1, 1.0, at(20, 16, 12), {0, 0, 0});  // level 1, patch 1
+    p.add(2, 1.0, at(0, 0, 0), {0, 0, 0});     // the root only
+  }
+  p.assign_to_hierarchy(*h);
+  auto owner = [&](std::int64_t id) {
+    std::vector<double> lp{0.0, 0.0};
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.ids()[i] == id) lp = {double(p.level(i)) + 1.0, double(p.patch(i)) + 1.0};
+    comm.sum(lp);
+    return std::pair<int, int>{int(lp[0]) - 1, int(lp[1]) - 1};
+  };
+  EXPECT_EQ(owner(0), (std::pair<int, int>{1, 0}));
+  EXPECT_EQ(owner(1), (std::pair<int, int>{1, 1}));
+  EXPECT_EQ(owner(2).first, 0);
+  auto move = [&](std::int64_t id, const std::array<double, 3>& x) {
+    for (std::size_t i = 0; i < p.size(); ++i)
+      if (p.ids()[i] == id)
+        for (int d = 0; d < 3; ++d) p.position(d)[i] = x[static_cast<std::size_t>(d)];
+  };
+  move(0, at(18, 16, 12));  // into the sibling patch
+  move(1, at(30, 16, 12));  // out of level 1
+  move(2, at(10, 16, 12));  // a root particle into level 1
+  p.assign_to_hierarchy(*h, 0, Particles::Search::NoFiner);
+  EXPECT_EQ(owner(0), (std::pair<int, int>{1, 1}));
+  EXPECT_EQ(owner(1).first, 0);
+  EXPECT_EQ(owner(2).first, 0);  // not promoted
+  // min_level 1: the root's particles keep their owner, even inside level 1.
+  p.assign_to_hierarchy(*h, 1);
+  EXPECT_EQ(owner(2).first, 0);
+  EXPECT_EQ(owner(0), (std::pair<int, int>{1, 1}));
+  // Handed down by set_level: looked up from that level, whatever min_level.
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.ids()[i] == 0) p.set_level(i, 0);
+  p.assign_to_hierarchy(*h, 1, Particles::Search::NoFiner);
+  EXPECT_EQ(owner(0).first, 0);
+  // Everything from the root up: the finest again.
+  p.assign_to_hierarchy(*h);
+  EXPECT_EQ(owner(0), (std::pair<int, int>{1, 1}));
+  EXPECT_EQ(owner(2), (std::pair<int, int>{1, 0}));
+  EXPECT_EQ(owner(1).first, 0);
+}
+
+TEST(ParticleTimestep, GivenFinerTooWhenLimited_ThenTheFinerLevelsParticlesCountOnThisLevelsMesh) {
+  const Comm comm = Comm::world();
+  const Geometry g = periodic_geometry(3, 16);
+  auto h = two_levels(g, comm);
+  Particles p;
+  if (comm.root()) {
+    p.add(0, 1.0, {-0.9, 0.1, 0.6}, {0.5, -3.0, 0.1});  // root level only
+    p.add(1, 1.0, {0.0, 0.5, 1.5}, {0.2, 0.1, 8.0});    // inside level 1 (Δz = 2/32 there)
+  }
+  p.assign_to_hierarchy(*h);
+  EXPECT_DOUBLE_EQ(p.timestep(h->level(0), 0.5, 2.0), 0.5 * 2.0 * (1.0 / 16.0) / 3.0);
+  EXPECT_DOUBLE_EQ(p.timestep(h->level(0), 0.5, 2.0, true), 0.5 * 2.0 * (4.0 / 32.0) / 8.0);
+  EXPECT_DOUBLE_EQ(p.timestep(h->level(1), 0.5, 2.0, true), 0.5 * 2.0 * (2.0 / 32.0) / 8.0);
+}
+
 class Migration : public ::testing::TestWithParam<int> {};
 
 TEST_P(Migration, GivenParticlesAnywhere_WhenAssignedAndDriftedAcrossPatchesAndRanks_ThenEachEndsOnceOnItsFinestOwner) {
