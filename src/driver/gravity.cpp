@@ -624,17 +624,22 @@ void Simulation::drift_particles(int l, double dt, double t_new, double a) {
   // inside the level: its interpolation then reads the patch's cells and one ghost layer only.
   bool caught = false;
   if (l > 0) {
-    std::vector<PatchLocator> locators;
+    const Level& level = hierarchy_->level(l);
+    const CellMap map(level);
+    std::vector<PatchLocator> locators;  // built when a particle is outside its patch
     std::vector<CellMap> maps;
-    for (int k = 0; k <= l; ++k) {
-      locators.emplace_back(hierarchy_->level(k));
-      maps.emplace_back(hierarchy_->level(k));
-    }
-    const auto ul = static_cast<std::size_t>(l);
     for (std::size_t i = 0; i < particles_->size(); ++i) {
       if (particles_->level(i) != l) continue;
       const std::array<double, 3> x = wrap_periodic(geometry_, particles_->position_of(i));
-      if (locators[ul].find(maps[ul].cell(x)) >= 0) continue;
+      const IntVect cell = map.cell(x);
+      const int p = particles_->patch(i);
+      if (p >= 0 && p < level.num_patches() && level.box(p).contains(cell)) continue;
+      if (locators.empty())
+        for (int k = 0; k <= l; ++k) {
+          locators.emplace_back(hierarchy_->level(k));
+          maps.emplace_back(hierarchy_->level(k));
+        }
+      if (locators[static_cast<std::size_t>(l)].find(cell) >= 0) continue;  // a sibling patch
       catch_up_particle(i, l, dt, t_new, locators, maps);
       caught = true;
     }

@@ -254,6 +254,13 @@ MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy, int mi
     x = wrap_periodic(g, x);
     for (std::size_t d = 0; d < 3; ++d) x_[d][i] = x[d];
     const int top = search == Search::NoFiner && level_[i] >= 0 ? std::min(level_[i], finest) : finest;
+    // Still in its patch of the level the search starts from: that patch (a level's boxes are
+    // disjoint, so the search would find it), without the look-up.
+    if (level_[i] == top && patch_[i] >= 0 && patch_[i] < hierarchy.level(top).num_patches() &&
+        hierarchy.level(top).box(patch_[i]).contains(maps[static_cast<std::size_t>(top)].cell(x))) {
+      dest[i] = hierarchy.level(top).owner()[static_cast<std::size_t>(patch_[i])];
+      continue;
+    }
     level_[i] = patch_[i] = -1;
     for (int l = top; l >= 0; --l) {
       const int p = locators[static_cast<std::size_t>(l)].find(maps[static_cast<std::size_t>(l)].cell(x));
