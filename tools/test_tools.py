@@ -637,6 +637,19 @@ class CosmologyTest(TempDirCase):
 
 @unittest.skipUnless(os.path.exists(os.path.join(REFERENCE, "snapshot_z0.hdf5")),
                      f"the GADGET-4 reference {REFERENCE} is absent")
+def write_single_patch(f, n, dx, fields):
+    """The /levels group of a snapshot whose one level is a single n^3 patch, with the given fields."""
+    group = f.create_group("levels")
+    group.attrs["count"] = 1
+    group.attrs["refinement_ratio"] = 2
+    g = group.create_group("0")
+    g.attrs["dx"] = dx
+    g["boxes"] = np.array([[[0, 0, 0], [n - 1, n - 1, n - 1]]], np.int64)
+    g["offsets"] = np.array([0, n**3], np.int64)
+    for name, value in fields.items():
+        g[name] = value.reshape(-1)
+
+
 def write_evrard_snapshot(path, n=32, shock=0.3, ambient=1e-5):
     """A uniform n^3 snapshot of problem "evrard" on [-2, 2]^3: rho = 1/(2 pi r) inside r = 1 plus the ambient,
     v_r = -1 outside `shock` and -0.2 inside, P = rho / 30 (u = 0.05), phi = -1/r (an arbitrary test field)."""
@@ -661,15 +674,7 @@ def write_evrard_snapshot(path, n=32, shock=0.3, ambient=1e-5):
         for key, value in dict(mass=0.0, energy=0.001, potential=-0.002, momentum_x=0.0, momentum_y=0.0,
                                momentum_z=0.0).items():
             out.attrs[key] = value
-        group = f.create_group("levels")
-        group.attrs["count"] = 1
-        group.attrs["refinement_ratio"] = 2
-        g = group.create_group("0")
-        g.attrs["dx"] = dx
-        g["boxes"] = np.array([[[0, 0, 0], [n - 1, n - 1, n - 1]]], np.int64)
-        g["offsets"] = np.array([0, n**3], np.int64)
-        for name, value in fields.items():
-            g[name] = value.reshape(-1)
+        write_single_patch(f, n, dx, fields)
     return {"rho": rho, "vr": vr, "r": r, "volume": dx.prod()}
 
 
@@ -729,14 +734,7 @@ def write_shell_snapshot(path, n, radius, stretch_z=1.0):
                      **UNITS)
         for key, value in attrs.items():
             f.attrs[key] = value
-        group = f.create_group("levels")
-        group.attrs["count"] = 1
-        group.attrs["refinement_ratio"] = 2
-        g = group.create_group("0")
-        g.attrs["dx"] = dx
-        g["boxes"] = np.array([[[0, 0, 0], [n - 1, n - 1, n - 1]]], np.int64)
-        g["offsets"] = np.array([0, n**3], np.int64)
-        g["density"] = rho.reshape(-1)
+        write_single_patch(f, n, dx, {"density": rho})
     return dx[0]
 
 
