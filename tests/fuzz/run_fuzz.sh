@@ -7,15 +7,8 @@ SECONDS_EACH="${1:-60}"
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 BUILD="${2:-${STRATA_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}}"
 
-if ! command -v clang++ > /dev/null; then
-  echo "error: clang++ not found (Debian packages clang and libclang-rt-14-dev; tools/setup.sh installs them)" >&2
-  exit 1
-fi
-mkdir -p "$BUILD"
-if [ ! -f "$BUILD/CMakeCache.txt" ]; then
-  cmake -S "$ROOT/tests/fuzz" -B "$BUILD" -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
-    > "$BUILD/configure.log" 2>&1 || { cat "$BUILD/configure.log" >&2; exit 1; }
-fi
+source "$ROOT/tests/fuzz/clang_project.sh"
+configure_clang_project "$ROOT" "$BUILD"
 cmake --build "$BUILD" -j"$(nproc)" --target fuzz_params fuzz_snapshot fuzz_checkpoint fuzz_gadget > "$BUILD/build.log" 2>&1 ||
   { tail -n 60 "$BUILD/build.log" >&2; exit 1; }
 

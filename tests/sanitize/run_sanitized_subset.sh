@@ -9,15 +9,8 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 BUILD="${1:?usage: run_sanitized_subset.sh BUILD_DIR}"
 
-if ! command -v clang++ > /dev/null; then
-  echo "error: clang++ not found (Debian packages clang and libclang-rt-14-dev; tools/setup.sh installs them)" >&2
-  exit 1
-fi
-mkdir -p "$BUILD"
-if [ ! -f "$BUILD/CMakeCache.txt" ]; then
-  cmake -S "$ROOT/tests/fuzz" -B "$BUILD" -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ \
-    > "$BUILD/configure.log" 2>&1 || { cat "$BUILD/configure.log" >&2; exit 1; }
-fi
+source "$ROOT/tests/fuzz/clang_project.sh"
+configure_clang_project "$ROOT" "$BUILD"
 tests=(params snapshot bad_input)
 start=$SECONDS
 cmake --build "$BUILD" -j"$(nproc)" --target sanitized_canary "${tests[@]/#/sanitized_}" > "$BUILD/build.log" 2>&1 ||
