@@ -1,6 +1,7 @@
 // Hydro operator on a patch: run-time choice of sweep (once), split update, CFL rate, checks.
 #include "strata/hydro/hydro.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -159,14 +160,37 @@ void HydroSolver::end_step(FieldSet& u, SweepScratch& scratch) const {
   synchronise_internal_energy(u, config_, scratch.eta2_step ? scratch.neighbour_energy.data() : nullptr);
 }
 
+namespace {
+// The signal rate of each cell of one row, n0 ≤ n < n1, into r[n − n0]: branch-free, so that the
+// loop vectorises (the sqrt and the division are most of the cost). A bad cell (density or
+// pressure not positive, or anything not finite) gets +inf.
+template <bool Dual>
+void row_signal_rates(const double* rho, const double* mx, const double* my, const double* mz, const double* en,
+                      const double* ei, Index n0, Index n1, double gamma, double eta, double ix, double iy, double iz,
+                      double* r) {
+  const double gm1 = gamma - 1.0;
+  for (Index n = n0; n < n1; ++n) {
+    const double d = rho[n], inv = 1.0 / d;
+    const double vx = mx[n] * inv, vy = my[n] * inv, vz = mz[n] * inv;
+    double p = gm1 * (en[n] - 0.5 * d * (vx * vx + vy * vy + vz * vz));
+    if constexpr (Dual) p = p > gm1 * eta * en[n] ? p : gm1 * ei[n];
+    const double c = std::sqrt(gamma * std::fabs(p) * inv);
+    const double rx = (std::fabs(vx) + c) * ix, ry = (std::fabs(vy) + c) * iy, rz = (std::fabs(vz) + c) * iz;
+    const double rxy = rx > ry ? rx : ry;
+    const double rate = rxy > rz ? rxy : rz;
+    const bool good = d > 0.0 && p > 0.0 && rate <= 1e300;  // false for NaN too
+    r[n - n0] = good ? rate : HUGE_VAL;
+  }
+}
+}  // namespace
+
 double HydroSolver::signal_rate(const FieldSet& u, const std::array<bool, 3>& active,
                                 const std::array<double, 3>& dx) const {
-  // One pass over the interior, row by row with the contiguous index innermost. A cell with a
-  // non-positive or non-finite density or pressure makes the result infinite, so the time step doubles
-  // as the state check and the costly search for the bad cell only runs when there is one.
-  const double gamma = config_.gamma, gm1 = gamma - 1.0;
+  // One pass over the interior, row by row with the contiguous index innermost: the rates of a row
+  // (vectorised), then their maximum. A cell with a non-positive or non-finite density or pressure
+  // makes the result infinite, so the time step doubles as the state check and the costly search
+  // for the bad cell only runs when there is one.
   const bool dual = config_.fields.dual_energy;
-  const double eta = config_.dual_energy_eta;
   const ArrayLayout& L = u.layout();
   const double* rho = u.field(kDensity);
   const double* mx = u.field(kMomentumX);
@@ -177,23 +201,22 @@ double HydroSolver::signal_rate(const FieldSet& u, const std::array<bool, 3>& ac
   const double ix = active[0] ? 1.0 / dx[0] : 0.0, iy = active[1] ? 1.0 / dx[1] : 0.0,
                iz = active[2] ? 1.0 / dx[2] : 0.0;
   double rate = 0.0;
-  bool bad = false;
   const Box& b = u.interior();
+  constexpr Index kChunk = 256;
+  double r[kChunk];
   for (Index k = b.lo[2]; k <= b.hi[2]; ++k)
     for (Index j = b.lo[1]; j <= b.hi[1]; ++j) {
-      const Index n0 = L.index(b.lo[0], j, k), n1 = n0 + b.length(0);
-      for (Index n = n0; n < n1; ++n) {
-        const double inv = 1.0 / rho[n];
-        const double vx = mx[n] * inv, vy = my[n] * inv, vz = mz[n] * inv;
-        double p = gm1 * (en[n] - 0.5 * rho[n] * (vx * vx + vy * vy + vz * vz));
-        if (dual) p = p > gm1 * eta * en[n] ? p : gm1 * ei[n];
-        const double c = std::sqrt(gamma * std::fabs(p) * inv);
-        const double r = std::max(std::max((std::fabs(vx) + c) * ix, (std::fabs(vy) + c) * iy), (std::fabs(vz) + c) * iz);
-        rate = r > rate ? r : rate;
-        bad |= !(rho[n] > 0.0 && p > 0.0 && r <= 1e300);
+      const Index row0 = L.index(b.lo[0], j, k), row1 = row0 + b.length(0);
+      for (Index n0 = row0; n0 < row1; n0 += kChunk) {
+        const Index n1 = std::min(row1, n0 + kChunk);
+        if (dual)
+          row_signal_rates<true>(rho, mx, my, mz, en, ei, n0, n1, config_.gamma, config_.dual_energy_eta, ix, iy, iz, r);
+        else
+          row_signal_rates<false>(rho, mx, my, mz, en, ei, n0, n1, config_.gamma, 0.0, ix, iy, iz, r);
+        for (Index q = 0; q < n1 - n0; ++q) rate = r[q] > rate ? r[q] : rate;
       }
     }
-  return bad ? HUGE_VAL : rate;
+  return rate;  // +inf when a cell was bad
 }
 
 double pressure_of(const FieldSet& u, const HydroConfig& config, Index n) {
