@@ -14,6 +14,8 @@ foreach(src ${regression_sources})
   add_test(NAME regression.${short} COMMAND regression_${short} --gtest_filter=-*Slow*)
   set_tests_properties(regression.${short} PROPERTIES LABELS regression ENVIRONMENT "${STRATA_MPI_ENV}")
 endforeach()
+# A ratio of two timings: measured alone, not beside other tests.
+set_tests_properties(regression.skip_cost PROPERTIES RUN_SERIAL TRUE)
 
 # Bit-identical results whatever the rank count or patch size.
 add_test(NAME mpi.blast3d_bitwise

@@ -1,31 +1,33 @@
 // No hidden work in 1D: a whole 1D run (time step, ghost fill, sweeps, state checks) costs per
 // cell update at most 1.5× one bare x sweep of the same 1D patch (the sweep_1d benchmark of
-// tests/perf). Both are timed in the same process, interleaved, and the medians compared, so the
-// ratio holds on a loaded machine. (A 3D set-up with one cell in y and z is the same run: the
+// tests/perf). Both are timed in the same process by the thread's CPU clock (time spent
+// descheduled by other processes does not count), interleaved in short bursts, and the fastest
+// burst of each compared: load from other processes only ever adds time, so the minimum is the
+// estimate of the cost itself. ctest runs it alone (RUN_SERIAL), so that no other test shares the
+// caches. (A 3D set-up with one cell in y and z is the same run: the
 // dimensionality comes from domain.root_dims, so there is no separate 3D path to compare.)
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
+#include <ctime>
 
 #include "run_problem.hpp"
 
 using namespace strata;
 
 namespace {
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+double thread_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return double(t.tv_sec) + 1e-9 * double(t.tv_nsec);
 }
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
+double fastest(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
 }  // namespace
 
 TEST(SkipCost, GivenSodIn1D_ThenTheCostPerCellUpdateIsWithin1Point5TimesTheBareSweep) {
   const Index n = 16384;
-  const int cycles = 40;
+  const int cycles = 10, bursts = 15;
   Params params = load_parameters(test::problem_path("problems/hydro/sod.toml"),
                                   {"domain.root_dims=[" + std::to_string(n) + ", 1, 1]", "output.progress_interval=0",
                                    "time.stop_time=10", "output.dir=\"" + test::temp_output("skip_cost") + "\""});
@@ -50,16 +52,16 @@ TEST(SkipCost, GivenSodIn1D_ThenTheCostPerCellUpdateIsWithin1Point5TimesTheBareS
   const double dt = 0.5 / (double(n) * 2.0);
 
   std::vector<double> run, bare;
-  for (int rep = 0; rep < 5; ++rep) {
-    auto t0 = std::chrono::steady_clock::now();
+  for (int rep = 0; rep < bursts; ++rep) {
+    double t0 = thread_seconds();
     for (int c2 = 0; c2 < cycles; ++c2) sim.step();
-    run.push_back(seconds_since(t0) / (double(cycles) * double(n)));
-    t0 = std::chrono::steady_clock::now();
+    run.push_back((thread_seconds() - t0) / (double(cycles) * double(n)));
+    t0 = thread_seconds();
     for (int c2 = 0; c2 < cycles; ++c2) solver.advance(u, order, 1, dt, {1.0 / double(n), 1.0, 1.0}, scratch);
-    bare.push_back(seconds_since(t0) / (double(cycles) * double(n)));
+    bare.push_back((thread_seconds() - t0) / (double(cycles) * double(n)));
   }
-  const double ratio = median(run) / median(bare);
+  const double ratio = fastest(run) / fastest(bare);
   std::printf("1D Sod, %lld cells: whole run %.3g ns per cell update, bare sweep %.3g ns (ratio %.2f)\n",
-              (long long)n, 1e9 * median(run), 1e9 * median(bare), ratio);
+              (long long)n, 1e9 * fastest(run), 1e9 * fastest(bare), ratio);
   EXPECT_LE(ratio, 1.5);
 }
