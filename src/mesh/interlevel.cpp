@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -48,10 +49,40 @@ IntVect stencil_width(const IntVect& ratio) {
 double mc_slope(double left, double centre, double right) {
   const double forward = right - centre;
   const double backward = centre - left;
-  if (forward * backward <= 0.0) return 0.0;
   const double central = 0.5 * (right - left);
   const double bound = 2.0 * std::min(std::fabs(forward), std::fabs(backward));
-  return std::copysign(std::min(std::fabs(central), bound), central);
+  const double s = std::copysign(std::min(std::fabs(central), bound), central);
+  return forward * backward <= 0.0 ? 0.0 : s;  // (branch-free: the callers' loops vectorise)
+}
+
+// The limited slopes of one contiguous row of n coarse cells: u the row, wx/sy/sz the neighbour
+// strides (0 in an unrefined dimension: a zero slope), lo/hi the row's extremes over x and y in
+// the planes k − 1, k, k + 1 (plane_step apart; 0 without z), mo the largest sub-cell offsets.
+// Branch-free and restrict-qualified, so the loop vectorises.
+void limited_slopes_row(const double* __restrict u, Index wx, Index sy, Index sz, const double* __restrict lo,
+                        const double* __restrict hi, Index plane_step, const double* mo, Index n,
+                        double* __restrict out_x, double* __restrict out_y, double* __restrict out_z) {
+  const double mo0 = mo[0], mo1 = mo[1], mo2 = mo[2];
+  for (Index i = 0; i < n; ++i) {
+    const double uc = u[i];
+    const double s0 = mc_slope(u[i - wx], uc, u[i + wx]);
+    const double s1 = mc_slope(u[i - sy], uc, u[i + sy]);
+    const double s2 = mc_slope(u[i - sz], uc, u[i + sz]);
+    // The largest |u_fine − u_coarse| the slopes produce (an unrefined dimension adds +0).
+    const double deviation = ((0.0 + std::fabs(s0) * mo0) + std::fabs(s1) * mo1) + std::fabs(s2) * mo2;
+    // Multi-dimensional bound: the sub-cells stay within the neighbourhood's extremes (the
+    // per-dimension MC limit alone can overshoot in the corners).
+    const double low = std::min(std::min(lo[i], lo[i + plane_step]), lo[i + 2 * plane_step]);
+    const double high = std::max(std::max(hi[i], hi[i + plane_step]), hi[i + 2 * plane_step]);
+    const double to_high = (high - uc) / deviation, to_low = (uc - low) / deviation;
+    double alpha = 1.0;
+    alpha = to_high < alpha ? to_high : alpha;
+    alpha = to_low < alpha ? to_low : alpha;
+    alpha = deviation > 0.0 ? alpha : 1.0;
+    out_x[i] = s0 * alpha;
+    out_y[i] = s1 * alpha;
+    out_z[i] = s2 * alpha;
+  }
 }
 
 }  // namespace
@@ -156,44 +187,65 @@ void prolong(const FieldSet& coarse, FieldSet& fine, const Box& fine_region, con
   const ArrayLayout& fl = fine.layout();
   const Index cnx = cbox.length(0);
   const Index cny = cbox.length(1);
-  std::array<std::vector<double>, 3> slope;
-  for (auto& s : slope) s.assign(at(cbox.cells()), 0.0);
+  const Index cnz = cbox.length(2);
+  // The extremes of each coarse cell's 3×3×3 neighbourhood (3 or 1 per dimension), by separable
+  // passes: over x into rows of the region grown in y and z, then over y into rows grown in z, and
+  // over z in the slope loop. The same values as the minimum over the whole block, at 9 instead
+  // of 27 comparisons a cell, and every loop runs along contiguous rows.
+  const Index wx = width[0], wy = width[1], wz = width[2];
+  const Index sy = wy * cl.stride[1], sz = wz * cl.stride[2];
+  const Index gny = cny + 2 * wy, gnz = cnz + 2 * wz;
+  // One uninitialised block for the slopes and the passes' extremes (every entry is written
+  // before it is read): regions are often thin ghost slabs, where zero-filling would cost as much.
+  const std::size_t ncells = at(cbox.cells()), nx_rows = at(cnx * gny * gnz), nxy_rows = at(cnx * cny * gnz);
+  const std::unique_ptr<double[]> work(new double[3 * ncells + 2 * nx_rows + 2 * nxy_rows]);
+  double* const slope_x = work.get();
+  double* const slope_y = slope_x + ncells;
+  double* const slope_z = slope_y + ncells;
+  double* const lo_x = slope_z + ncells;
+  double* const hi_x = lo_x + nx_rows;
+  double* const lo_xy = hi_x + nx_rows;
+  double* const hi_xy = lo_xy + nxy_rows;
 
   for (int f = field_begin; f < field_end; ++f) {
     const double* u = coarse.field(f);
-    // Limited slopes of every coarse cell of the region.
-    std::size_t n = 0;
-    for (Index kc = cbox.lo[2]; kc <= cbox.hi[2]; ++kc)
-      for (Index jc = cbox.lo[1]; jc <= cbox.hi[1]; ++jc)
-        for (Index ic = cbox.lo[0]; ic <= cbox.hi[0]; ++ic, ++n) {
-          const Index c = cl.index(ic, jc, kc);
-          const double uc = u[c];
-          double s[3] = {0.0, 0.0, 0.0};
-          double deviation = 0.0;  // the largest |u_fine - u_coarse| the slopes produce
-          for (int d = 0; d < 3; ++d) {
-            if (width[d] == 0) continue;
-            const Index stride = cl.stride[d];
-            s[d] = mc_slope(u[c - stride], uc, u[c + stride]);
-            deviation += std::fabs(s[d]) * max_offset[d];
-          }
-          if (deviation > 0.0) {
-            // Multi-dimensional bound: the sub-cells stay within the neighbourhood's extremes
-            // (the per-dimension MC limit alone can overshoot in the corners).
-            double lo = uc, hi = uc;
-            for (Index dk = -width[2]; dk <= width[2]; ++dk)
-              for (Index dj = -width[1]; dj <= width[1]; ++dj)
-                for (Index di = -width[0]; di <= width[0]; ++di) {
-                  const double v = u[c + di * cl.stride[0] + dj * cl.stride[1] + dk * cl.stride[2]];
-                  lo = std::min(lo, v);
-                  hi = std::max(hi, v);
-                }
-            const double alpha = std::min({1.0, (hi - uc) / deviation, (uc - lo) / deviation});
-            for (double& sd : s) sd *= alpha;
-          }
-          slope[0][n] = s[0];
-          slope[1][n] = s[1];
-          slope[2][n] = s[2];
+    for (Index k = 0; k < gnz; ++k)
+      for (Index j = 0; j < gny; ++j) {
+        const double* row = u + cl.index(cbox.lo[0], cbox.lo[1] - wy + j, cbox.lo[2] - wz + k);
+        double* lo = lo_x + (k * gny + j) * cnx;
+        double* hi = hi_x + (k * gny + j) * cnx;
+        for (Index i = 0; i < cnx; ++i) {
+          const double a = row[i - wx], b = row[i], c = row[i + wx];
+          lo[i] = std::min(std::min(a, b), c);
+          hi[i] = std::max(std::max(a, b), c);
         }
+      }
+    for (Index k = 0; k < gnz; ++k)
+      for (Index j = 0; j < cny; ++j) {
+        const double* lo_a = lo_x + (k * gny + j) * cnx;  // row j − wy of the grown rows
+        const double* hi_a = hi_x + (k * gny + j) * cnx;
+        const Index up = 2 * wy * cnx;
+        double* lo = lo_xy + (k * cny + j) * cnx;
+        double* hi = hi_xy + (k * cny + j) * cnx;
+        for (Index i = 0; i < cnx; ++i) {
+          lo[i] = std::min(std::min(lo_a[i], lo_a[i + up / 2]), lo_a[i + up]);
+          hi[i] = std::max(std::max(hi_a[i], hi_a[i + up / 2]), hi_a[i + up]);
+        }
+      }
+    // Limited slopes of every coarse cell of the region. In an unrefined dimension the stride is
+    // 0: its slope is 0 and it adds nothing to the deviation.
+    for (Index k = 0; k < cnz; ++k)
+      for (Index j = 0; j < cny; ++j) {
+        const double* row = u + cl.index(cbox.lo[0], cbox.lo[1] + j, cbox.lo[2] + k);
+        const Index plane = cny * cnx;
+        const double* lo_a = lo_xy + (k * cny + j) * cnx;  // plane k − wz of the grown planes
+        const double* hi_a = hi_xy + (k * cny + j) * cnx;
+        const std::size_t n0 = at((k * cny + j) * cnx);
+        double* out_x = slope_x + n0;
+        double* out_y = slope_y + n0;
+        double* out_z = slope_z + n0;
+        limited_slopes_row(row, wx, sy, sz, lo_a, hi_a, wz * plane, max_offset, cnx, out_x, out_y, out_z);
+      }
 
     // u_fine = u_coarse + Σ_d slope_d · offset_d.
     double* v = fine.field(f);
@@ -207,9 +259,9 @@ void prolong(const FieldSet& coarse, FieldSet& fine, const Box& fine_region, con
         const double oy = offset[1][tj];
         const std::size_t base = at((kc * cny + jc) * cnx);
         const double* urow = u + cl.index(cbox.lo[0], cbox.lo[1] + jc, cbox.lo[2] + kc);
-        const double* sx = slope[0].data() + base;
-        const double* sy = slope[1].data() + base;
-        const double* sz = slope[2].data() + base;
+        const double* sx = slope_x + base;
+        const double* sy = slope_y + base;
+        const double* sz = slope_z + base;
         double* row = v + fl.index(fine_region.lo[0], j, k);
         const Index* ic = cell[0].data();
         const double* ox = offset[0].data();

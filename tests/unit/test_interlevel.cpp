@@ -153,6 +153,54 @@ TEST_P(Prolongation, GivenRandomCoarseData_WhenProlongedThenRestricted_ThenTheCo
     });
 }
 
+// The method evaluated directly, cell by cell, as written in docs/amr.md: MC slopes per dimension,
+// one factor α ≤ 1 bounding every sub-cell by the extremes of the 3^d neighbourhood, then
+// u_coarse + Σ_d slope_d · offset_d. prolong() computes the extremes by separable passes over
+// whole rows; this checks it gives these values bit for bit.
+double direct_prolongation(const FieldSet& coarse, int f, const IntVect& fine_cell, const IntVect& ratio) {
+  const IntVect c = coarse_of(fine_cell, ratio);
+  const double uc = coarse(f, c[0], c[1], c[2]);
+  double s[3] = {0.0, 0.0, 0.0}, deviation = 0.0;
+  IntVect width{0, 0, 0};
+  for (int d = 0; d < 3; ++d) {
+    if (ratio[d] == 1) continue;
+    width[d] = 1;
+    IntVect m = c, p = c;
+    m[d] -= 1;
+    p[d] += 1;
+    const double left = coarse(f, m[0], m[1], m[2]), right = coarse(f, p[0], p[1], p[2]);
+    if ((right - uc) * (uc - left) > 0.0) {
+      const double central = 0.5 * (right - left);
+      s[d] = std::copysign(std::min(std::fabs(central), 2.0 * std::min(std::fabs(right - uc), std::fabs(uc - left))), central);
+    }
+    deviation += std::fabs(s[d]) * double(ratio[d] - 1) / double(2 * ratio[d]);
+  }
+  if (deviation > 0.0) {
+    const auto [lo, hi] = neighbourhood(coarse, f, c, width);
+    const double alpha = std::min({1.0, (hi - uc) / deviation, (uc - lo) / deviation});
+    for (double& sd : s) sd *= alpha;
+  }
+  double o[3];
+  for (int d = 0; d < 3; ++d)
+    o[d] = (double(fine_cell[d] - c[d] * ratio[d]) + 0.5) / double(ratio[d]) - 0.5;
+  return uc + ((s[0] * o[0] + s[1] * o[1]) + s[2] * o[2]);
+}
+
+TEST_P(Prolongation, GivenRandomCoarseData_WhenProlongedIntoAnUnalignedRegion_ThenEveryValueIsTheDirectFormulaBitForBit) {
+  const auto [dim, r] = GetParam();
+  const IntVect ratio = ratio_for(dim, r);
+  FieldSet coarse(cube(dim, 0, 6), in_active(dim, 2), 2);
+  fill_random(coarse, 31u + unsigned(dim) * 10u + unsigned(r));
+  // Plateaus too, where slopes vanish and the limiter's deviation is zero.
+  for_each_cell(cube(dim, 4, 5), [&](Index i, Index j, Index k) { coarse(1, i, j, k) = 0.25; });
+  FieldSet fine(cube(dim, r, 5 * r - 1), in_active(dim, 3), 2);
+  prolong(coarse, fine, fine.grown(), ratio, 0, 2);
+  for (int f = 0; f < 2; ++f)
+    for_each_cell(fine.grown(), [&](Index i, Index j, Index k) {
+      ASSERT_EQ(fine(f, i, j, k), direct_prolongation(coarse, f, {i, j, k}, ratio)) << "field " << f << " at " << IntVect{i, j, k};
+    });
+}
+
 INSTANTIATE_TEST_SUITE_P(DimensionsAndRatios, Prolongation,
                          ::testing::Combine(::testing::Values(1, 2, 3), ::testing::Values(Index{2}, Index{4})));
 
