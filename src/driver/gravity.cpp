@@ -585,8 +585,8 @@ void Simulation::migrate_particles(int min_level, Particles::Search search) {
   memory_.set("particles", particles_->bytes());
 }
 
-void Simulation::catch_up_particle(std::size_t i, int l, double dt, double t_new, const std::vector<PatchLocator>& locators,
-                                   const std::vector<CellMap>& maps) {
+void Simulation::catch_up_particle(std::size_t i, int l, double dt, double t_new,
+                                   const std::vector<const PatchLocator*>& locators, const std::vector<CellMap>& maps) {
   // Particle i of level l left every level-l patch in its drift (t_new − dt → t_new). Its step is
   // lengthened to end at T = particle_time_[k] of the finest coarser level k whose patches hold
   // it (T ≥ t_new: the coarser levels are ahead): the opening kick (with g^n) is extended to
@@ -612,7 +612,7 @@ void Simulation::catch_up_particle(std::size_t i, int l, double dt, double t_new
     }
     const std::array<double, 3> x = wrap_periodic(geometry_, particles_->position_of(i));
     const auto uk = static_cast<std::size_t>(k);
-    if (locators[uk].find(maps[uk].cell(x)) >= 0) break;
+    if (locators[uk]->find(maps[uk].cell(x)) >= 0) break;
   }
   particles_->set_level(i, k);
   particles_->attribute(catch_up_attribute_)[i] = 1.0;
@@ -632,7 +632,7 @@ void Simulation::drift_particles(int l, double dt, double t_new, double a) {
   if (l > 0) {
     const Level& level = hierarchy_->level(l);
     const CellMap map(level);
-    std::vector<PatchLocator> locators;  // built when a particle is outside its patch
+    std::vector<const PatchLocator*> locators;  // the particles' cached ones, fetched when a particle is outside its patch
     std::vector<CellMap> maps;
     for (std::size_t i = 0; i < particles_->size(); ++i) {
       if (particles_->level(i) != l) continue;
@@ -642,10 +642,10 @@ void Simulation::drift_particles(int l, double dt, double t_new, double a) {
       if (p >= 0 && p < level.num_patches() && level.box(p).contains(cell)) continue;
       if (locators.empty())
         for (int k = 0; k <= l; ++k) {
-          locators.emplace_back(hierarchy_->level(k));
+          locators.push_back(&particles_->locator(hierarchy_->level(k)));
           maps.emplace_back(hierarchy_->level(k));
         }
-      if (locators[static_cast<std::size_t>(l)].find(cell) >= 0) continue;  // a sibling patch
+      if (locators[static_cast<std::size_t>(l)]->find(cell) >= 0) continue;  // a sibling patch
       catch_up_particle(i, l, dt, t_new, locators, maps);
       caught = true;
     }

@@ -96,6 +96,14 @@ int PatchLocator::find(const IntVect& cell) const {
   return -1;
 }
 
+const PatchLocator& PatchLocatorCache::get(const Level& level) {
+  const auto l = static_cast<std::size_t>(level.index());
+  if (locators_.size() <= l) locators_.resize(l + 1);
+  std::optional<PatchLocator>& cached = locators_[l];
+  if (!cached || !cached->built_for(level.boxes(), level.domain())) cached.emplace(level);
+  return *cached;
+}
+
 // ---- storage ----------------------------------------------------------------------------------
 
 void Particles::reserve(std::size_t n) {
@@ -204,11 +212,14 @@ MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy, int mi
   const int me = comm.rank(), nranks = comm.size();
   MigrationStats stats;
 
-  std::vector<PatchLocator> locators;
+  // The levels' look-ups, rebuilt only for levels whose boxes changed since the last call.
+  locators_.truncate(hierarchy.num_levels());
+  std::vector<const PatchLocator*> locators;
   std::vector<CellMap> maps;
   locators.reserve(static_cast<std::size_t>(hierarchy.num_levels()));
+  maps.reserve(static_cast<std::size_t>(hierarchy.num_levels()));
   for (int l = 0; l < hierarchy.num_levels(); ++l) {
-    locators.emplace_back(hierarchy.level(l));
+    locators.push_back(&locators_.get(hierarchy.level(l)));
     maps.emplace_back(hierarchy.level(l));
   }
 
@@ -263,7 +274,7 @@ MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy, int mi
     }
     level_[i] = patch_[i] = -1;
     for (int l = top; l >= 0; --l) {
-      const int p = locators[static_cast<std::size_t>(l)].find(maps[static_cast<std::size_t>(l)].cell(x));
+      const int p = locators[static_cast<std::size_t>(l)]->find(maps[static_cast<std::size_t>(l)].cell(x));
       if (p < 0) continue;
       level_[i] = l;
       patch_[i] = p;

@@ -368,6 +368,21 @@ TEST_P(Migration, GivenParticlesAnywhere_WhenAssignedAndDriftedAcrossPatchesAndR
     EXPECT_EQ(comm.sum(s.sent), comm.sum(s.received));
     expect_assigned(*h, p, kTotal);
   }
+  // Regrids between migrations: the look-ups kept from the last call must follow level 1's new
+  // boxes, its removal and its return with yet other boxes.
+  auto box = [&](Index x0, Index x1, Index y0, Index y1) {
+    return Box{{x0, dim >= 2 ? y0 : 0, dim >= 3 ? 4 : 0}, {x1, dim >= 2 ? y1 : 0, dim >= 3 ? 27 : 0}};
+  };
+  h->set_level(1, h->make_level(1, {box(0, 11, 0, 15), box(20, 27, 0, 15), box(28, 31, 8, 31)}));
+  p.assign_to_hierarchy(*h);
+  expect_assigned(*h, p, kTotal);
+  h->truncate(1);
+  p.assign_to_hierarchy(*h);
+  expect_assigned(*h, p, kTotal);
+  h->set_level(1, h->make_level(1, {box(8, 23, 4, 27)}));
+  p.drift(0.37, 1.0);
+  p.assign_to_hierarchy(*h);
+  expect_assigned(*h, p, kTotal);
 }
 
 INSTANTIATE_TEST_SUITE_P(Dimensions, Migration, ::testing::Values(1, 2, 3),

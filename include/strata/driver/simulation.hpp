@@ -214,7 +214,7 @@ class Simulation {
   // every patch of level l (l > 0) is carried to the time of the finest coarser level holding it
   // (catch_up_particle) and handed to it; see the comment at the top of gravity.cpp.
   void drift_particles(int l, double dt, double t_new, double a = 1.0);
-  void catch_up_particle(std::size_t i, int l, double dt, double t_new, const std::vector<PatchLocator>& locators,
+  void catch_up_particle(std::size_t i, int l, double dt, double t_new, const std::vector<const PatchLocator*>& locators,
                          const std::vector<CellMap>& maps);
   // assign_to_hierarchy with the stored accelerations carried along (as particle attributes).
   void migrate_particles(int min_level, Particles::Search search);

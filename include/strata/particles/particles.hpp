@@ -15,6 +15,8 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <deque>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -95,6 +97,9 @@ class PatchLocator {
   PatchLocator(std::vector<Box> boxes, const Box& domain);
   // The lowest-numbered box containing `cell` (for a level: the patch), or −1 (in none).
   int find(const IntVect& cell) const;
+  // True when this locator was built from exactly these boxes over this domain, so a new one
+  // built from them would answer every find the same: what a cache checks before reusing it.
+  bool built_for(const std::vector<Box>& boxes, const Box& domain) const { return domain_ == domain && boxes_ == boxes; }
 
  private:
   std::vector<Box> boxes_;  // a copy: the locator may outlive the level
@@ -103,6 +108,26 @@ class PatchLocator {
   IntVect width_{1, 1, 1};  // cells per bin per dimension
   std::vector<std::int32_t> start_;    // CSR: patches of bin b are list_[start_[b] .. start_[b+1])
   std::vector<std::int32_t> list_;
+};
+
+// The PatchLocator of each level of a hierarchy, kept from one call to the next. Building one
+// bins every box over up to 2^18 bins, while a level's boxes change only when it is regridded
+// (migration runs several times per step of every level): each get compares the level's boxes
+// and domain with those its locator was built from, cheap beside a rebuild, and rebuilds only on
+// a difference. A locator depends on nothing else, so a reused one answers as a new one would.
+class PatchLocatorCache {
+ public:
+  // The locator of `level`'s patches, by level index. The reference stays valid while the cache
+  // lives (a deque: entries for other levels never move it); a later get for the same index may
+  // rebuild the locator it refers to.
+  const PatchLocator& get(const Level& level);
+  // Forgets the levels from `levels` on (a hierarchy that lost its finer levels).
+  void truncate(int levels) {
+    if (static_cast<std::size_t>(levels) < locators_.size()) locators_.resize(static_cast<std::size_t>(levels));
+  }
+
+ private:
+  std::deque<std::optional<PatchLocator>> locators_;  // by level index; empty until first asked for
 };
 
 // What one assign_to_hierarchy did on this rank.
@@ -180,6 +205,9 @@ class Particles {
   //    level ≤ k containing it): what a level-local migration after a drift needs.
   enum class Search { Finest, NoFiner };
   MigrationStats assign_to_hierarchy(const Hierarchy& hierarchy, int min_level = 0, Search search = Search::Finest);
+  // The patch look-up of `level` that assign_to_hierarchy uses, kept between calls (rebuilt when
+  // the level's boxes or domain changed); see PatchLocatorCache for how long the reference lasts.
+  const PatchLocator& locator(const Level& level) { return locators_.get(level); }
   // Hands particle i to level `level` (no patch yet): the next assign_to_hierarchy with
   // Search::NoFiner looks its patch up from that level down, whatever min_level.
   void set_level(std::size_t i, int level) {
@@ -221,6 +249,7 @@ class Particles {
   std::vector<std::string> attr_names_;
   std::vector<std::vector<double>> attr_;
   std::vector<int> level_, patch_;
+  PatchLocatorCache locators_;  // not particle data (a copy carries it along: still right, see its get)
 };
 
 }  // namespace strata
