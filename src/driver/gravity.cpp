@@ -571,16 +571,18 @@ void Simulation::particle_kick(int l, double dt, double a, double hubble) {
 }
 
 void Simulation::migrate_particles(int min_level, Particles::Search search) {
+  // g is lent to the particles as their attributes for the migration and taken back after it
+  // (swaps, not copies: most migrations move no particle). The attributes hold g only meanwhile;
+  // outside a migration they keep whatever buffer was swapped in, which nothing reads.
   const std::size_t n = particles_->size();
   for (std::size_t d = 0; d < 3; ++d) {
     particle_accel_[d].resize(n, 0.0);
-    std::span<double> attr = particles_->attribute(accel_attribute_[d]);
-    std::copy(particle_accel_[d].begin(), particle_accel_[d].end(), attr.begin());
+    particles_->swap_attribute(accel_attribute_[d], particle_accel_[d]);
   }
   particles_->assign_to_hierarchy(*hierarchy_, min_level, search);
   for (std::size_t d = 0; d < 3; ++d) {
-    const std::span<const double> attr = std::as_const(*particles_).attribute(accel_attribute_[d]);
-    particle_accel_[d].assign(attr.begin(), attr.end());
+    particle_accel_[d].resize(particles_->size());
+    particles_->swap_attribute(accel_attribute_[d], particle_accel_[d]);
   }
   memory_.set("particles", particles_->bytes());
 }

@@ -170,6 +170,12 @@ std::span<const double> Particles::attribute(const std::string& name) const {
   return attribute(a);
 }
 
+void Particles::swap_attribute(int a, std::vector<double>& values) {
+  if (a < 0 || a >= num_attributes()) throw std::out_of_range("Particles::swap_attribute: no such attribute");
+  if (values.size() != size()) throw std::invalid_argument("Particles::swap_attribute: one value per particle needed");
+  attr_[static_cast<std::size_t>(a)].swap(values);
+}
+
 void Particles::permute(const std::vector<std::size_t>& order) {
   auto gather = [&](auto& v) {
     std::remove_reference_t<decltype(v)> out(order.size());
@@ -317,11 +323,15 @@ MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy, int mi
                 recv_offset.data(), MPI_DOUBLE, comm.raw());
 
   // The particles staying here, then the arrivals (in rank order), then one sort by id.
-  std::vector<std::size_t> stay;
-  stay.reserve(n);
-  for (std::size_t i = 0; i < n; ++i)
-    if (dest[i] == me) stay.push_back(i);
-  permute(stay);
+  // Usually every particle stays: the arrays are then already in place (an identity permute would
+  // copy each of them).
+  if (std::count(dest.begin(), dest.end(), me) != static_cast<std::ptrdiff_t>(n)) {
+    std::vector<std::size_t> stay;
+    stay.reserve(n);
+    for (std::size_t i = 0; i < n; ++i)
+      if (dest[i] == me) stay.push_back(i);
+    permute(stay);
+  }
   const std::size_t kept = size();
   const std::size_t arrived = recv.size() / static_cast<std::size_t>(words);
   stats.received = static_cast<std::int64_t>(arrived);

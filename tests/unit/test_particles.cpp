@@ -95,6 +95,16 @@ TEST(ParticleStorage, GivenAttributes_WhenParticlesAreAdded_ThenEveryArrayKeepsO
   EXPECT_EQ(p.patch(1), -1);
   EXPECT_EQ(p.position(2)[1], 0.6);  // position(d)[i]
   EXPECT_EQ(p.velocity(1)[0], 2.0);
+  // Lending an array of one's own: swapped in whole, the old values handed back.
+  std::vector<double> mine{0.5, 0.25};
+  p.swap_attribute(mass2, mine);
+  EXPECT_EQ(p.attribute(mass2)[0], 0.5);
+  EXPECT_EQ(p.attribute(mass2)[1], 0.25);
+  ASSERT_EQ(mine.size(), 2u);
+  EXPECT_EQ(mine[1], 0.02);
+  std::vector<double> short_one{1.0};
+  EXPECT_THROW(p.swap_attribute(mass2, short_one), std::invalid_argument);
+  EXPECT_THROW(p.swap_attribute(5, mine), std::out_of_range);
 }
 
 // g = −ω² x supplied analytically; period 1; KDK with a = 1, ȧ = 0.

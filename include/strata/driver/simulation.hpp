@@ -216,7 +216,7 @@ class Simulation {
   void drift_particles(int l, double dt, double t_new, double a = 1.0);
   void catch_up_particle(std::size_t i, int l, double dt, double t_new, const std::vector<const PatchLocator*>& locators,
                          const std::vector<CellMap>& maps);
-  // assign_to_hierarchy with the stored accelerations carried along (as particle attributes).
+  // assign_to_hierarchy with the stored accelerations carried along (lent as particle attributes).
   void migrate_particles(int min_level, Particles::Search search);
   double gravity_timestep(int l = 0) const;  // gravity and particle limits of a step of level l
   void restore_gravity(const io::SnapshotData& data, const std::string& checkpoint);

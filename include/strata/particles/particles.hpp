@@ -180,6 +180,10 @@ class Particles {
   std::span<const double> attribute(int a) const { return attr_[static_cast<std::size_t>(a)]; }
   std::span<double> attribute(const std::string& name);  // throws std::out_of_range when absent
   std::span<const double> attribute(const std::string& name) const;
+  // Exchanges the values of attribute a with `values` (one per particle, else
+  // std::invalid_argument), without copying either: for a caller that keeps a per-particle array
+  // of its own and lends it to assign_to_hierarchy to be carried along.
+  void swap_attribute(int a, std::vector<double>& values);
 
   // Owner of particle i from the last assign_to_hierarchy: its level and patch there (−1 before
   // the first assignment and for particles added since).
