@@ -218,16 +218,22 @@ MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy, int mi
   const int me = comm.rank(), nranks = comm.size();
   MigrationStats stats;
 
-  // The levels' look-ups, rebuilt only for levels whose boxes changed since the last call.
+  // The levels (fetched once: Hierarchy::level checks its argument, and the loop below asks for
+  // a level several times per particle) and their look-ups, rebuilt only for levels whose boxes
+  // changed since the last call.
   locators_.truncate(hierarchy.num_levels());
+  std::vector<const Level*> levels;
   std::vector<const PatchLocator*> locators;
   std::vector<CellMap> maps;
+  levels.reserve(static_cast<std::size_t>(hierarchy.num_levels()));
   locators.reserve(static_cast<std::size_t>(hierarchy.num_levels()));
   maps.reserve(static_cast<std::size_t>(hierarchy.num_levels()));
   for (int l = 0; l < hierarchy.num_levels(); ++l) {
+    levels.push_back(&hierarchy.level(l));
     locators.push_back(&locators_.get(hierarchy.level(l)));
     maps.emplace_back(hierarchy.level(l));
   }
+  auto level_at = [&](int l) -> const Level& { return *levels[static_cast<std::size_t>(l)]; };
 
   // 1-2: boundaries and the owner of every local particle (−1: removed).
   const std::size_t n = size();
@@ -235,9 +241,9 @@ MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy, int mi
   const int finest = hierarchy.num_levels() - 1;
   for (std::size_t i = 0; i < n; ++i) {
     if (level_[i] >= 0 && level_[i] < min_level && patch_[i] >= 0) {  // kept by its (unchanged) coarser level
-      if (level_[i] > finest || patch_[i] >= hierarchy.level(level_[i]).num_patches())
+      if (level_[i] > finest || patch_[i] >= level_at(level_[i]).num_patches())
         throw std::logic_error("Particles: a kept particle's patch no longer exists");
-      dest[i] = hierarchy.level(level_[i]).owner()[static_cast<std::size_t>(patch_[i])];
+      dest[i] = level_at(level_[i]).owner()[static_cast<std::size_t>(patch_[i])];
       continue;
     }
     std::array<double, 3> x = position_of(i);
@@ -273,9 +279,9 @@ MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy, int mi
     const int top = search == Search::NoFiner && level_[i] >= 0 ? std::min(level_[i], finest) : finest;
     // Still in its patch of the level the search starts from: that patch (a level's boxes are
     // disjoint, so the search would find it), without the look-up.
-    if (level_[i] == top && patch_[i] >= 0 && patch_[i] < hierarchy.level(top).num_patches() &&
-        hierarchy.level(top).box(patch_[i]).contains(maps[static_cast<std::size_t>(top)].cell(x))) {
-      dest[i] = hierarchy.level(top).owner()[static_cast<std::size_t>(patch_[i])];
+    if (level_[i] == top && patch_[i] >= 0 && patch_[i] < level_at(top).num_patches() &&
+        level_at(top).box(patch_[i]).contains(maps[static_cast<std::size_t>(top)].cell(x))) {
+      dest[i] = level_at(top).owner()[static_cast<std::size_t>(patch_[i])];
       continue;
     }
     level_[i] = patch_[i] = -1;
@@ -284,7 +290,7 @@ MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy, int mi
       if (p < 0) continue;
       level_[i] = l;
       patch_[i] = p;
-      dest[i] = hierarchy.level(l).owner()[static_cast<std::size_t>(p)];
+      dest[i] = level_at(l).owner()[static_cast<std::size_t>(p)];
       break;
     }
     if (dest[i] < 0) throw std::logic_error("Particles: a particle lies in no patch of the root level");
