@@ -96,6 +96,14 @@ int PatchLocator::find(const IntVect& cell) const {
   return -1;
 }
 
+const PatchLocator& PatchLocatorCache::get(const Level& level) {
+  const auto l = static_cast<std::size_t>(level.index());
+  if (locators_.size() <= l) locators_.resize(l + 1);
+  std::optional<PatchLocator>& cached = locators_[l];
+  if (!cached || !cached->built_for(level.boxes(), level.domain())) cached.emplace(level);
+  return *cached;
+}
+
 // ---- storage ----------------------------------------------------------------------------------
 
 void Particles::reserve(std::size_t n) {
@@ -162,6 +170,12 @@ std::span<const double> Particles::attribute(const std::string& name) const {
   return attribute(a);
 }
 
+void Particles::swap_attribute(int a, std::vector<double>& values) {
+  if (a < 0 || a >= num_attributes()) throw std::out_of_range("Particles::swap_attribute: no such attribute");
+  if (values.size() != size()) throw std::invalid_argument("Particles::swap_attribute: one value per particle needed");
+  attr_[static_cast<std::size_t>(a)].swap(values);
+}
+
 void Particles::permute(const std::vector<std::size_t>& order) {
   auto gather = [&](auto& v) {
     std::remove_reference_t<decltype(v)> out(order.size());
@@ -204,13 +218,22 @@ MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy, int mi
   const int me = comm.rank(), nranks = comm.size();
   MigrationStats stats;
 
-  std::vector<PatchLocator> locators;
+  // The levels (fetched once: Hierarchy::level checks its argument, and the loop below asks for
+  // a level several times per particle) and their look-ups, rebuilt only for levels whose boxes
+  // changed since the last call.
+  locators_.truncate(hierarchy.num_levels());
+  std::vector<const Level*> levels;
+  std::vector<const PatchLocator*> locators;
   std::vector<CellMap> maps;
+  levels.reserve(static_cast<std::size_t>(hierarchy.num_levels()));
   locators.reserve(static_cast<std::size_t>(hierarchy.num_levels()));
+  maps.reserve(static_cast<std::size_t>(hierarchy.num_levels()));
   for (int l = 0; l < hierarchy.num_levels(); ++l) {
-    locators.emplace_back(hierarchy.level(l));
+    levels.push_back(&hierarchy.level(l));
+    locators.push_back(&locators_.get(hierarchy.level(l)));
     maps.emplace_back(hierarchy.level(l));
   }
+  auto level_at = [&](int l) -> const Level& { return *levels[static_cast<std::size_t>(l)]; };
 
   // 1-2: boundaries and the owner of every local particle (−1: removed).
   const std::size_t n = size();
@@ -218,9 +241,9 @@ MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy, int mi
   const int finest = hierarchy.num_levels() - 1;
   for (std::size_t i = 0; i < n; ++i) {
     if (level_[i] >= 0 && level_[i] < min_level && patch_[i] >= 0) {  // kept by its (unchanged) coarser level
-      if (level_[i] > finest || patch_[i] >= hierarchy.level(level_[i]).num_patches())
+      if (level_[i] > finest || patch_[i] >= level_at(level_[i]).num_patches())
         throw std::logic_error("Particles: a kept particle's patch no longer exists");
-      dest[i] = hierarchy.level(level_[i]).owner()[static_cast<std::size_t>(patch_[i])];
+      dest[i] = level_at(level_[i]).owner()[static_cast<std::size_t>(patch_[i])];
       continue;
     }
     std::array<double, 3> x = position_of(i);
@@ -256,18 +279,18 @@ MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy, int mi
     const int top = search == Search::NoFiner && level_[i] >= 0 ? std::min(level_[i], finest) : finest;
     // Still in its patch of the level the search starts from: that patch (a level's boxes are
     // disjoint, so the search would find it), without the look-up.
-    if (level_[i] == top && patch_[i] >= 0 && patch_[i] < hierarchy.level(top).num_patches() &&
-        hierarchy.level(top).box(patch_[i]).contains(maps[static_cast<std::size_t>(top)].cell(x))) {
-      dest[i] = hierarchy.level(top).owner()[static_cast<std::size_t>(patch_[i])];
+    if (level_[i] == top && patch_[i] >= 0 && patch_[i] < level_at(top).num_patches() &&
+        level_at(top).box(patch_[i]).contains(maps[static_cast<std::size_t>(top)].cell(x))) {
+      dest[i] = level_at(top).owner()[static_cast<std::size_t>(patch_[i])];
       continue;
     }
     level_[i] = patch_[i] = -1;
     for (int l = top; l >= 0; --l) {
-      const int p = locators[static_cast<std::size_t>(l)].find(maps[static_cast<std::size_t>(l)].cell(x));
+      const int p = locators[static_cast<std::size_t>(l)]->find(maps[static_cast<std::size_t>(l)].cell(x));
       if (p < 0) continue;
       level_[i] = l;
       patch_[i] = p;
-      dest[i] = hierarchy.level(l).owner()[static_cast<std::size_t>(p)];
+      dest[i] = level_at(l).owner()[static_cast<std::size_t>(p)];
       break;
     }
     if (dest[i] < 0) throw std::logic_error("Particles: a particle lies in no patch of the root level");
@@ -306,11 +329,15 @@ MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy, int mi
                 recv_offset.data(), MPI_DOUBLE, comm.raw());
 
   // The particles staying here, then the arrivals (in rank order), then one sort by id.
-  std::vector<std::size_t> stay;
-  stay.reserve(n);
-  for (std::size_t i = 0; i < n; ++i)
-    if (dest[i] == me) stay.push_back(i);
-  permute(stay);
+  // Usually every particle stays: the arrays are then already in place (an identity permute would
+  // copy each of them).
+  if (std::count(dest.begin(), dest.end(), me) != static_cast<std::ptrdiff_t>(n)) {
+    std::vector<std::size_t> stay;
+    stay.reserve(n);
+    for (std::size_t i = 0; i < n; ++i)
+      if (dest[i] == me) stay.push_back(i);
+    permute(stay);
+  }
   const std::size_t kept = size();
   const std::size_t arrived = recv.size() / static_cast<std::size_t>(words);
   stats.received = static_cast<std::int64_t>(arrived);

@@ -95,6 +95,16 @@ TEST(ParticleStorage, GivenAttributes_WhenParticlesAreAdded_ThenEveryArrayKeepsO
   EXPECT_EQ(p.patch(1), -1);
   EXPECT_EQ(p.position(2)[1], 0.6);  // position(d)[i]
   EXPECT_EQ(p.velocity(1)[0], 2.0);
+  // Lending an array of one's own: swapped in whole, the old values handed back.
+  std::vector<double> mine{0.5, 0.25};
+  p.swap_attribute(mass2, mine);
+  EXPECT_EQ(p.attribute(mass2)[0], 0.5);
+  EXPECT_EQ(p.attribute(mass2)[1], 0.25);
+  ASSERT_EQ(mine.size(), 2u);
+  EXPECT_EQ(mine[1], 0.02);
+  std::vector<double> short_one{1.0};
+  EXPECT_THROW(p.swap_attribute(mass2, short_one), std::invalid_argument);
+  EXPECT_THROW(p.swap_attribute(5, mine), std::out_of_range);
 }
 
 // g = −ω² x supplied analytically; period 1; KDK with a = 1, ȧ = 0.
@@ -368,6 +378,21 @@ TEST_P(Migration, GivenParticlesAnywhere_WhenAssignedAndDriftedAcrossPatchesAndR
     EXPECT_EQ(comm.sum(s.sent), comm.sum(s.received));
     expect_assigned(*h, p, kTotal);
   }
+  // Regrids between migrations: the look-ups kept from the last call must follow level 1's new
+  // boxes, its removal and its return with yet other boxes.
+  auto box = [&](Index x0, Index x1, Index y0, Index y1) {
+    return Box{{x0, dim >= 2 ? y0 : 0, dim >= 3 ? 4 : 0}, {x1, dim >= 2 ? y1 : 0, dim >= 3 ? 27 : 0}};
+  };
+  h->set_level(1, h->make_level(1, {box(0, 11, 0, 15), box(20, 27, 0, 15), box(28, 31, 8, 31)}));
+  p.assign_to_hierarchy(*h);
+  expect_assigned(*h, p, kTotal);
+  h->truncate(1);
+  p.assign_to_hierarchy(*h);
+  expect_assigned(*h, p, kTotal);
+  h->set_level(1, h->make_level(1, {box(8, 23, 4, 27)}));
+  p.drift(0.37, 1.0);
+  p.assign_to_hierarchy(*h);
+  expect_assigned(*h, p, kTotal);
 }
 
 INSTANTIATE_TEST_SUITE_P(Dimensions, Migration, ::testing::Values(1, 2, 3),
