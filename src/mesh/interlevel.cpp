@@ -193,7 +193,7 @@ void prolong(const FieldSet& coarse, FieldSet& fine, const Box& fine_region, con
   // over z in the slope loop. The same values as the minimum over the whole block, at 9 instead
   // of 27 comparisons a cell, and every loop runs along contiguous rows.
   const Index wx = width[0], wy = width[1], wz = width[2];
-  const Index sy = wy * cl.stride[1], sz = wz * cl.stride[2];
+  const Index stride_y = wy * cl.stride[1], stride_z = wz * cl.stride[2];
   const Index gny = cny + 2 * wy, gnz = cnz + 2 * wz;
   // One uninitialised block for the slopes and the passes' extremes (every entry is written
   // before it is read): regions are often thin ghost slabs, where zero-filling would cost as much.
@@ -244,7 +244,7 @@ void prolong(const FieldSet& coarse, FieldSet& fine, const Box& fine_region, con
         double* out_x = slope_x + n0;
         double* out_y = slope_y + n0;
         double* out_z = slope_z + n0;
-        limited_slopes_row(row, wx, sy, sz, lo_a, hi_a, wz * plane, max_offset, cnx, out_x, out_y, out_z);
+        limited_slopes_row(row, wx, stride_y, stride_z, lo_a, hi_a, wz * plane, max_offset, cnx, out_x, out_y, out_z);
       }
 
     // u_fine = u_coarse + Σ_d slope_d · offset_d.
