@@ -16,3 +16,6 @@ target_include_directories(perf_particles PRIVATE ${PROJECT_SOURCE_DIR}/tests/su
 
 add_executable(perf_gravity perf_gravity.cpp)
 target_link_libraries(perf_gravity PRIVATE strata_all FFTW::fftw3_mpi)
+
+add_executable(perf_mesh perf_mesh.cpp)
+target_link_libraries(perf_mesh PRIVATE strata_all benchmark::benchmark)
