@@ -323,6 +323,19 @@ Simulation::StepBackground Simulation::step_background(double t, double dt) cons
   return b;
 }
 
+template <class Change>
+void Simulation::with_internal_energy_tally(int l, int p, Change&& change) {
+  if (!internal_energy_budget_) {
+    change();
+    return;
+  }
+  FieldSet& u = hierarchy_->level(l).data(p);
+  const double* e = u.field(hydro_config_.fields.internal_energy());
+  const std::vector<double> before(e, e + u.field_size());
+  change();
+  tally_internal_energy(l, u, covered_cells(l, p), before);
+}
+
 void Simulation::expand(int l, double dt, double hubble, bool old_state) {
   ScopedTimer t(timers_, "expansion");
   for (int p : hierarchy_->level(l).local_patches()) {
@@ -331,14 +344,7 @@ void Simulation::expand(int l, double dt, double hubble, bool old_state) {
       continue;
     }
     FieldSet& u = hierarchy_->level(l).data(p);
-    if (!internal_energy_budget_) {
-      apply_expansion(u, hydro_config_, dt, hubble);
-      continue;
-    }
-    const int ie = hydro_config_.fields.internal_energy();
-    const std::vector<double> before(u.field(ie), u.field(ie) + u.field_size());
-    apply_expansion(u, hydro_config_, dt, hubble);
-    tally_internal_energy(l, u, covered_cells(l, p), before);
+    with_internal_energy_tally(l, p, [&] { apply_expansion(u, hydro_config_, dt, hubble); });
   }
 }
 
@@ -526,17 +532,8 @@ void Simulation::level_step(int l, double dt, double t_new) {
   if (hydro_ && (hydro_config_.density_floor > 0.0 || hydro_config_.pressure_floor > 0.0)) {
     ScopedTimer t(timers_, "floors");
     long long raised = 0;
-    for (int p : level.local_patches()) {
-      FieldSet& u = level.data(p);
-      if (!internal_energy_budget_) {
-        raised += apply_floors(u, hydro_config_);
-        continue;
-      }
-      const int ie = hydro_config_.fields.internal_energy();
-      const std::vector<double> before(u.field(ie), u.field(ie) + u.field_size());
-      raised += apply_floors(u, hydro_config_);
-      tally_internal_energy(l, u, covered_cells(l, p), before);
-    }
+    for (int p : level.local_patches())
+      with_internal_energy_tally(l, p, [&] { raised += apply_floors(level.data(p), hydro_config_); });
     raised = comm_.sum(static_cast<std::int64_t>(raised));
     if (raised > 0) {
       floor_cells_ += raised;

@@ -141,6 +141,10 @@ class Simulation {
   void tally_internal_energy(int l, const FieldSet& u, const std::vector<std::uint8_t>& covered,
                              const std::vector<double>& before, int dir = -1, const Box* faces = nullptr,
                              const double* flux = nullptr, double dt_dx = 0.0);
+  // Runs `change` (a piece of the step that is no face flux: expansion, floors) on patch p of
+  // level l; with hydro.internal_energy_budget, tallies what it did to ρe.
+  template <class Change>
+  void with_internal_energy_tally(int l, int p, Change&& change);
   void create_particles();  // the problem's particles, assigned to the hierarchy
   void check_state();
   // One step of level l by dt to t_new, then (W-cycle) the finer levels up to t_new, restriction
