@@ -178,6 +178,17 @@ std::string profile_json(const Simulation& sim) {
                   ops[n].c_str(), calls, worst, mean, n + 1 < ops.size() ? "," : "");
     s += buf;
   }
+  s += "  },\n  \"guards\": {\n";
+  const std::vector<GuardReport> guards = sim.guards();
+  for (std::size_t n = 0; n < guards.size(); ++n) {
+    const GuardReport& g = guards[n];
+    std::snprintf(buf, sizeof buf,
+                  "    \"%s\": {\"count\": %lld, \"counts\": \"%s\", \"conservative\": %s, \"mass\": %.17g, "
+                  "\"momentum\": [%.17g, %.17g, %.17g], \"energy\": %.17g}%s\n",
+                  g.name.c_str(), g.count, g.unit.c_str(), g.conservative ? "true" : "false", g.mass, g.momentum[0],
+                  g.momentum[1], g.momentum[2], g.energy, n + 1 < guards.size() ? "," : "");
+    s += buf;
+  }
   s += "  },\n  \"memory\": {\n";
   const MemoryLedger& memory = sim.memory();
   std::snprintf(buf, sizeof buf, "    \"peak_bytes\": %.17g,\n    \"kinds\": {\n",

@@ -532,8 +532,27 @@ void Simulation::level_step(int l, double dt, double t_new) {
   if (hydro_ && (hydro_config_.density_floor > 0.0 || hydro_config_.pressure_floor > 0.0)) {
     ScopedTimer t(timers_, "floors");
     long long raised = 0;
-    for (int p : level.local_patches())
-      with_internal_energy_tally(l, p, [&] { raised += apply_floors(level.data(p), hydro_config_); });
+    const double volume = level.dx(0) * level.dx(1) * level.dx(2);
+    for (int p : level.local_patches()) {
+      FieldSet& u = level.data(p);
+      // What the floors add, over the cells not covered by a finer level (the composite grid).
+      std::vector<double> before(static_cast<std::size_t>(hydro::kNumBaseFields * u.field_size()));
+      for (int f = 0; f < hydro::kNumBaseFields; ++f)
+        std::copy(u.field(f), u.field(f) + u.field_size(), before.begin() + f * u.field_size());
+      long long here = 0;
+      with_internal_energy_tally(l, p, [&] { here = apply_floors(u, hydro_config_); });
+      raised += here;
+      if (here == 0) continue;
+      const std::vector<std::uint8_t> covered = covered_cells(l, p);
+      for_each_cell(u.interior(), [&](Index i, Index j, Index k) {
+        const Index n = u.layout().index(i, j, k);
+        if (covered[static_cast<std::size_t>(n)]) return;
+        double change[hydro::kNumBaseFields];
+        for (int f = 0; f < hydro::kNumBaseFields; ++f)
+          change[f] = u.field(f)[n] - before[static_cast<std::size_t>(f * u.field_size() + n)];
+        floor_change_.add(change, volume);
+      });
+    }
     raised = comm_.sum(static_cast<std::int64_t>(raised));
     if (raised > 0) {
       floor_cells_ += raised;
@@ -625,6 +644,9 @@ void Simulation::reflux(int l) {
       ++reflux_skips_;
     }
     if (!(u.field(kDensity)[n] > 0.0) || !(pressure_of(u, hydro_config_, n) > 0.0)) {
+      double change[hydro::kNumBaseFields];  // the correction taken back
+      for (int f = 0; f < hydro::kNumBaseFields; ++f) change[f] = old[f] - u.field(f)[n];
+      reflux_revert_change_.add(change, level.dx(0) * level.dx(1) * level.dx(2));
       for (int f = 0; f < nf; ++f) u.field(f)[n] = old[f];
       ++reflux_reverts_;
     }
@@ -666,8 +688,8 @@ void Simulation::rebuild_registers(int from) {
 
 void Simulation::note_sweep_scratch() {
   // The sweep's reused buffers grow to the largest patch and stay: their size after a step.
-  std::size_t bytes = (scratch_.flags.capacity() + 0) * sizeof(unsigned char) +
-                      (scratch_.neighbour_energy.capacity() + scratch_.captured.capacity()) * sizeof(double);
+  std::size_t bytes = (scratch_.face_weight.capacity() + scratch_.neighbour_energy.capacity() + scratch_.captured.capacity()) *
+                      sizeof(double);
   for (hydro::PencilBuffer* b : {&scratch_.cells, &scratch_.left, &scratch_.right, &scratch_.flux})
     bytes += static_cast<std::size_t>(b->view().num_vars) * static_cast<std::size_t>(b->length()) * sizeof(double);
   memory_.set("hydro.sweep_scratch", bytes);
@@ -1020,6 +1042,8 @@ void Simulation::write_checkpoint() {
                            {"next_output_time", double(next_output_time_)},
                            {"floor_cells", double(floor_cells_)},
                            {"fallback_faces", double(comm_.sum(static_cast<std::int64_t>(scratch_.fallback_faces)))},
+                           {"internal_energy_fixes",
+                            double(comm_.sum(static_cast<std::int64_t>(scratch_.internal_energy_fixes)))},
                            {"cell_updates", cell_updates_},
                            {"regrids", double(regrids_)},
                            {"mean_density", mean_density_},
@@ -1030,6 +1054,14 @@ void Simulation::write_checkpoint() {
     info.checkpoint_state["outflow_energy"] = out.energy;
     info.checkpoint_state["outflow_potential"] = out.potential;
     for (int d = 0; d < 3; ++d) info.checkpoint_state["outflow_momentum_" + std::to_string(d)] = out.momentum[d];
+    // What the non-conservative guards changed so far (counted on, by the root rank, after a restart).
+    for (const GuardReport& g : guards()) {
+      if (g.conservative) continue;
+      info.checkpoint_state["guard_" + g.name + "_mass"] = g.mass;
+      info.checkpoint_state["guard_" + g.name + "_energy"] = g.energy;
+      for (int d = 0; d < 3; ++d) info.checkpoint_state["guard_" + g.name + "_momentum_" + std::to_string(d)] = g.momentum[d];
+    }
+    info.checkpoint_state["reflux_reverts"] = double(comm_.sum(static_cast<std::int64_t>(reflux_reverts_)));
   }
   for (int l = 0; l < num_levels(); ++l)
     info.checkpoint_state["level_steps_" + std::to_string(l)] = double(level_steps_[static_cast<std::size_t>(l)]);
@@ -1166,6 +1198,16 @@ void Simulation::restart(const std::string& checkpoint) {
   outflow_.energy = counter("outflow_energy");
   outflow_.potential = counter("outflow_potential");
   for (int d = 0; d < 3; ++d) outflow_.momentum[d] = counter("outflow_momentum_" + std::to_string(d));
+  const auto restore_guard = [&](const std::string& name, GuardChange& c) {
+    c = GuardChange{};
+    c.mass.add(counter("guard_" + name + "_mass"));
+    c.energy.add(counter("guard_" + name + "_energy"));
+    for (int d = 0; d < 3; ++d) c.momentum[d].add(counter("guard_" + name + "_momentum_" + std::to_string(d)));
+  };
+  restore_guard("floors", floor_change_);
+  restore_guard("reflux_reverts", reflux_revert_change_);
+  reflux_reverts_ = static_cast<long long>(counter("reflux_reverts"));
+  scratch_.internal_energy_fixes = static_cast<long long>(counter("internal_energy_fixes"));
   const std::size_t n = static_cast<std::size_t>(num_levels());
   level_time_.assign(n, time_);
   step_start_.assign(n, time_);
@@ -1239,6 +1281,31 @@ Outflow Simulation::outflow() const {
   o.energy = v[4];
   o.potential = v[5];
   return o;
+}
+
+std::vector<GuardReport> Simulation::guards() const {
+  std::vector<GuardReport> out;
+  const auto changed = [&](const char* name, const char* unit, long long count, const GuardChange& c) {
+    GuardReport g{name, unit, false, count};
+    std::vector<double> v{c.mass.value(), c.momentum[0].value(), c.momentum[1].value(), c.momentum[2].value(),
+                          c.energy.value()};
+    comm_.sum(v);
+    g.mass = v[0];
+    for (std::size_t d = 0; d < 3; ++d) g.momentum[d] = v[1 + d];
+    g.energy = v[4];
+    out.push_back(g);
+  };
+  const auto conservative = [&](const char* name, const char* unit, long long count) {
+    out.push_back(GuardReport{name, unit, true, count});
+  };
+  changed("floors", "cell updates", floor_cells_, floor_change_);
+  changed("reflux_reverts", "coarse cell updates", comm_.sum(static_cast<std::int64_t>(reflux_reverts_)),
+          reflux_revert_change_);
+  conservative("flux_correction", "faces", comm_.sum(static_cast<std::int64_t>(scratch_.fallback_faces)));
+  conservative("prolong_fallbacks", "fine cells", comm_.sum(static_cast<std::int64_t>(prolong_fallbacks_)));
+  conservative("internal_energy_fixes", "cell updates",
+               comm_.sum(static_cast<std::int64_t>(scratch_.internal_energy_fixes)));
+  return out;
 }
 
 Totals Simulation::totals() const {
@@ -1387,30 +1454,39 @@ void Simulation::run() {
                   "of the total", change, sources, std::fabs(change - sources) / std::max(std::fabs(start.fields[static_cast<std::size_t>(ie)]), 1e-300));
     log::info(buf);
   }
-  if (floor_cells_ > 0) log::warning(log::format("floors acted on ", floor_cells_, " cell updates in this run"));
   if (mg_solves_ > 0) {
     char mg[200];
     std::snprintf(mg, sizeof mg, "multigrid: %lld level solves, %.1f iterations on average, largest final relative "
                   "residual %.2e", mg_solves_, double(mg_iterations_) / double(mg_solves_), mg_worst_residual_);
     log::info(mg);
   }
-  const long long fallbacks = comm_.sum(static_cast<std::int64_t>(scratch_.fallback_faces));
-  const long long reverted = comm_.sum(static_cast<std::int64_t>(reflux_reverts_));
-  if (reverted > 0)
-    log::warning(log::format("refluxing was not applied to ", reverted,
-                             " coarse cell updates (it would have left a non-positive density or pressure); "
-                             "conservation is broken by their corrections"));
+  // Every guard that acted, with what it changed of the conserved quantities (never silent).
+  for (const GuardReport& g : guards()) {
+    if (g.count == 0) continue;
+    if (g.conservative) {
+      const char* what =
+          g.name == "flux_correction"
+              ? "first-order flux correction replaced %lld face fluxes (HLL or closed, the same on both sides of each "
+                "face: conservative)"
+          : g.name == "internal_energy_fixes"
+              ? "the advected internal energy density would have been non-positive in %lld cell updates; they kept "
+                "their specific internal energy (ρe is not conserved; mass, momentum and energy are untouched)"
+              : "interpolation from the parent fell back to the coarse value in %lld fine cells (the linear profile "
+                "would have left them with non-positive internal energy; conservative)";
+      std::snprintf(buf, sizeof buf, what, g.count);
+    } else {
+      const double m0 = std::max(std::fabs(start.mass), 1e-300), e0 = std::max(std::fabs(start.energy), 1e-300);
+      std::snprintf(buf, sizeof buf, "%s acted on %lld %s and changed mass by %+.3e, momentum by (%+.3e, %+.3e, %+.3e), "
+                    "energy by %+.3e (mass and momentum relative to the start mass, energy to the start energy)",
+                    g.name == "floors" ? "floors" : "refused refluxes", g.count, g.unit.c_str(), g.mass / m0,
+                    g.momentum[0] / m0, g.momentum[1] / m0, g.momentum[2] / m0, g.energy / e0);
+    }
+    log::warning(buf);
+  }
   const long long skipped = comm_.sum(static_cast<std::int64_t>(reflux_skips_));
   if (skipped > 0)
     log::warning(log::format("refluxing left the internal energy density of ", skipped,
                              " coarse cell updates unchanged (the correction would have made it non-positive)"));
-  const long long flat = comm_.sum(static_cast<std::int64_t>(prolong_fallbacks_));
-  if (flat > 0)
-    log::warning(log::format("interpolation from the parent fell back to the coarse value in ", flat,
-                             " fine cells (the linear profile would have left them with non-positive internal energy)"));
-  if (fallbacks > 0)
-    log::warning(log::format("first-order flux correction replaced ", fallbacks,
-                             " face fluxes in this run (cells the high-order update would have left non-positive)"));
   log::info(timing_table());
   log::info(memory_table());
 }

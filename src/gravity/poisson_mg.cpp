@@ -81,9 +81,15 @@ PoissonMG::PoissonMG(const Level& level, PoissonMGOptions options) : options_(op
       image_shift.push_back(s);
     }
   std::array<bool, 3> wraps{false, false, false};
+  owner_ = level.owner();
+  patch_sums_.assign(owner_.size(), 0.0);
+  Index offset = 0;
   for (int p : level.local_patches()) {
     const Box& box = level.box(p);
     local_boxes_.push_back(box);
+    local_ids_.push_back(p);
+    local_offsets_.push_back(offset);
+    offset += box.cells();
     std::vector<DirichletFace> faces;
     for (int q = 0; q < active_dims_; ++q) {
       const int d = dims_[static_cast<std::size_t>(q)];
@@ -104,6 +110,9 @@ PoissonMG::PoissonMG(const Level& level, PoissonMGOptions options) : options_(op
     }
     faces_.push_back(std::move(faces));
   }
+  local_offsets_.push_back(offset);
+  for (std::vector<double>* v : {&b_local_, &x_local_, &r_local_, &p_local_, &w_local_})
+    v->assign(static_cast<std::size_t>(offset), 0.0);
   // Every rank must agree on the periodicity: reduce the flags.
   std::vector<std::int64_t> wrap_flags{wraps[0], wraps[1], wraps[2]};
   comm_.sum(wrap_flags);
@@ -175,76 +184,107 @@ PoissonMG::PoissonMG(const Level& level, PoissonMGOptions options) : options_(op
   }
   check(HYPRE_StructMatrixAssemble(A), "MatrixAssemble");
 
-  HYPRE_StructVector b = nullptr, x = nullptr, r = nullptr;
-  check(HYPRE_StructVectorCreate(mpi, grid, &b), "VectorCreate");
-  b_ = b;
-  check(HYPRE_StructVectorCreate(mpi, grid, &x), "VectorCreate");
-  x_ = x;
-  check(HYPRE_StructVectorCreate(mpi, grid, &r), "VectorCreate");
-  r_ = r;
-  for (HYPRE_StructVector v : {b, x, r}) {
+  HYPRE_StructVector in = nullptr, out = nullptr;
+  check(HYPRE_StructVectorCreate(mpi, grid, &in), "VectorCreate");
+  in_ = in;
+  check(HYPRE_StructVectorCreate(mpi, grid, &out), "VectorCreate");
+  out_ = out;
+  for (HYPRE_StructVector v : {in, out}) {
     check(HYPRE_StructVectorInitialize(v), "VectorInitialize");
     check(HYPRE_StructVectorSetConstantValues(v, 0.0), "VectorSetConstantValues");
     check(HYPRE_StructVectorAssemble(v), "VectorAssemble");
   }
 
-  // The solver: PFMG V(1,1) cycles with red-black Gauss–Seidel smoothing and Galerkin coarse
-  // operators; alone (red-black sweeps both ways down and up, the fastest cycle measured), or one
-  // cycle as the preconditioner of CG on the residual's two-norm (symmetric smoothing: red-black
-  // down, black-red up, so the preconditioner is symmetric as CG needs). At 64³ (tests/perf/
-  // perf_gravity.cpp) PCG+PFMG takes 13 iterations and PFMG alone 19 to a 1e-10 residual, in
-  // about the same time; PCG is the default for its robustness on irregular level unions.
+  // One PFMG V(1,1) cycle per call, red-black Gauss–Seidel smoothing, Galerkin coarse operators,
+  // a zero tolerance (hypre computes no norm) and one iteration: a fixed, pointwise map of its
+  // input. As the preconditioner of CG it starts from zero and smooths symmetrically (red-black
+  // down, black-red up) as CG needs; alone it continues from the current iterate with red-black
+  // sweeps both ways (the fastest cycle measured). At 64³ (tests/perf/perf_gravity.cpp) PCG+PFMG
+  // takes 13 iterations and PFMG alone 19 to a 1e-10 residual, in about the same time; PCG is the
+  // default for its robustness on irregular level unions.
   HYPRE_StructSolver pfmg = nullptr;
   check(HYPRE_StructPFMGCreate(mpi, &pfmg), "PFMGCreate");
-  HYPRE_StructPFMGSetRelaxType(pfmg, options_.solver == PoissonMGOptions::Solver::Pfmg ? 3 : 2);
+  solver_ = pfmg;
+  const bool alone = options_.solver == PoissonMGOptions::Solver::Pfmg;
+  HYPRE_StructPFMGSetRelaxType(pfmg, alone ? 3 : 2);
   HYPRE_StructPFMGSetRAPType(pfmg, 0);
   HYPRE_StructPFMGSetNumPreRelax(pfmg, 1);
   HYPRE_StructPFMGSetNumPostRelax(pfmg, 1);
-  if (options_.solver == PoissonMGOptions::Solver::Pfmg) {
-    solver_ = pfmg;
-    HYPRE_StructPFMGSetTol(pfmg, options_.tolerance);
-    HYPRE_StructPFMGSetMaxIter(pfmg, options_.max_iterations);
-    HYPRE_StructPFMGSetRelChange(pfmg, 0);
-    HYPRE_StructPFMGSetLogging(pfmg, 1);
-    check(HYPRE_StructPFMGSetup(pfmg, A, b, x), "PFMGSetup");
-  } else {
-    precond_ = pfmg;
-    HYPRE_StructPFMGSetTol(pfmg, 0.0);
-    HYPRE_StructPFMGSetMaxIter(pfmg, 1);
+  HYPRE_StructPFMGSetTol(pfmg, 0.0);
+  HYPRE_StructPFMGSetMaxIter(pfmg, 1);
+  HYPRE_StructPFMGSetRelChange(pfmg, 0);
+  HYPRE_StructPFMGSetLogging(pfmg, 0);
+  if (alone)
+    HYPRE_StructPFMGSetNonZeroGuess(pfmg);
+  else
     HYPRE_StructPFMGSetZeroGuess(pfmg);
-    HYPRE_StructSolver pcg = nullptr;
-    check(HYPRE_StructPCGCreate(mpi, &pcg), "PCGCreate");
-    solver_ = pcg;
-    HYPRE_StructPCGSetTol(pcg, options_.tolerance);
-    HYPRE_StructPCGSetMaxIter(pcg, options_.max_iterations);
-    HYPRE_StructPCGSetTwoNorm(pcg, 1);
-    HYPRE_StructPCGSetRelChange(pcg, 0);
-    HYPRE_StructPCGSetLogging(pcg, 1);
-    HYPRE_StructPCGSetPrecond(pcg, HYPRE_StructPFMGSolve, HYPRE_StructPFMGSetup, pfmg);
-    check(HYPRE_StructPCGSetup(pcg, A, b, x), "PCGSetup");
-  }
+  check(HYPRE_StructPFMGSetup(pfmg, A, in, out), "PFMGSetup");
 }
 
 PoissonMG::~PoissonMG() {
-  if (options_.solver == PoissonMGOptions::Solver::Pfmg) {
-    if (solver_ != nullptr) HYPRE_StructPFMGDestroy(solver_of(solver_));
-  } else {
-    if (solver_ != nullptr) HYPRE_StructPCGDestroy(solver_of(solver_));
-    if (precond_ != nullptr) HYPRE_StructPFMGDestroy(solver_of(precond_));
-  }
-  for (void* v : {b_, x_, r_})
+  if (solver_ != nullptr) HYPRE_StructPFMGDestroy(solver_of(solver_));
+  for (void* v : {in_, out_})
     if (v != nullptr) HYPRE_StructVectorDestroy(vector_of(v));
   if (matrix_ != nullptr) HYPRE_StructMatrixDestroy(matrix_of(matrix_));
   if (stencil_ != nullptr) HYPRE_StructStencilDestroy(stencil_of(stencil_));
   if (grid_ != nullptr) HYPRE_StructGridDestroy(grid_of(grid_));
 }
 
+double PoissonMG::dot(const std::vector<double>& a, const std::vector<double>& b) const {
+  // Per patch in cell order (four interleaved partial sums, combined in a fixed order, so that it
+  // vectorises), then the patch sums in patch order: the same bits on any rank count.
+  std::fill(patch_sums_.begin(), patch_sums_.end(), 0.0);
+  for (std::size_t s = 0; s < local_boxes_.size(); ++s) {
+    const double* x = a.data() + local_offsets_[s];
+    const double* y = b.data() + local_offsets_[s];
+    const Index n = local_offsets_[s + 1] - local_offsets_[s];
+    double q[4] = {0.0, 0.0, 0.0, 0.0};
+    Index c = 0;
+    for (; c + 4 <= n; c += 4)
+      for (int t = 0; t < 4; ++t) q[t] += x[c + t] * y[c + t];
+    for (int t = 0; c < n; ++c, ++t) q[t] += x[c] * y[c];
+    patch_sums_[static_cast<std::size_t>(local_ids_[s])] = (q[0] + q[1]) + (q[2] + q[3]);
+  }
+  comm_.gather_per_patch(patch_sums_, owner_);
+  double total = 0.0;
+  for (double v : patch_sums_) total += v;
+  return total;
+}
+
+void PoissonMG::to_hypre_vector(const std::vector<double>& v, void* h) const {
+  int lower[3], upper[3];
+  for (std::size_t s = 0; s < local_boxes_.size(); ++s) {
+    to_hypre(local_boxes_[s], lower, upper);
+    HYPRE_StructVectorSetBoxValues(vector_of(h), lower, upper, const_cast<double*>(v.data() + local_offsets_[s]));
+  }
+  HYPRE_StructVectorAssemble(vector_of(h));
+}
+
+void PoissonMG::from_hypre_vector(void* h, std::vector<double>& v) const {
+  int lower[3], upper[3];
+  for (std::size_t s = 0; s < local_boxes_.size(); ++s) {
+    to_hypre(local_boxes_[s], lower, upper);
+    HYPRE_StructVectorGetBoxValues(vector_of(h), lower, upper, v.data() + local_offsets_[s]);
+  }
+}
+
+void PoissonMG::apply(const std::vector<double>& in, std::vector<double>& out) {
+  to_hypre_vector(in, in_);
+  HYPRE_StructMatrixMatvec(1.0, matrix_of(matrix_), vector_of(in_), 0.0, vector_of(out_));
+  from_hypre_vector(out_, out);
+}
+
+void PoissonMG::precondition(const std::vector<double>& in, std::vector<double>& out) {
+  to_hypre_vector(in, in_);
+  HYPRE_StructPFMGSolve(solver_of(solver_), matrix_of(matrix_), vector_of(in_), vector_of(out_));
+  from_hypre_vector(out_, out);
+}
+
 PoissonMGResult PoissonMG::solve(const std::vector<const FieldSet*>& rhs, int rhs_field,
                                  const std::vector<FieldSet*>& phi, int phi_field) {
   if (rhs.size() != local_boxes_.size() || phi.size() != local_boxes_.size())
     throw std::invalid_argument("PoissonMG::solve: one rhs and one phi field set per local patch");
-  HYPRE_StructVector b = vector_of(b_), x = vector_of(x_), r = vector_of(r_);
-  int lower[3], upper[3];
+  PoissonMGResult result;
   for (std::size_t s = 0; s < local_boxes_.size(); ++s) {
     const Box& box = local_boxes_[s];
     IntVect one{0, 0, 0};
@@ -269,51 +309,72 @@ PoissonMGResult PoissonMG::solve(const std::vector<const FieldSet*>& rhs, int rh
             w * u(phi_field, g[0], g[1], g[2]);
       });
     }
-    to_hypre(box, lower, upper);
-    HYPRE_StructVectorSetBoxValues(b, lower, upper, buffer_.data());
+    std::copy(buffer_.begin(), buffer_.end(), b_local_.begin() + local_offsets_[s]);
     n = 0;
-    for_each_cell(box, [&](Index i, Index j, Index k) { buffer_[n++] = u(phi_field, i, j, k); });
-    HYPRE_StructVectorSetBoxValues(x, lower, upper, buffer_.data());
+    double* x = x_local_.data() + local_offsets_[s];
+    for_each_cell(box, [&](Index i, Index j, Index k) { x[n++] = u(phi_field, i, j, k); });
   }
-  HYPRE_StructVectorAssemble(b);
-  HYPRE_StructVectorAssemble(x);
 
-  PoissonMGResult result;
+  // The residual's two-norm against the right-hand side's, the test of hypre's PCG (two-norm, no
+  // relative-change test), computed reproducibly (dot) so every rank count stops at the same step.
+  std::vector<double>& b = b_local_;
+  std::vector<double>& x = x_local_;
+  std::vector<double>& r = r_local_;
+  std::vector<double>& p = p_local_;
+  std::vector<double>& w = w_local_;
+  const std::size_t size = b.size();
+  const double bb = dot(b, b);
+  const double scale = bb > 0.0 ? std::sqrt(bb) : 1.0;
+  const double target = options_.tolerance * scale;
+  const auto residual = [&] {  // r = b − A x, returns ‖r‖²
+    apply(x, w);
+    for (std::size_t c = 0; c < size; ++c) r[c] = b[c] - w[c];
+    return dot(r, r);
+  };
+  double rr = residual();
   int iterations = 0;
   if (options_.solver == PoissonMGOptions::Solver::Pfmg) {
-    HYPRE_StructPFMGSetNonZeroGuess(solver_of(solver_));
-    HYPRE_StructPFMGSolve(solver_of(solver_), matrix_of(matrix_), b, x);
-    HYPRE_StructPFMGGetNumIterations(solver_of(solver_), &iterations);
-  } else {
-    HYPRE_StructPCGSolve(solver_of(solver_), matrix_of(matrix_), b, x);
-    HYPRE_StructPCGGetNumIterations(solver_of(solver_), &iterations);
-  }
-  HYPRE_ClearAllErrors();  // a "not converged" flag is reported through the result instead
-  result.iterations = iterations;
-
-  // The true residual b − A x of what is returned, whichever solver ran (r = A x first).
-  HYPRE_StructMatrixMatvec(1.0, matrix_of(matrix_), x, 0.0, r);
-  std::vector<double> norms{0.0, 0.0};  // ‖b − Ax‖², ‖b‖² (local)
-  std::vector<double> ax;
-  for (std::size_t s = 0; s < local_boxes_.size(); ++s) {
-    const Box& box = local_boxes_[s];
-    buffer_.resize(static_cast<std::size_t>(box.cells()));
-    ax.resize(buffer_.size());
-    to_hypre(box, lower, upper);
-    HYPRE_StructVectorGetBoxValues(r, lower, upper, ax.data());
-    HYPRE_StructVectorGetBoxValues(b, lower, upper, buffer_.data());
-    for (std::size_t n = 0; n < buffer_.size(); ++n) {
-      norms[0] += (buffer_[n] - ax[n]) * (buffer_[n] - ax[n]);
-      norms[1] += buffer_[n] * buffer_[n];
+    while (iterations < options_.max_iterations && std::sqrt(rr) > target) {
+      to_hypre_vector(b, in_);
+      to_hypre_vector(x, out_);
+      HYPRE_StructPFMGSolve(solver_of(solver_), matrix_of(matrix_), vector_of(in_), vector_of(out_));
+      from_hypre_vector(out_, x);
+      rr = residual();
+      ++iterations;
     }
-    HYPRE_StructVectorGetBoxValues(x, lower, upper, buffer_.data());
-    std::size_t n = 0;
-    FieldSet& u = *phi[s];
-    for_each_cell(box, [&](Index i, Index j, Index k) { u(phi_field, i, j, k) = buffer_[n++]; });
+  } else if (std::sqrt(rr) > target) {
+    precondition(r, p);  // p = z = M r
+    double rz = dot(r, p);
+    while (iterations < options_.max_iterations) {
+      apply(p, w);
+      const double pw = dot(p, w);
+      if (!(pw > 0.0) || !(rz > 0.0)) break;  // converged to round-off, or a breakdown
+      const double alpha = rz / pw;
+      for (std::size_t c = 0; c < size; ++c) {
+        x[c] += alpha * p[c];
+        r[c] -= alpha * w[c];
+      }
+      ++iterations;
+      if (std::sqrt(dot(r, r)) <= target) break;
+      precondition(r, w);  // w = z
+      const double rz_new = dot(r, w);
+      const double beta = rz_new / rz;
+      rz = rz_new;
+      for (std::size_t c = 0; c < size; ++c) p[c] = w[c] + beta * p[c];
+    }
+    rr = residual();  // the true residual of what is returned, not CG's recursive one
   }
-  comm_.sum(norms);
-  result.relative_residual = norms[1] > 0.0 ? std::sqrt(norms[0] / norms[1]) : std::sqrt(norms[0]);
+  HYPRE_ClearAllErrors();
+  result.iterations = iterations;
+  result.relative_residual = std::sqrt(rr) / scale;
   result.converged = result.relative_residual <= options_.tolerance;
+
+  for (std::size_t s = 0; s < local_boxes_.size(); ++s) {
+    std::size_t n = 0;
+    const double* xs = x.data() + local_offsets_[s];
+    FieldSet& u = *phi[s];
+    for_each_cell(local_boxes_[s], [&](Index i, Index j, Index k) { u(phi_field, i, j, k) = xs[n++]; });
+  }
   return result;
 }
 

@@ -109,76 +109,93 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
       for (int m = ng; m <= ng + len; ++m) f[m] = fr[m] * (fr[m] >= 0.0 ? l[m] : r[m]);
     }
 
-    // First-order flux correction (as Athena++'s FOFC): where this update would leave a cell with
-    // a non-positive or non-finite density or pressure, the fluxes through both its faces become
-    // HLL fluxes of the cell averages, which keep a 1D update positive at CFL ≤ 1. A replaced flux
-    // serves both cells that share it, so the update stays conservative; repeated until all pass.
-    // With dual energy the advected ρe (the first extra field) must stay positive too.
-    std::vector<unsigned char>& redo = scratch.flags;
-    redo.assign(static_cast<std::size_t>(plen + 1), 0);
-    const double* rho_e = dual ? u.field(first_extra) : nullptr;
-    const double* f_rho_e = dual ? flux.var[kPencilBase] : nullptr;
-    for (int pass = 0; pass < 8; ++pass) {
-      bool any = false;
-      for (int m = ng; m < ng + len; ++m) {
-        const Index n = n0 + m * stride;
-        const double d = rho[n] - dtdx * (fr[m + 1] - fr[m]);
-        const double a = mn[n] - dtdx * (fv[m + 1] - fv[m]);
-        const double b = m1[n] - dtdx * (f1[m + 1] - f1[m]);
-        const double c = m2[n] - dtdx * (f2[m + 1] - f2[m]);
-        const double e = en[n] - dtdx * (fe[m + 1] - fe[m]);
-        const double thermal = e - 0.5 * (a * a + b * b + c * c) / d;
-        const bool ok = d > 0.0 && (dual ? e > 0.0 && rho_e[n] - dtdx * (f_rho_e[m + 1] - f_rho_e[m]) > 0.0 : thermal > 0.0) &&
-                        thermal < HUGE_VAL;
-        if (ok) continue;
-        // First the HLL fluxes of the cell averages; where even they fail (a local Courant
-        // number above 1, e.g. a nearly empty cell next to fast inflow from coarse ghosts) the
-        // faces of the cell are closed for this sweep: zero flux keeps its start-of-sweep state,
-        // which is positive, and a shared zero flux is still conservative. Counted with the others.
-        unsigned char& lo = redo[static_cast<std::size_t>(m)];
-        unsigned char& hi = redo[static_cast<std::size_t>(m + 1)];
-        if (lo == 0 || hi == 0) {
-          if (lo == 0) lo = 2;
-          if (hi == 0) hi = 2;
-          any = true;
-        } else if (lo != 4 || hi != 4) {
-          if (lo != 4) lo = 3;
-          if (hi != 4) hi = 3;
-          any = true;
-        }
+    // First-order flux correction, decided per face from the cells around it. With F_i the
+    // physical flux of cell i's own average, the update of cell i splits as
+    //   U_i − λ(F_{i+1/2} − F_{i−1/2}) = w_i A_i^+ + (1 − w_i) A_i^−,
+    //   A_i^+ = U_i − (λ/w_i)(F_{i+1/2} − F_i),   A_i^− = U_i + (λ/(1 − w_i))(F_{i−1/2} − F_i)
+    // (after Hu, Adams & Shu 2013; F_i cancels, and measuring each face's flux against it keeps
+    // the half states of a uniform flow equal to the cell's whatever its speed). The admissible
+    // states (ρ > 0 and a positive, finite thermal energy; with dual energy ρ > 0 and E > 0, the
+    // pressure then coming from ρe where E's thermal part is small) form a convex set, so the
+    // update of a cell is admissible when both of its half states are. The weight w_i gives most
+    // of the cell's update to the face with the larger jump (relative jumps of ρ, p and v_n
+    // between the two cells), from 0.2 to 0.8, ½ where
+    // neither face has one, so that a cell emptying through one face (a rarefaction into near
+    // vacuum) is judged by that face alone, as its whole update would be.
+    // Face m, between cells m−1 and m, keeps its high-order flux when A_{m−1}^+ and A_m^− are
+    // admissible; otherwise it takes the HLL flux of the two cell averages, and where even that
+    // fails the face is closed for this sweep (zero flux). The decision reads only the face's flux
+    // and cells m−2 … m+1, which both patches that share a face hold (the first ghost cells are
+    // the neighbour's edge cells), so both take the same flux: the update is conservative across
+    // patches, whatever the tiling or the rank count. One pass, no cascade. Replaced faces of
+    // interior rows are counted once each (by the cell above them). The advected ρe, which is
+    // not conserved (its p dV source is no flux), does not decide fluxes: where its update alone
+    // would leave it non-positive, the cell keeps its specific internal energy instead (below).
+    // weight[c] = w_c for cells ng − 1 … ng + len.
+    std::vector<double>& weight = scratch.face_weight;
+    weight.assign(static_cast<std::size_t>(plen + 1), 0.5);
+    static_assert(ng >= 2, "the flux correction's weights read two cells beyond the interior");
+    {
+      const auto jump = [&](int m) {  // between cells m − 1 and m
+        const double dr = std::fabs(wr[m] - wr[m - 1]) / (std::fabs(wr[m]) + std::fabs(wr[m - 1]));
+        const double dp = std::fabs(wp[m] - wp[m - 1]) / (std::fabs(wp[m]) + std::fabs(wp[m - 1]));
+        const double cs = std::sqrt(gamma * std::fabs(wp[m]) / wr[m]) + std::sqrt(gamma * std::fabs(wp[m - 1]) / wr[m - 1]);
+        const double dv = std::fabs(wv[m] - wv[m - 1]) / (std::fabs(wv[m]) + std::fabs(wv[m - 1]) + cs);
+        const double j = dr + dp + dv;
+        return j < HUGE_VAL ? j : 0.0;  // a bad state (0/0) weighs nothing; its face is judged as it is
+      };
+      double below = jump(ng - 1);
+      for (int c = ng - 1; c <= ng + len; ++c) {
+        const double above = jump(c + 1);
+        const double sum = below + above;
+        weight[static_cast<std::size_t>(c)] = sum > 0.0 ? 0.2 + 0.6 * above / sum : 0.5;
+        below = above;
       }
-      if (!any) break;
-      for (int m = ng; m <= ng + len; ++m) {
-        if (redo[static_cast<std::size_t>(m)] == 3) {
-          redo[static_cast<std::size_t>(m)] = 4;
-          ++scratch.fallback_faces;
-          fr[m] = fv[m] = f1[m] = f2[m] = fe[m] = 0.0;
-          for (int q = 0; q < num_extra; ++q) flux.var[kPencilBase + q][m] = 0.0;
-          continue;
-        }
-        if (redo[static_cast<std::size_t>(m)] != 2) continue;
-        redo[static_cast<std::size_t>(m)] = 1;
-        ++scratch.fallback_faces;
-        const Prim l{wr[m - 1], wv[m - 1], w1[m - 1], w2[m - 1], wp[m - 1]};
-        const Prim r{wr[m], wv[m], w1[m], w2[m], wp[m]};
-        const Flux f = RiemannHLL::flux(l, r, gamma);
-        fr[m] = f.mass;
-        fv[m] = f.momentum;
-        f1[m] = f.momentum_t1;
-        f2[m] = f.momentum_t2;
-        fe[m] = f.energy;
-        for (int q = 0; q < num_extra; ++q)
-          flux.var[kPencilBase + q][m] = f.mass * (f.mass >= 0.0 ? w.var[kPencilBase + q][m - 1] : w.var[kPencilBase + q][m]);
-      }
+    }
+    // The half state of the cell at pencil index c through face m: its upper face (m = c + 1,
+    // sign −1) or its lower face (m = c, sign +1).
+    const auto half_ok = [&](int c, int m, double sign) {
+      const Index n = n0 + c * stride;
+      const double wc = weight[static_cast<std::size_t>(c)];
+      const double s = sign * dtdx / (sign < 0.0 ? wc : 1.0 - wc);
+      const double vn = wv[c], mass = rho[n] * vn;
+      const double d = rho[n] + s * (fr[m] - mass);
+      const double a = mn[n] + s * (fv[m] - (mass * vn + wp[c]));
+      const double b = m1[n] + s * (f1[m] - mass * w1[c]);
+      const double q = m2[n] + s * (f2[m] - mass * w2[c]);
+      const double e = en[n] + s * (fe[m] - (en[n] + wp[c]) * vn);
+      const double thermal = e - 0.5 * (a * a + b * b + q * q) / d;
+      const bool energy_ok = dual ? e > 0.0 : thermal > 0.0;
+      return d > 0.0 && energy_ok && thermal < HUGE_VAL;
+    };
+    bool interior_row = true;
+    {
+      const IntVect at{i, j, k};
+      for (int d = 0; d < 3; ++d)
+        if (d != dir && (at[d] < u.interior().lo[d] || at[d] > u.interior().hi[d])) interior_row = false;
+    }
+    for (int m = ng; m <= ng + len; ++m) {
+      if (half_ok(m - 1, m, -1.0) && half_ok(m, m, 1.0)) continue;
+      if (interior_row && m < ng + len) ++scratch.fallback_faces;
+      const Prim l{wr[m - 1], wv[m - 1], w1[m - 1], w2[m - 1], wp[m - 1]};
+      const Prim r{wr[m], wv[m], w1[m], w2[m], wp[m]};
+      const Flux f = RiemannHLL::flux(l, r, gamma);
+      fr[m] = f.mass;
+      fv[m] = f.momentum;
+      f1[m] = f.momentum_t1;
+      f2[m] = f.momentum_t2;
+      fe[m] = f.energy;
+      for (int q = 0; q < num_extra; ++q)
+        flux.var[kPencilBase + q][m] = f.mass * (f.mass >= 0.0 ? w.var[kPencilBase + q][m - 1] : w.var[kPencilBase + q][m]);
+      if (half_ok(m - 1, m, -1.0) && half_ok(m, m, 1.0)) continue;
+      fr[m] = fv[m] = f1[m] = f2[m] = fe[m] = 0.0;
+      for (int q = 0; q < num_extra; ++q) flux.var[kPencilBase + q][m] = 0.0;
     }
 
     // Face fluxes of interior rows for the flux registers (refluxing at coarse-fine faces).
     if (scratch.capture) {
       const Box& faces = scratch.capture_faces;
       const IntVect at{i, j, k};
-      bool interior_row = true;
-      for (int d = 0; d < 3; ++d)
-        if (d != dir && (at[d] < faces.lo[d] || at[d] > faces.hi[d])) interior_row = false;
       if (interior_row) {
         const Index fx = faces.length(0), fy = faces.length(1), count = faces.cells();
         IntVect c = at;
@@ -221,11 +238,20 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
       // with the E-based pressure of a cell where E is trusted can drive ρe negative in the cold,
       // diverging flows of cosmology).
       double* ei = u.field(kNumBaseFields);
+      const double* e_old = w.var[kPencilBase];  // ρe/ρ at the start of the sweep
       const auto face_velocity = [&](int m) { return fr[m] / (fr[m] >= 0.0 ? wr[m - 1] : wr[m]); };
       for (int m = ng; m < ng + len; ++m) {
+        const Index n = n0 + m * stride;
+        // Where the advection alone left ρe non-positive (cold gas beside much hotter gas), the
+        // cell keeps its specific internal energy: ρe = ρ_new e_old (counted; ρe is no conserved
+        // quantity, and the decision reads only this cell's faces, the same in every tiling).
+        if (!(ei[n] > 0.0)) {
+          ei[n] = rho[n] * e_old[m];
+          if (interior_row) ++scratch.internal_energy_fixes;
+        }
         const double ul = face_velocity(m);
         const double ur = face_velocity(m + 1);
-        ei[n0 + m * stride] *= std::exp(-gm1 * dtdx * (ur - ul));
+        ei[n] *= std::exp(-gm1 * dtdx * (ur - ul));
       }
     }
   });

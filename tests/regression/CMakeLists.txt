@@ -118,7 +118,13 @@ add_test(NAME mpi.box32_ranks
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bitwise.sh $<TARGET_FILE:strata> ${PROJECT_SOURCE_DIR}/problems/cosmology/box32.toml
                  ${CMAKE_CURRENT_BINARY_DIR}/box32_ranks --set time.stop_redshift=4.0 --set "output.redshifts=[]")
 set_tests_properties(mpi.box32_ranks PROPERTIES LABELS "mpi;regression" ENVIRONMENT
-                     "${STRATA_MPI_ENV};STRATA_BITWISE_RANKS_ONLY=1;STRATA_BITWISE_CYCLES=100000;STRATA_BITWISE_TOLERANCE=1e-10"
+                     "${STRATA_MPI_ENV};STRATA_BITWISE_RANKS_ONLY=1;STRATA_BITWISE_CYCLES=100000"
+                     PROCESSORS 2 TIMEOUT ${timeout_600})
+# Every problem file, two cycles on 1, 2 and 4 ranks (oversubscribed): identical snapshots, tolerance 0.
+add_test(NAME mpi.all_problems_ranks
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/all_problems_ranks.sh $<TARGET_FILE:strata> ${PROJECT_SOURCE_DIR}/problems
+                 ${CMAKE_CURRENT_BINARY_DIR}/all_problems_ranks 2)
+set_tests_properties(mpi.all_problems_ranks PROPERTIES LABELS "mpi;regression" ENVIRONMENT "${STRATA_MPI_ENV}"
                      PROCESSORS 2 TIMEOUT ${timeout_600})
 # Linear growth: the dark-matter P(k) of the lowest bins grows as D(a)^2 from z = 50 to 0 (3%).
 # dm_only64 in a 1 Gpc/h box, where the three lowest bins (k <= 0.019 h/Mpc) are linear at z = 0

@@ -3,8 +3,8 @@
 # bit-identical to the 1-rank run (the solver's results do not depend on the decomposition).
 # Extra arguments go to every run. STRATA_BITWISE_RANKS_ONLY=1 varies only the rank count (with
 # AMR the patch size shapes the hierarchy, so only the decomposition is varied).
-# STRATA_BITWISE_TOLERANCE=X accepts differences up to X (where the algorithm is not bit-identical
-# across rank counts: hypre's multigrid sums in a decomposition-dependent order).
+# STRATA_BITWISE_TOLERANCE=X accepts differences up to X (no test sets it: every problem is
+# bit-identical across rank counts, the refined-level multigrid included).
 set -euo pipefail
 strata="$1"; problem="$2"; work="$3"; shift 3
 cycles="${STRATA_BITWISE_CYCLES:-20}"

@@ -3,8 +3,8 @@
 # checkpoint ends with every snapshot bit-identical to the uninterrupted run's (the scale factor
 # through the time, the particle overdensity criterion's mean, particles, level step counts, the
 # output-redshift schedule); on 2 ranks a SIGTERM'd run restarts to the same bits as the
-# uninterrupted 2-rank run; a 1-rank checkpoint continued on 2 ranks agrees with the 1-rank run to
-# the multigrid's decomposition round-off (as mpi.box32_ranks); a checkpoint restarted with
+# uninterrupted 2-rank run; a 1-rank checkpoint continued on 2 ranks is bit-identical to the 1-rank
+# run (the refined-level multigrid is rank-independent, as mpi.box32_ranks); a checkpoint restarted with
 # incompatible physics gets a one-line error.
 #   cosmology_restart.sh STRATA BOX32.toml WORK
 set -euo pipefail
@@ -53,11 +53,11 @@ restart_in "$late" "$work/late" "$strata"
 test ! -e "$work/late/snapshot_0000.h5" || { echo "the z = 9 output was written again after the restart"; exit 1; }
 "$strata" compare "$work/full/snapshot_0001.h5" "$work/late/snapshot_0001.h5"
 
-echo "== the 1-rank checkpoints continued on 2 ranks (the multigrid's decomposition round-off only)"
+echo "== the 1-rank checkpoints continued on 2 ranks: every snapshot bit for bit"
 restart_in "$early" "$work/cross_early" mpirun --oversubscribe -n 2 "$strata"
-same_outputs "$work/full" "$work/cross_early" 1e-10
+same_outputs "$work/full" "$work/cross_early" 0
 restart_in "$late" "$work/cross_late" mpirun --oversubscribe -n 2 "$strata"
-"$strata" compare --tolerance 1e-10 "$work/full/snapshot_0001.h5" "$work/cross_late/snapshot_0001.h5"
+"$strata" compare "$work/full/snapshot_0001.h5" "$work/cross_late/snapshot_0001.h5"
 
 echo "== 2 ranks: a 2-rank checkpoint (cycle 12, 3 levels) restarted on 2 ranks, bit for bit"
 mpirun --oversubscribe -n 2 "$strata" run "$problem" "${common[@]}" --output "$work/full2"

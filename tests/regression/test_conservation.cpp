@@ -67,3 +67,108 @@ TEST(Conservation, GivenARefinedLevelOnTheOpenFace_ThenOnlyTheFinestFluxesThroug
   ASSERT_EQ(sim->num_levels(), 2);
   EXPECT_EQ(sim->hierarchy().level(1).box(0).lo[0], 0);  // the level does cover the left face
 }
+
+namespace {
+// Cold gas falling onto two particles in a periodic box (two_body.toml made periodic, with gas): the
+// first-order flux correction acts at patch edges from the first cycles on.
+std::vector<std::string> cold_gas_on_particles(int patch) {
+  return {"domain.boundary.x=[\"periodic\", \"periodic\"]", "domain.boundary.y=[\"periodic\", \"periodic\"]",
+          "domain.boundary.z=[\"periodic\", \"periodic\"]", "gravity.boundary=\"periodic\"", "hydro.enabled=true",
+          "gravity.gas=true", "problem.two_body.gas_density=0.05", "problem.two_body.gas_pressure=0.001",
+          "problem.two_body.mass_ratio=0.5", "time.max_cycles=40", "mesh.max_patch_size=" + std::to_string(patch)};
+}
+
+long long guard_count(const Simulation& sim, const std::string& name) {
+  for (const GuardReport& g : sim.guards())
+    if (g.name == name) return g.count;
+  ADD_FAILURE() << "no guard named " << name;
+  return -1;
+}
+
+// Every field of every root cell (this rank's patches: the test runs on one), in root index order.
+std::vector<double> root_cells(const Simulation& sim) {
+  const Level& level = sim.hierarchy().level(0);
+  const Box domain = level.domain();
+  const int nf = sim.hierarchy().num_fields();
+  std::vector<double> out(static_cast<std::size_t>(domain.cells() * nf), NAN);
+  for (int p : level.local_patches()) {
+    const FieldSet& u = level.data(p);
+    for_each_cell(level.box(p), [&](Index i, Index j, Index k) {
+      const Index at = (i - domain.lo[0]) + domain.length(0) * ((j - domain.lo[1]) + domain.length(1) * (k - domain.lo[2]));
+      for (int f = 0; f < nf; ++f) out[static_cast<std::size_t>(at * nf + f)] = u(f, i, j, k);
+    });
+  }
+  return out;
+}
+
+double relative_mass_change(const std::string& file, const std::vector<std::string>& sets, const Simulation& sim) {
+  std::vector<std::string> fresh_sets = sets;
+  fresh_sets.push_back("output.dir=\"" + test::temp_output("mass0") + "\"");
+  const Simulation fresh(load_parameters(test::problem_path(file), fresh_sets), Comm::world());
+  const double a = fresh.totals().mass;
+  return std::fabs(sim.totals().mass - a) / a;
+}
+}  // namespace
+
+// The flux correction decides per face from the cells on both sides, so the two patches that share a
+// face take the same flux. Before, each patch decided from its own interior cells: this run lost
+// 5.4e-6 of its mass (patches of 16) and 4.0e-6 with a refined level. Measured now: 0 (limit 1e-13,
+// the round-off of the totals).
+TEST(Conservation, GivenColdGasOnParticlesInAPeriodicBox_WhenTheFluxCorrectionActsAtPatchEdges_ThenMassIsConserved) {
+  const std::string file = "problems/gravity/two_body.toml";
+  std::vector<double> reference;
+  for (int patch : {16, 8, 4}) {
+    const auto sets = cold_gas_on_particles(patch);
+    auto sim = test::run_problem(file, sets, "cold_gas_" + std::to_string(patch));
+    const long long faces = guard_count(*sim, "flux_correction");
+    const double mass = relative_mass_change(file, sets, *sim);
+    std::printf("patches of %d: flux correction on %lld faces, mass change %.3e\n", patch, faces, mass);
+    EXPECT_GT(faces, 0) << "the correction must act for this test to mean anything";
+    EXPECT_LE(mass, 1e-13);
+    // The decision is the same whatever the tiling: every cell holds the same bits.
+    const std::vector<double> cells = root_cells(*sim);
+    if (patch == 16) {
+      reference = cells;
+      continue;
+    }
+    ASSERT_EQ(cells.size(), reference.size());
+    std::size_t differ = 0;
+    for (std::size_t n = 0; n < cells.size(); ++n) differ += cells[n] != reference[n] ? 1 : 0;
+    EXPECT_EQ(differ, 0u) << "patches of " << patch << " against 16";
+  }
+}
+
+TEST(Conservation, GivenColdGasOnParticlesWithARefinedLevel_WhenTheFluxCorrectionActs_ThenCompositeMassIsConserved) {
+  const std::string file = "problems/gravity/two_body.toml";
+  auto sets = cold_gas_on_particles(8);
+  sets.push_back("amr.max_level=1");
+  sets.push_back("amr.criteria.region.boxes=[0.25, 0.25, 0.25, 0.75, 0.75, 0.75]");
+  auto sim = test::run_problem(file, sets, "cold_gas_amr");
+  ASSERT_EQ(sim->num_levels(), 2);
+  const long long faces = guard_count(*sim, "flux_correction");
+  const double mass = relative_mass_change(file, sets, *sim);
+  std::printf("with a refined level: flux correction on %lld faces, %lld refused refluxes, mass change %.3e\n", faces,
+              guard_count(*sim, "reflux_reverts"), mass);
+  EXPECT_GT(faces, 0);
+  EXPECT_EQ(guard_count(*sim, "reflux_reverts"), 0);
+  EXPECT_LE(mass, 1e-13);
+}
+
+// box32 shortened (16^3 root from z = 10 to 8, two refined levels from the start, as
+// mpi.cosmology_restart): gas, dark matter, gravity on every level, dual energy. Before the per-face
+// decision the composite gas mass drifted (4.4e-11 over box32 to z = 0); measured now 0 (limit 1e-13).
+TEST(Conservation, GivenAShortenedCosmologicalAmrBox_ThenTheCompositeGasMassIsConservedToRoundOff) {
+  const std::string file = "problems/cosmology/box32.toml";
+  const std::vector<std::string> sets = {
+      "domain.root_dims=[16, 16, 16]", "mesh.max_patch_size=8", "cosmology.initial_redshift=10.0",
+      "amr.criteria.overdensity.gas=[2.0, 0.4]", "amr.criteria.overdensity.particles=[2.0, 0.4]",
+      "time.stop_redshift=8.0", "output.redshifts=[]"};
+  auto sim = test::run_problem(file, sets, "box32_mass");
+  ASSERT_EQ(sim->num_levels(), 3);
+  const double mass = relative_mass_change(file, sets, *sim);
+  std::printf("box32 (16^3, z = 10 -> 8): %lld cycles, flux correction on %lld faces, mass change %.3e\n", sim->cycle(),
+              guard_count(*sim, "flux_correction"), mass);
+  EXPECT_LE(mass, 1e-13);
+  EXPECT_EQ(guard_count(*sim, "floors"), 0);
+  EXPECT_EQ(guard_count(*sim, "reflux_reverts"), 0);
+}

@@ -54,6 +54,19 @@ struct Outflow {
   double mass = 0, momentum[3] = {0, 0, 0}, energy = 0, potential = 0;
 };
 
+// A guard that keeps the state admissible, over the run so far: how often it acted and what it
+// changed of the conserved quantities (volume-weighted sums over the composite grid, code units).
+// A conservative guard (the first-order flux correction, which replaces a face's flux on both of
+// its sides; the coarse-value fallback of the interpolation) changes none of them by
+// construction and reports only its count.
+struct GuardReport {
+  std::string name;
+  std::string unit;  // what the count counts
+  bool conservative = false;
+  long long count = 0;
+  double mass = 0, momentum[3] = {0, 0, 0}, energy = 0;
+};
+
 // Asks a running simulation to write a checkpoint and stop at the end of its cycle (async-signal
 // safe: SIGTERM and SIGUSR1 handlers call it).
 void request_stop(int signal_number);
@@ -75,6 +88,7 @@ class Simulation {
   bool stopped_early() const { return stopped_early_; }
   Totals totals() const;
   Outflow outflow() const;  // collective: summed over ranks
+  std::vector<GuardReport> guards() const;  // collective: every guard of the run, summed over ranks
   // hydro.internal_energy_budget: the sum over the composite grid's cells (volume-weighted) of
   // every change of ρe since the start of this run (or restart) that no face flux explains. With
   // refluxing, restriction and regridding conservative for ρe as for every other field,
@@ -254,6 +268,16 @@ class Simulation {
   long long prolong_fallbacks_ = 0;
   long long reflux_skips_ = 0;
   long long reflux_reverts_ = 0;
+  // What the non-conservative guards changed, this rank's share (see GuardReport).
+  struct GuardChange {
+    CompensatedSum mass, energy, momentum[3];
+    void add(const double* fields, double volume) {  // density, momenta, energy (FieldSet order)
+      mass.add(fields[0] * volume);
+      for (int d = 0; d < 3; ++d) momentum[d].add(fields[1 + d] * volume);
+      energy.add(fields[4] * volume);
+    }
+  };
+  GuardChange floor_change_, reflux_revert_change_;
   bool internal_energy_budget_ = false;  // hydro.internal_energy_budget
   CompensatedSum internal_energy_sources_;  // this rank's share of internal_energy_sources()
   Outflow outflow_;  // this rank's share

@@ -1,6 +1,15 @@
 // The refined-level Poisson solver: ∇²φ = f over all patches of one level as a single problem,
 // with hypre's structured interface (one grid box per patch, PFMG multigrid, optionally as the
 // preconditioner of conjugate gradients), Dirichlet values from the caller's ghost layer.
+//
+// Reproducibility. The result does not depend on how the level's patches are distributed over
+// ranks, bit for bit. hypre's grid is the same set of boxes on any rank count, and what is used of
+// it is pointwise: the stencil product, the Galerkin coarse operators and the red–black
+// Gauss–Seidel smoothing of a PFMG V-cycle (with a zero tolerance, so it computes no norm). The
+// Krylov iteration around it is Strata's own: every inner product is summed per patch in cell
+// order, and the per-patch sums in patch order (hypre's own PCG reduces rank-local sums, whose
+// order follows the partition), so the iterates, the stopping test and the iteration count are
+// the same on any number of ranks.
 #pragma once
 
 // Discretisation. The (2d+1)-point Laplacian on the cell centres, the operator of the root FFT
@@ -33,7 +42,7 @@ class Level;
 struct PoissonMGOptions {
   enum class Solver {
     PcgPfmg,  // conjugate gradients preconditioned by one PFMG V-cycle (the default)
-    Pfmg,     // PFMG V-cycles alone
+    Pfmg,     // PFMG V-cycles alone (the stopping test after each cycle, reproducible as above)
   };
   Solver solver = Solver::PcgPfmg;
   double tolerance = 1e-10;  // on ‖b − A φ‖₂ / ‖b‖₂
@@ -77,6 +86,13 @@ class PoissonMG {
   };
 
   void to_hypre(const Box& b, int* lower, int* upper) const;
+  // The local vectors are the level's local patches one after another, each box x fastest (the
+  // order of hypre's box values), in local_boxes_ order.
+  double dot(const std::vector<double>& a, const std::vector<double>& b) const;  // reproducible, collective
+  void to_hypre_vector(const std::vector<double>& v, void* h) const;
+  void from_hypre_vector(void* h, std::vector<double>& v) const;
+  void apply(const std::vector<double>& in, std::vector<double>& out);     // out = A in
+  void precondition(const std::vector<double>& in, std::vector<double>& out);  // out = one V-cycle on A out = in
 
   PoissonMGOptions options_;
   Comm comm_;
@@ -86,16 +102,19 @@ class PoissonMG {
   std::array<double, 3> inv_dx2_{};
   Index cells_ = 0;
   std::vector<Box> local_boxes_;                   // local_patches order
+  std::vector<Index> local_offsets_;               // start of each local box in the local vectors
+  std::vector<int> local_ids_;                     // the global patch index of each local box
+  std::vector<int> owner_;                         // owner rank of every patch of the level
+  std::vector<double> b_local_, x_local_, r_local_, p_local_, w_local_;  // the Krylov vectors
+  mutable std::vector<double> patch_sums_;         // one partial sum per patch of the level
   std::vector<std::vector<DirichletFace>> faces_;  // per local patch
   std::vector<double> buffer_;
   void* grid_ = nullptr;  // hypre handles (opaque here so the header needs no hypre)
   void* stencil_ = nullptr;
   void* matrix_ = nullptr;
-  void* b_ = nullptr;
-  void* x_ = nullptr;
-  void* r_ = nullptr;
+  void* in_ = nullptr;   // hypre vectors: the operand of a product or a V-cycle's right-hand side,
+  void* out_ = nullptr;  // and its result
   void* solver_ = nullptr;
-  void* precond_ = nullptr;
 };
 
 }  // namespace strata

@@ -55,9 +55,10 @@ struct SweepScratch {
   Box capture_faces;
   std::vector<double> captured;  // HydroSolver::sweep's capture buffer
   bool eta2_step = false;         // begin_step filled neighbour_energy for this step
-  std::vector<unsigned char> flags;
+  std::vector<double> face_weight;       // the first-order flux correction's split of each cell's update
   std::vector<double> neighbour_energy;  // dual energy: max E over each cell and its neighbours
-  long long fallback_faces = 0;  // faces whose flux fell back to first order (reported, never silent)
+  long long internal_energy_fixes = 0;  // dual energy: cells whose advected ρe kept its specific value
+  long long fallback_faces = 0;  // faces of interior rows whose flux fell back to HLL or zero (reported, never silent)
 };
 
 // One sweep along `dir` over the cells `region` (interior along dir; transverse extent as the

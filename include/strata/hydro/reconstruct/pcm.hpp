@@ -8,7 +8,9 @@ namespace strata::hydro {
 
 struct ReconPCM {
   static constexpr const char* name = "pcm";
-  static constexpr int ghosts = 1;
+  // The interfaces need one cell each side; the sweep's first-order flux correction weighs the
+  // first ghost cell's update by the jumps at both its faces, which reads one cell further.
+  static constexpr int ghosts = 2;
 
   // Interface m lies between cells m−1 and m; fills left/right states for m in [first, last].
   static inline void reconstruct(const PencilView& w, int first, int last, const ReconContext&, PencilView& left,
