@@ -30,7 +30,7 @@ const char* kUsage =
     "       strata check PROBLEM.toml [--set section.key=value ...]\n"
     "       strata problems\n"
     "       strata info SNAPSHOT.h5\n"
-    "       strata compare A.h5 B.h5 [--tolerance X]\n"
+    "       strata compare A.h5 B.h5 [--tolerance X | --relative X]\n"
     "       strata doc parameters\n";
 
 struct Args {
@@ -39,6 +39,7 @@ struct Args {
   std::vector<std::string> sets;
   std::string output;
   double tolerance = 0.0;
+  double relative = -1.0;  // --relative: per field, |a − b| over the field's largest |a|
   bool quiet = false;
   bool profile = false;
   std::string restart;
@@ -68,6 +69,7 @@ Args parse_args(int argc, char** argv) {
     else if (s.rfind("--set=", 0) == 0) a.sets.push_back(s.substr(6));
     else if (s == "--output") a.output = next("a directory");
     else if (s == "--tolerance") a.tolerance = std::stod(next("a number"));
+    else if (s == "--relative") a.relative = std::stod(next("a number"));
     else if (s == "--quiet") a.quiet = true;
     else if (s == "--profile") a.profile = true;
     else if (s == "--restart") a.restart = next("a checkpoint file");
@@ -183,6 +185,15 @@ int cmd_compare(const Args& a) {
     std::printf("different: %zu levels against %zu\n", x.levels.size(), y.levels.size());
     return 1;
   }
+  // The measure: |a − b|, or with --relative |a − b| / (the largest |a| of that field or particle
+  // attribute over the first file), so every field is held to the same relative precision.
+  const bool relative = a.relative >= 0.0;
+  const double limit = relative ? a.relative : a.tolerance;
+  const auto largest = [](const std::vector<double>& v, std::size_t stride = 1, std::size_t offset = 0) {
+    double m = 0.0;
+    for (std::size_t n = offset; n < v.size(); n += stride) m = std::max(m, std::fabs(v[n]));
+    return m > 0.0 ? m : 1.0;
+  };
   double worst = 0.0;
   std::string worst_where;
   bool structure_differs = false;
@@ -203,6 +214,7 @@ int cmd_compare(const Args& a) {
         return 1;
       }
       const auto& vy = it->second;
+      const double scale = relative ? largest(vx) : 1.0;
       for (std::size_t p = 0; p < lx.boxes.size() && !structure_differs; ++p) {
         std::size_t at = static_cast<std::size_t>(lx.offsets[p]);
         for_each_cell(lx.boxes[p], [&](Index i, Index j, Index k) {
@@ -211,7 +223,7 @@ int cmd_compare(const Args& a) {
             structure_differs = true;
             return;
           }
-          const double d = std::fabs(vx[at] - vy[c->second]);
+          const double d = std::fabs(vx[at] - vy[c->second]) / scale;
           if (d > worst || (std::isnan(d) && worst == worst)) {
             worst = std::isnan(d) ? NAN : d;
             worst_where = name + " level " + std::to_string(l) + " cell (" + std::to_string(i) + "," +
@@ -231,25 +243,32 @@ int cmd_compare(const Args& a) {
     std::printf("different: the particles (presence, count or ids) differ\n");
     return 1;
   }
+  const double mass_scale = relative ? largest(x.particle_mass) : 1.0;
+  double position_scale[3] = {1.0, 1.0, 1.0}, velocity_scale[3] = {1.0, 1.0, 1.0};
+  for (std::size_t d = 0; d < 3 && relative; ++d) {
+    position_scale[d] = largest(x.particle_position, 3, d);
+    velocity_scale[d] = largest(x.particle_velocity, 3, d);
+  }
   for (std::size_t i = 0; i < x.particle_id.size(); ++i) {
-    auto check = [&](const char* what, double u, double v) {
-      const double d = std::fabs(u - v);
+    auto check = [&](const char* what, double u, double v, double scale) {
+      const double d = std::fabs(u - v) / scale;
       if (d > worst || (std::isnan(d) && worst == worst)) {
         worst = std::isnan(d) ? NAN : d;
         worst_where = std::string("particle ") + std::to_string(x.particle_id[i]) + " " + what;
       }
     };
-    check("mass", x.particle_mass[i], y.particle_mass[i]);
+    check("mass", x.particle_mass[i], y.particle_mass[i], mass_scale);
     for (std::size_t d = 0; d < 3; ++d) {
-      check("position", x.particle_position[3 * i + d], y.particle_position[3 * i + d]);
-      check("velocity", x.particle_velocity[3 * i + d], y.particle_velocity[3 * i + d]);
+      check("position", x.particle_position[3 * i + d], y.particle_position[3 * i + d], position_scale[d]);
+      check("velocity", x.particle_velocity[3 * i + d], y.particle_velocity[3 * i + d], velocity_scale[d]);
     }
   }
-  if (!(worst <= a.tolerance)) {
-    std::printf("different: max |difference| %.17g at %s\n", worst, worst_where.c_str());
+  const char* what = relative ? "relative difference" : "|difference|";
+  if (!(worst <= limit)) {
+    std::printf("different: max %s %.17g at %s\n", what, worst, worst_where.c_str());
     return 1;
   }
-  std::printf("same: max |difference| %.3g (tolerance %.3g)\n", worst, a.tolerance);
+  std::printf("same: max %s %.3g (tolerance %.3g)\n", what, worst, limit);
   return 0;
 }
 

@@ -120,12 +120,31 @@ add_test(NAME mpi.box32_ranks
 set_tests_properties(mpi.box32_ranks PROPERTIES LABELS "mpi;regression" ENVIRONMENT
                      "${STRATA_MPI_ENV};STRATA_BITWISE_RANKS_ONLY=1;STRATA_BITWISE_CYCLES=100000"
                      PROCESSORS 2 TIMEOUT ${timeout_600})
+# ENZO's AMR cosmology test to z = 3 (5 levels, refined-level multigrid, particles on their levels) and
+# the Evrard collapse with its refinement (4 levels from the start): 1, 2 and 4 ranks bit-identical.
+add_test(NAME mpi.amr_cosmology_ranks
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bitwise.sh $<TARGET_FILE:strata> ${PROJECT_SOURCE_DIR}/problems/cosmology/amr_cosmology.toml
+                 ${CMAKE_CURRENT_BINARY_DIR}/amr_cosmology_ranks --set time.stop_redshift=3.0 --set "output.redshifts=[]")
+set_tests_properties(mpi.amr_cosmology_ranks PROPERTIES LABELS "mpi;regression" ENVIRONMENT
+                     "${STRATA_MPI_ENV};STRATA_BITWISE_RANKS_ONLY=1;STRATA_BITWISE_CYCLES=100000"
+                     PROCESSORS 2 TIMEOUT ${timeout_600})
+add_test(NAME mpi.evrard_ranks
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bitwise.sh $<TARGET_FILE:strata> ${PROJECT_SOURCE_DIR}/problems/gravity/evrard.toml
+                 ${CMAKE_CURRENT_BINARY_DIR}/evrard_ranks)
+set_tests_properties(mpi.evrard_ranks PROPERTIES LABELS "mpi;regression" ENVIRONMENT
+                     "${STRATA_MPI_ENV};STRATA_BITWISE_RANKS_ONLY=1;STRATA_BITWISE_CYCLES=5"
+                     PROCESSORS 2 TIMEOUT ${timeout_600})
 # Every problem file, two cycles on 1, 2 and 4 ranks (oversubscribed): identical snapshots, tolerance 0.
 add_test(NAME mpi.all_problems_ranks
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/all_problems_ranks.sh $<TARGET_FILE:strata> ${PROJECT_SOURCE_DIR}/problems
                  ${CMAKE_CURRENT_BINARY_DIR}/all_problems_ranks 2)
 set_tests_properties(mpi.all_problems_ranks PROPERTIES LABELS "mpi;regression" ENVIRONMENT "${STRATA_MPI_ENV}"
                      PROCESSORS 2 TIMEOUT ${timeout_600})
+add_test(NAME slow.all_problems_ranks_64
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/all_problems_ranks.sh $<TARGET_FILE:strata> ${PROJECT_SOURCE_DIR}/problems
+                 ${CMAKE_CURRENT_BINARY_DIR}/all_problems_ranks_64 2 heavy)
+set_tests_properties(slow.all_problems_ranks_64 PROPERTIES LABELS slow ENVIRONMENT "${STRATA_MPI_ENV}" PROCESSORS 2
+                     TIMEOUT 7200)
 # Linear growth: the dark-matter P(k) of the lowest bins grows as D(a)^2 from z = 50 to 0 (3%).
 # dm_only64 in a 1 Gpc/h box, where the three lowest bins (k <= 0.019 h/Mpc) are linear at z = 0
 # (in its 100 Mpc/h box they are not: docs/cosmology-runs.md), on the fixed-amplitude pair

@@ -2,13 +2,18 @@
 # Every problem file in problems/, a few cycles on 1, 2 and 4 ranks: every snapshot bit-identical to
 # the 1-rank run (fields, levels, particles; tolerance 0). Gravity on refined levels, particles,
 # cosmology and AMR included: nothing in Strata depends on the rank count.
-#   all_problems_ranks.sh STRATA PROBLEMS_DIR WORK [CYCLES]
+# The 64^3 boxes (a minute or more per run even for a few cycles, 3.5 GB for lcdm_gas64) are the
+# slow label's: MODE = light (the default: every other file) or heavy (only those).
+#   all_problems_ranks.sh STRATA PROBLEMS_DIR WORK [CYCLES] [light|heavy]
 set -euo pipefail
-strata="$1"; problems="$2"; work="$3"; cycles="${4:-3}"
+strata="$1"; problems="$2"; work="$3"; cycles="${4:-3}"; mode="${5:-light}"
+heavy=" cosmology_box64 cosmology_dm_only64 cosmology_lcdm_gas64 "
 rm -rf "$work"; mkdir -p "$work"
 status=0; count=0
 for file in "$problems"/*/*.toml; do
   name="$(basename "$(dirname "$file")")_$(basename "$file" .toml)"
+  is_heavy=0; [[ "$heavy" == *" $name "* ]] && is_heavy=1
+  if [[ "$mode" == heavy ]]; then ((is_heavy)) || continue; else ((is_heavy)) && continue; fi
   mkdir -p "$work/$name"
   for ranks in 1 2 4; do
     mpirun --oversubscribe -n "$ranks" "$strata" run "$file" --quiet --output "$work/$name/r$ranks" \
@@ -24,5 +29,6 @@ for file in "$problems"/*/*.toml; do
   echo "$name: 1, 2 and 4 ranks identical ($(basename "$last"))"
   count=$((count + 1))
 done
-test "$count" -gt 30 || { echo "only $count problem files checked"; exit 1; }
+expected=$(($(ls "$problems"/*/*.toml | wc -l) - 3)); [[ "$mode" == heavy ]] && expected=3
+test "$count" -eq "$expected" || { echo "$count problem files checked, expected $expected"; exit 1; }
 exit $status
