@@ -36,6 +36,10 @@ target_compile_definitions(fuzz_checkpoint PRIVATE STRATA_SOURCE_DIR="${STRATA_R
 add_executable(fuzz_gadget ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_gadget.cpp)
 target_link_libraries(fuzz_gadget PRIVATE strata_cosmology)
 target_link_options(fuzz_gadget PRIVATE -fsanitize=fuzzer)
+# So does the ENZO initial-condition reader.
+add_executable(fuzz_enzo_ic ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_enzo_ic.cpp)
+target_link_libraries(fuzz_enzo_ic PRIVATE strata_cosmology)
+target_link_options(fuzz_enzo_ic PRIVATE -fsanitize=fuzzer)
 
 # The default suite's sanitizer subset (ctest unit.sanitized): the unit tests of the hostile-input
 # paths (parameters, snapshots and checkpoints, bad input of every kind) built against the same

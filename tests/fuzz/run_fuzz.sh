@@ -9,7 +9,7 @@ BUILD="${2:-${STRATA_FUZZ_BUILD_DIR:-$ROOT/build-fuzz}}"
 
 source "$ROOT/tests/fuzz/clang_project.sh"
 configure_clang_project "$ROOT" "$BUILD"
-cmake --build "$BUILD" -j"$(nproc)" --target fuzz_params fuzz_snapshot fuzz_checkpoint fuzz_gadget > "$BUILD/build.log" 2>&1 ||
+cmake --build "$BUILD" -j"$(nproc)" --target fuzz_params fuzz_snapshot fuzz_checkpoint fuzz_gadget fuzz_enzo_ic > "$BUILD/build.log" 2>&1 ||
   { tail -n 60 "$BUILD/build.log" >&2; exit 1; }
 
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_rmaps_base_oversubscribe=1
@@ -18,7 +18,7 @@ export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$ROOT/tests/fuzz/lsan.supp:print_suppressions=0}"
 
 status=0
-for harness in params snapshot checkpoint gadget; do
+for harness in params snapshot checkpoint gadget enzo_ic; do
   corpus="$BUILD/corpus/$harness"
   artifacts="$BUILD/artifacts/$harness"
   mkdir -p "$corpus" "$artifacts"
