@@ -28,18 +28,22 @@ Conventions (those of the GADGET reference in shared/reference/sph/lcdm_gas, REA
   n k_f (n = 1..N/2; the bin of a mode is round(|k|/k_f)), k in h/Mpc, P in (Mpc/h)^3, no shot-noise
   subtraction. Particles (dark matter, SPH gas) are deposited with cloud-in-cell (Hockney & Eastwood
   1981), W = prod_i sinc^2(k_i L/2N) per axis.
-- Gas from the grid (the documented equivalent of CIC for a finite-volume field): a Strata cell value
-  is the average of the density over the cell, so each leaf cell's mass is assigned to the analysis
-  cell that contains it (a leaf no larger than an analysis cell lies inside exactly one when N is a
-  multiple of the root grid) and a leaf larger than an analysis cell is spread evenly over the r^3
-  analysis cells it covers. The mass is conserved exactly. The window is that of the cell average
-  at the coarser of the two resolutions: W = prod_i sinc(k_i D/2) sin(k_i D/2) / (r sin(k_i L/2N)),
-  D = r L/N the root cell, r = max(1, N / root cells); for r = 1 this is the top-hat sinc(k_i L/2N).
-  A sinusoidal density stored as exact cell averages is then recovered exactly (tools/test_tools.py).
+- Gas from the grid (the documented equivalent of CIC for a finite-volume field): a cell value is the
+  average of the density over the cell. Leaves no larger than an analysis cell (they nest in exactly one
+  when N is a multiple of the root grid) are summed into the analysis cell that holds them: that is the exact
+  analysis-cell average of the field over them, window prod_i sinc(k_i L/2N) whatever their own size. A leaf
+  r > 1 analysis cells wide is spread evenly over its r^3 analysis cells, window
+  prod_i sinc(k_i r L/2N) sin(k_i r L/2N) / (r sin(k_i L/2N)). The field is the sum of these parts, one per
+  leaf size, and each part is divided by its own window (leaf_delta_k; until issue 18 every mode was divided
+  by the root cell's window, which over-corrected the mass in refined cells: 2.4x the dark matter's power at
+  the root Nyquist of box32). Mass is conserved exactly; a sinusoid stored as exact cell averages is
+  recovered exactly, and an AMR snapshot gives the P(k) of the same field on a uniform grid at its finest
+  resolution (tools/test_cosmology_analysis.py).
   The analysis cells are centred on (j + 1/2) L/N, so delta_k is multiplied by exp(-i k.(1,1,1) L/2N) to
   refer it to the same origin as the particle grid (this matters only for the total-matter cross term).
-  When N and the root grid are not commensurate, leaf centres are deposited with CIC instead. With a
-  root grid coarser than N, the gas bins beyond the root Nyquist wave number are NaN (only images).
+  When N and the root grid are not commensurate, leaf centres are deposited with CIC instead. Gas bins
+  beyond the Nyquist wave number of the widest leaf (the root's, when root leaves remain and the root grid
+  is coarser than N) are NaN: there that part holds only images.
   Total matter: delta_k = f_gas delta_gas,k + f_dm delta_dm,k (mass fractions), each window-corrected.
 - FOF: friends-of-friends (Davis, Efstathiou, Frenk & White 1985, ApJ 292, 371) with periodic wrap,
   linking length b times the mean interparticle spacing (box / N_p^(1/3)), at least 20 particles.
@@ -181,46 +185,222 @@ class StrataData(Data):
             raise CosmologyError(f"{self.path}: a power spectrum needs a 3D snapshot (this one is "
                                  f"{self.dimensionality}D)")
         root = int(self.root_dims[0])
-        if not np.all(self.root_dims == root):
+        if not np.all(self.root_dims == root) or (n % root and root % n):
             return cic_delta_k(self.gas_pos, self.gas_mass, n)
-        if n % root == 0:
-            r = n // root
-        elif root % n == 0:
-            r = 1
+        corrected, raw, self.gas_valid_bins = leaf_delta_k(self.gas_pos, self.gas_dx[:, 0], self.gas_mass, n)
+        # (delta_k, window) as for particles: the raw modes and the effective window, raw / corrected (with one
+        # leaf size exactly that size's window; with several, the mode's mixture of theirs).
+        with np.errstate(invalid="ignore", divide="ignore"):
+            window = np.where(np.abs(corrected) > 0, raw / corrected, 1.0)
+        return raw, window
+
+
+def _spread_window(r, n):
+    """Window, relative to the continuous field, of cell averages over cells r analysis cells wide spread
+    evenly onto their r^3 analysis cells of an n^3 grid (r = 1: the analysis cells' own top hat)."""
+    m = mode_numbers(n)
+    window = np.ones((n, n, n))
+    for mi in np.meshgrid(m, m, m, indexing="ij"):
+        s = np.pi * mi / n                                    # k_i L / 2N
+        if r == 1:
+            w = np.sinc(mi / n)
         else:
-            return cic_delta_k(self.gas_pos, self.gas_mass, n)
-        rho = np.zeros(n**3)
-        cell = np.floor(self.gas_pos * n + 1e-9).astype(np.int64) % n      # the analysis cell of the leaf centre
-        leaf_cells = np.rint(self.gas_dx[:, 0] * n).astype(np.int64)        # analysis cells per leaf side
-        small = leaf_cells <= 1
-        flat = (cell[small, 2] * n + cell[small, 1]) * n + cell[small, 0]
-        rho += np.bincount(flat, weights=self.gas_mass[small], minlength=n**3)
-        for size in np.unique(leaf_cells[~small]):
-            pick = leaf_cells == size
-            first = np.floor(self.gas_pos[pick] * n - size / 2.0 + 0.5).astype(np.int64)
-            share = self.gas_mass[pick] / size**3
-            for dz in range(size):
-                for dy in range(size):
-                    for dx in range(size):
-                        c = (first + np.array([dx, dy, dz])) % n
-                        rho += np.bincount((c[:, 2] * n + c[:, 1]) * n + c[:, 0], weights=share, minlength=n**3)
-        rho = rho.reshape(n, n, n)
-        delta_k = np.fft.fftn(rho / rho.mean() - 1.0) / n**3
-        self.gas_valid_bins = n // 2 if r == 1 else root // 2
-        m = mode_numbers(n)
-        mz, my, mx = np.meshgrid(m, m, m, indexing="ij")
-        delta_k *= np.exp(-1j * np.pi * (mx + my + mz) / n)     # cell centres (j + 1/2)/n -> origin of the nodes
-        window = np.ones((n, n, n))
-        for axis, mi in enumerate(np.meshgrid(m, m, m, indexing="ij")):
-            s = np.pi * mi / n                       # k_i L / 2N
+            with np.errstate(invalid="ignore", divide="ignore"):
+                w = np.where(mi == 0, 1.0, np.sinc(r * mi / n) * np.sin(r * s) / (r * np.sin(s)))
+        window *= w
+    return window
+
+
+def _assign(pos, weight, r, n):
+    """Sum of `weight` per analysis cell [n^3]: leaves no wider than an analysis cell (r = 1) into the cell that
+    holds their centre, leaves r > 1 analysis cells wide spread evenly over their r^3 cells."""
+    out = np.zeros(n**3)
+    if r == 1:
+        cell = np.floor(pos * n + 1e-9).astype(np.int64) % n
+        out += np.bincount((cell[:, 2] * n + cell[:, 1]) * n + cell[:, 0], weights=weight, minlength=n**3)
+        return out
+    first = np.floor(pos * n - r / 2.0 + 0.5).astype(np.int64)
+    share = weight / r**3
+    for dz in range(r):
+        for dy in range(r):
+            for dx in range(r):
+                c = (first + np.array([dx, dy, dz])) % n
+                out += np.bincount((c[:, 2] * n + c[:, 1]) * n + c[:, 0], weights=share, minlength=n**3)
+    return out
+
+
+def leaf_delta_k(pos, dx, mass, n):
+    """The gas overdensity's Fourier modes on an n^3 analysis grid from leaf cells of any size. Returns
+    (delta_k window-corrected [n, n, n], FFT order, divided by n^3; the same uncorrected; the number of valid
+    bins, n/2 / (the widest leaf in analysis cells)).
+
+    Every leaf's mass goes onto the analysis grid (_assign): a leaf no wider than an analysis cell (they nest
+    in one when n is a multiple of the root grid and the refinement ratio 2) into the cell that holds it, so
+    that cell holds the exact analysis-cell average of the field over those leaves, whatever their size; a
+    leaf r > 1 analysis cells wide spread evenly over its r^3 cells. The raw field is divided by the analysis
+    cells' top hat, sinc(k_i L/2N) per axis: that is exact for the mass in leaves up to an analysis cell
+    (refined cells), where the previous correction divided every mode by the root cell's window and so
+    over-corrected them. Leaves wider than an analysis cell have lost their sub-cell structure: that part is
+    restored with their own window W_r = sinc(k_i r L/2N) sin(r k_i L/2N) / (r sin(k_i L/2N)), applied to
+    their fluctuation about a smooth field S (the raw field smoothed by a Gaussian of twice the widest leaf):
+        delta_k = raw / sinc + sum_r FFT(rho_r - S vol_r) (1/W_r - 1/sinc),
+    rho_r and vol_r the mass and volume of the r-wide leaves per analysis cell. Using the fluctuation about S,
+    not rho_r itself, keeps the edges of the regions the r-wide leaves cover (a jump of the whole density)
+    out of the deconvolution, whose images would otherwise swamp the bins near their Nyquist; S, smooth, has
+    no sub-cell structure to restore. With one leaf size everywhere, delta_k = raw / W_r exactly.
+    tools/test_cosmology_analysis.py checks the result against the same
+    field on a uniform grid at the finest resolution."""
+    m = mode_numbers(n)
+    mz, my, mx = np.meshgrid(m, m, m, indexing="ij")
+    phase = np.exp(-1j * np.pi * (mx + my + mz) / n)        # cell centres (j + 1/2)/n -> origin of the nodes
+    width = np.rint(dx * n).astype(np.int64)                 # analysis cells per leaf side
+    width[dx * n <= 1.0 + 1e-9] = 1
+    mean = float(mass.sum()) / n**3
+    rho = {int(r): _assign(pos[width == r], mass[width == r], int(r), n).reshape(n, n, n) for r in np.unique(width)}
+    raw = np.fft.fftn(sum(rho.values()) / mean) / n**3 * phase
+    top_hat = _spread_window(1, n)
+    delta_k = raw / top_hat
+    widest = int(width.max())
+    if len(rho) == 1 and widest > 1:
+        # One leaf size everywhere (a uniform grid coarser than the analysis grid): its window is exact.
+        with np.errstate(invalid="ignore", divide="ignore"):
+            window = _spread_window(widest, n)
+            delta_k = np.where(window != 0.0, raw / window, np.nan)
+    elif widest > 1:
+        smooth = np.exp(-0.5 * (2.0 * np.pi * 2.0 * widest / n) ** 2 * (mx**2 + my**2 + mz**2))
+        field = np.real(np.fft.ifftn(np.fft.fftn(sum(rho.values())) * smooth))    # S, mass per analysis cell
+        for r in rho:
             if r == 1:
-                w = np.sinc(mi / n)
-            else:
-                big = r * s                          # k_i D / 2
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    w = np.where(mi == 0, 1.0, np.sinc(r * mi / n) * np.sin(big) / (r * np.sin(s)))
-            window *= w
-        return delta_k, window
+                continue
+            pick = width == r
+            volume = _assign(pos[pick], np.prod(dx[pick] * n, axis=1) if dx.ndim > 1 else (dx[pick] * n) ** 3,
+                             r, n).reshape(n, n, n)                               # analysis cells covered
+            fluct = np.fft.fftn((rho[r] - field * volume) / mean) / n**3 * phase
+            window = _spread_window(r, n)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                delta_k += np.where(window != 0.0, fluct * (1.0 / window - 1.0 / top_hat), np.nan)
+    delta_k[0, 0, 0] = 0.0                                    # delta = rho/mean - 1
+    raw[0, 0, 0] = 0.0
+    return delta_k, raw, n // (2 * widest)
+
+
+class EnzoData(StrataData):
+    """An ENZO output (its parameter file, e.g. RD0003/RD0003, with the .hierarchy text file and the .cpuNNNN
+    HDF5 grids beside it), read with h5py: the leaf cells of every level (cells not covered by a finer grid)
+    and the particles. ENZO's units (CosmologyGetUnits): Density in units of the comoving mean matter density
+    (Strata's code density), GasEnergy the specific internal energy in ENZO's constant velocity unit
+    1.22475e7 box sqrt(Omega_m) sqrt(1 + z_i) cm/s, computed here from its definition (L sqrt(4 pi G rho_m0)
+    sqrt(1 + z_i), Strata's constants), positions in box units, particle_mass the mass over the volume of a cell of the
+    particle's grid (in units of the mean matter density). T = (gamma - 1) mu m_H e / k_B with ENZO's Mu (0.6), the formula the
+    Strata snapshots use. Masses are converted to Strata's mass unit Omega_m rho_crit,0 L^3 (box mass 1)."""
+
+    source = "ENZO"
+
+    def __init__(self, path):
+        self.path = path
+        try:
+            self._read_enzo(path)
+        except OSError as err:
+            raise CosmologyError(f"{path}: {str(err).splitlines()[0]}") from None
+        except (KeyError, ValueError, IndexError) as err:
+            raise CosmologyError(f"{path}: malformed ENZO output ({err})") from None
+
+    @staticmethod
+    def _parameters(path):
+        out = {}
+        with open(path, errors="replace") as f:
+            for line in f:
+                line = line.split("//")[0]
+                if "=" in line and not line.lstrip().startswith("#"):
+                    key, value = line.split("=", 1)
+                    out[key.strip()] = value.strip()
+        return out
+
+    def _read_enzo(self, path):
+        p = self._parameters(path)
+        num = lambda key: [float(v) for v in p[key].split()]  # noqa: E731
+        self.redshift = num("CosmologyCurrentRedshift")[0]
+        self.scale_factor = 1.0 / (1.0 + self.redshift)
+        self.gamma = num("Gamma")[0]
+        self.mu = num("Mu")[0] if "Mu" in p else 0.6
+        self.omega_matter, self.omega_lambda = num("CosmologyOmegaMatterNow")[0], num("CosmologyOmegaLambdaNow")[0]
+        self.hubble, self.box = num("CosmologyHubbleConstantNow")[0], num("CosmologyComovingBoxSize")[0]
+        zi = num("CosmologyInitialRedshift")[0]
+        self.root_dims = np.array([int(v) for v in num("TopGridDimensions")], np.int64)
+        self.dimensionality = int(num("TopGridRank")[0])
+        self.cosmological = True
+        g_cgs = 6.67430e-8
+        rho_crit = 3.0 * (self.hubble * 3.2407792894443648e-18) ** 2 / (8.0 * np.pi * g_cgs)
+        rho_m0 = self.omega_matter * rho_crit
+        length = self.box * MPC_CM / self.hubble
+        velocity_unit = length * np.sqrt(4.0 * np.pi * g_cgs * rho_m0) * np.sqrt(1.0 + zi)
+        mass_unit_g = rho_m0 * length**3
+        self.mass_msun_h = mass_unit_g * self.hubble / MSUN_G
+        self.omega_baryon = None
+        # The hierarchy: one block per grid.
+        grids, current = [], None
+        with open(path + ".hierarchy", errors="replace") as f:
+            for line in f:
+                if line.startswith("Grid = "):
+                    current = {"id": int(line.split("=")[1])}
+                    grids.append(current)
+                elif current is not None and "=" in line and not line.startswith("Pointer"):
+                    key, value = line.split("=", 1)
+                    current[key.strip()] = value.strip()
+        directory = os.path.dirname(os.path.abspath(path))
+        for g in grids:
+            g["left"] = np.array([float(v) for v in g["GridLeftEdge"].split()])
+            g["right"] = np.array([float(v) for v in g["GridRightEdge"].split()])
+            start = np.array([int(v) for v in g["GridStartIndex"].split()])
+            end = np.array([int(v) for v in g["GridEndIndex"].split()])
+            g["dims"] = end - start + 1
+            g["dx"] = (g["right"] - g["left"]) / g["dims"]
+            g["level"] = int(round(np.log2((1.0 / self.root_dims[0]) / g["dx"][0])))
+            g["file"] = os.path.join(directory, os.path.basename(g["BaryonFileName"]))
+        centres, dxs, levels, rho, energy, dm_pos, dm_mass = [], [], [], [], [], [], []
+        handles = {}
+        try:
+            for g in grids:
+                f = handles.setdefault(g["file"], h5py.File(g["file"], "r"))
+                group = f[f"Grid{g['id']:08d}"]
+                nx, ny, nz = g["dims"]
+                idx = np.stack(np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")[::-1], axis=-1)
+                centre = g["left"] + (idx.reshape(-1, 3) + 0.5) * g["dx"]        # [z][y][x] order, x fastest
+                keep = np.ones(centre.shape[0], bool)
+                for child in grids:
+                    if child["level"] == g["level"] + 1:
+                        inside = np.all((centre >= child["left"]) & (centre < child["right"]), axis=1)
+                        keep &= ~inside
+                centres.append(centre[keep])
+                dxs.append(np.broadcast_to(g["dx"], (int(keep.sum()), 3)))
+                levels.append(np.full(int(keep.sum()), g["level"]))
+                rho.append(np.asarray(group["Density"][...], float).reshape(-1)[keep])
+                energy.append(np.asarray(group["GasEnergy"][...], float).reshape(-1)[keep])
+                if "particle_mass" in group and int(g.get("NumberOfParticles", "0")) > 0:
+                    dm_pos.append(np.stack([group[f"particle_position_{a}"][...] for a in "xyz"], axis=1))
+                    # ENZO's particle_mass is a density: the mass over the volume of a cell of the grid holding it.
+                    dm_mass.append(np.asarray(group["particle_mass"][...], float) * float(np.prod(g["dx"])))
+        finally:
+            for f in handles.values():
+                f.close()
+        centre = np.concatenate(centres)
+        dx = np.concatenate(dxs)
+        self.gas_pos = np.mod(centre, 1.0)
+        self.gas_dx = dx
+        self.gas_level = np.concatenate(levels)
+        self.gas_volume = np.prod(dx, axis=1)
+        density = np.concatenate(rho)
+        self.gas_density = density
+        self.gas_mass = density * self.gas_volume
+        self.gas_delta = density / (self.gas_mass.sum() / self.gas_volume.sum())
+        self.gas_temperature = (self.gamma - 1.0) * self.mu * M_H * np.concatenate(energy) * velocity_unit**2 / K_B
+        if dm_pos:
+            self.dm_pos = np.mod(np.concatenate(dm_pos), 1.0)
+            self.dm_mass = np.concatenate(dm_mass)
+        self.levels = int(self.gas_level.max()) + 1
+        self.cells_per_level = np.bincount(self.gas_level)            # leaf cells
+        self.grid_cells_per_level = np.bincount([g["level"] for g in grids],
+                                                weights=[float(np.prod(g["dims"])) for g in grids]).astype(int)
 
 
 class GadgetData(Data):
@@ -277,6 +457,8 @@ def load(path):
         raise CosmologyError(f"{path}: no such file")
     if os.path.isdir(path):
         raise CosmologyError(f"{path}: is a directory, not a snapshot file")
+    if os.path.exists(path + ".hierarchy"):
+        return EnzoData(path)
     try:
         with h5py.File(path, "r") as f:
             gadget = "Header" in f and "code" not in f.attrs
@@ -434,6 +616,24 @@ def temperature_stats(data):
         out["max_delta"] = float(data.gas_delta.max())
     out["max_T"] = float(t.max())
     return out
+
+
+def density_pdf(data, edges=None):
+    """The gas overdensity's PDF over the leaf cells (each at its own size): dict edges (log10 delta), mass
+    [bins] (mass fraction per bin) and volume [bins] (volume fraction per bin; SPH particles: volume m/rho).
+    Values outside the edges are left out (the fractions then sum to less than 1)."""
+    if not data.has_gas or data.gas_delta is None:
+        raise CosmologyError(f"{data.path}: no gas densities")
+    edges = np.round(np.arange(PHASE_DELTA[0], PHASE_DELTA[1] + 0.5 * PHASE_STEP, PHASE_STEP), 10) if edges is None \
+        else np.asarray(edges, float)
+    volume = getattr(data, "gas_volume", None)
+    if volume is None:
+        volume = data.gas_mass / data.gas_delta
+    with np.errstate(divide="ignore"):
+        x = np.log10(data.gas_delta)
+    mass = np.histogram(x, edges, weights=data.gas_mass)[0] / data.gas_mass.sum()
+    vol = np.histogram(x, edges, weights=volume)[0] / volume.sum()
+    return {"edges": edges, "mass": mass, "volume": vol}
 
 
 PHASE_DELTA = (-2.0, 4.5)

@@ -57,6 +57,9 @@ set_tests_properties(slow.amr_sedov PROPERTIES LABELS slow ENVIRONMENT "${STRATA
 # The Python tools (reader, plot.py, yt loader) on small snapshots written by the test itself.
 add_test(NAME unit.python_tools COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/test_tools.py)
 set_tests_properties(unit.python_tools PROPERTIES LABELS unit)
+# The cosmology analysis of AMR snapshots against independent computations (issue 18).
+add_test(NAME unit.cosmology_analysis COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/test_cosmology_analysis.py)
+set_tests_properties(unit.cosmology_analysis PROPERTIES LABELS unit)
 
 # Checkpoint/restart bit-identity, SIGTERM, SIGKILL during writes, hostile checkpoint files.
 add_test(NAME mpi.restart
