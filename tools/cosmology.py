@@ -334,6 +334,7 @@ class EnzoData(StrataData):
         rho_m0 = self.omega_matter * rho_crit
         length = self.box * MPC_CM / self.hubble
         velocity_unit = length * np.sqrt(4.0 * np.pi * g_cgs * rho_m0) * np.sqrt(1.0 + zi)
+        self.velocity_unit = velocity_unit
         mass_unit_g = rho_m0 * length**3
         self.mass_msun_h = mass_unit_g * self.hubble / MSUN_G
         self.omega_baryon = None

@@ -13,8 +13,9 @@
   over each leaf, so that the same field on the uniform finest grid (each leaf's value copied into the fine
   cells it covers) has exactly the same mass- and volume-weighted statistics; computed here with numpy on
   the uniform array, and by the tool on a uniform snapshot of it.
-- ENZO outputs: a synthetic ENZO hierarchy (two grids, one refined) read by the tool's EnzoData gives the
-  leaf cells, masses, temperatures and particles it holds.
+- ENZO outputs (EnzoData, on ENZO's reference run when present): the leaves tile the box, the gas holds
+  Omega_b/Omega_m and the particles Omega_CDM/Omega_m of the box's mass, and the temperature from GasEnergy
+  agrees with ENZO's own Temperature field.
 
 Shared helpers (the Strata and ENZO snapshot writers) live here, not in tools/test_tools.py.
 """
@@ -244,6 +245,33 @@ class LeafStatistics(TempDir):
         # Counting leaves instead of weighting them by their volume would not do: the check has teeth.
         counted = np.histogram(np.log10(amr.gas_delta), edges)[0] / amr.gas_delta.size
         self.assertGreater(np.abs(counted - want_volume).max(), 0.01)
+
+
+ENZO_RD = os.path.join(HERE, "..", "..", "shared", "reference", "enzo", "amr_cosmology", "RD0003", "RD0003")
+
+
+@unittest.skipUnless(os.path.exists(ENZO_RD), "ENZO reference run absent")
+class EnzoOutput(unittest.TestCase):
+    def test_leaves_masses_and_temperature(self):
+        data = cosmology.load(ENZO_RD)
+        self.assertIsInstance(data, cosmology.EnzoData)
+        self.assertAlmostEqual(data.gas_volume.sum(), 1.0, places=12)             # the leaves tile the box
+        # Measured: gas 0.164474 (Omega_b/Omega_m = 0.164552: ENZO's run conserves mass to 5e-4), DM exact.
+        self.assertAlmostEqual(data.gas_mass.sum() / (0.0441 / 0.268), 1.0, delta=1e-3)
+        self.assertAlmostEqual(data.dm_mass.sum() / (0.2239 / 0.268), 1.0, delta=1e-12)
+        self.assertEqual(len(data.dm_mass), 32768)
+        # ENZO's Temperature field (its own constants, floored at 1 K) against T from GasEnergy and Mu, on
+        # the leaves above 10 K; measured: median ratio 0.99945 (ENZO's rounded constants), limit 1e-3.
+        directory = os.path.dirname(ENZO_RD)
+        with h5py.File(os.path.join(directory, "RD0003.cpu0000"), "r") as f:
+            grid = f["Grid00000001"]
+            t_enzo = grid["Temperature"][...].ravel()
+            e = grid["GasEnergy"][...].ravel()
+        theirs = t_enzo[t_enzo > 10]
+        ratio = np.median(theirs / ((data.gamma - 1) * data.mu * cosmology.M_H * e[t_enzo > 10] * data.velocity_unit**2
+                                    / cosmology.K_B))
+        print(f"\nENZO Temperature / T(GasEnergy, Mu): median {ratio:.6f}")
+        self.assertAlmostEqual(ratio, 1.0, delta=1e-3)
 
 
 if __name__ == "__main__":
