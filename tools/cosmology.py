@@ -12,6 +12,7 @@ Run with Debian's /usr/bin/python3 (numpy, scipy, h5py, matplotlib):
     tools/cosmology.py profile out/snapshot_0010.h5 -o profile.png
     tools/cosmology.py history out/snapshot_*.h5 -o history.png [--csv history.csv]
     tools/cosmology.py compare-sph out/snapshot_z0.h5 [out/snapshot_*.h5 ...] --reference DIR -o OUTDIR
+    tools/cosmology.py compare-enzo --strata out/snapshot_000?.h5 --enzo RD000?/RD000? -o OUTDIR
     tools/cosmology.py mainjob OUTDIR          # OUTDIR/projection.png and OUTDIR/power_spectrum.png
 
 Every SNAP argument may also be a GADGET HDF5 snapshot (Header, PartType0 gas, PartType1 dark matter).
@@ -1077,6 +1078,168 @@ def compare_sph(z0, others, reference, outdir, linking=0.2, grid=64):
     return files
 
 
+# --- the ENZO comparison ----------------------------------------------------------------------------------
+def cells_per_level(data):
+    """Cells per level (all cells of each level's patches/grids, covered ones included), from the file."""
+    if isinstance(data, EnzoData):
+        return np.asarray(data.grid_cells_per_level)
+    with h5py.File(data.path, "r") as f:
+        levels = f["levels"]
+        return np.array([int(levels[str(L)]["offsets"][-1]) for L in range(int(levels.attrs["count"]))])
+
+
+def entropy_profile(prof, data):
+    """K = k_B T / n^(2/3) [keV cm^2] per shell, n = rho_gas,proper / (mu m_H), from the shell's gas density and
+    mass-weighted T (the Santa Barbara comparison's entropy, Frenk et al. 1999, up to its constant)."""
+    rho_m0 = data.omega_matter * 3.0 * (data.hubble * 3.2407792894443648e-18) ** 2 / (8.0 * np.pi * 6.67430e-8)
+    n = prof["rho_gas"] * rho_m0 * (1.0 + data.redshift) ** 3 / (data.mu * M_H)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return K_B * prof["T_gas"] / n ** (2.0 / 3.0) / 1.602176634e-9
+
+
+def compare_enzo(strata_paths, enzo_paths, outdir, linking=0.2, grid=64, strata_time=None, enzo_time=None):
+    """Figures and a table, Strata against ENZO from the same initial conditions: the last path of each list is
+    z = 0, the others (same redshifts, any order) give the temperature history."""
+    os.makedirs(outdir, exist_ok=True)
+    strata = [load(p) for p in strata_paths]
+    enzo = [load(p) for p in enzo_paths]
+    s0, e0 = min(strata, key=lambda d: d.redshift), min(enzo, key=lambda d: d.redshift)
+    mus = {d.mu for d in strata + enzo}
+    if len(mus) != 1:
+        raise CosmologyError(f"{s0.path}: the temperatures use different mu ({sorted(mus)}): compare with one mu")
+    mu = mus.pop()
+    files = {}
+    ps, pe = power_spectra(s0, grid), power_spectra(e0, grid)
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    for col, name in enumerate(("dm", "gas")):
+        ax, rx = axes[0, col], axes[1, col]
+        ax.loglog(pe["k_mean"], pe[f"P_{name}"], "k-", label="ENZO")
+        ax.loglog(ps["k_mean"], ps[f"P_{name}"], "C0-o", ms=3, label="Strata")
+        ax.set_title(f"{'dark matter' if name == 'dm' else 'gas'} P(k), z = {s0.redshift:.2f} ({grid}$^3$ grid)")
+        ax.set_ylabel(r"P(k) [(Mpc/h)$^3$]")
+        ax.legend(fontsize=8)
+        rx.semilogx(ps["k_mean"], ps[f"P_{name}"] / pe[f"P_{name}"], "C0-o", ms=3)
+        rx.axhline(1, color="k", lw=0.8)
+        rx.set_ylim(0.7, 1.3)
+        rx.set_ylabel("Strata / ENZO")
+        rx.set_xlabel("k [h/Mpc]")
+    fig.tight_layout()
+    files["power"] = _save(fig, os.path.join(outdir, "power_spectrum_enzo.png"))
+    hs, he = phase_histogram(s0), phase_histogram(e0)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), sharey=True)
+    im = _phase_axes(axes[0], he[0], he[1], he[2], f"ENZO, z = {e0.redshift:.2f} (mu = {mu})")
+    _phase_axes(axes[1], hs[0], hs[1], hs[2], f"Strata, z = {s0.redshift:.2f} (mu = {mu})")
+    fig.colorbar(im, ax=axes, label="gas mass fraction per 0.1 dex$^2$")
+    files["phase"] = _save(fig, os.path.join(outdir, "rho_T_enzo.png"))
+    rows_s = history_rows([d.path for d in strata])
+    rows_e = history_rows([d.path for d in enzo])
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    for rows, label, style in ((rows_e, "ENZO", "--"), (rows_s, "Strata", "-")):
+        ax.semilogy(1 + rows[:, 0], rows[:, 2], style + "o", color="C0", label=f"{label} mass-weighted mean")
+        ax.semilogy(1 + rows[:, 0], rows[:, 3], style + "s", color="C1", label=f"{label} median")
+    ax.set_xscale("log")
+    ax.invert_xaxis()
+    ax.set_xlabel("1 + z")
+    ax.set_ylabel(f"gas temperature [K] (mu = {mu})")
+    ax.set_title("gas temperature history")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    files["history"] = _save(fig, os.path.join(outdir, "temperature_history_enzo.png"))
+    halos_s, _ = halos_of(s0, linking)
+    halos_e, _ = halos_of(e0, linking)
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    for halos, data, style in ((halos_e, e0, "k-"), (halos_s, s0, "C0--")):
+        m, n = mass_function(halos["mass_msun_h"], data.box)
+        if m.size:
+            ax.step(m, n, style, where="post", label=f"{data.source} ({m.size} FOF halos)")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"M$_{FOF}$ [M$_\odot$/h]")
+    ax.set_ylabel(r"n(>M) [(Mpc/h)$^{-3}$]")
+    ax.set_title(f"cumulative FOF mass function (b = {linking}, >= {MIN_HALO} particles)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    files["halos"] = _save(fig, os.path.join(outdir, "halo_mass_function_enzo.png"))
+    profiles = {}
+    fig, axes = plt.subplots(3, 1, figsize=(6.4, 9), sharex=True)
+    for data, halos, style in ((e0, halos_e, "k-"), (s0, halos_s, "C0-o")):
+        prof = radial_profiles(data, halos["centre"][0], bins=16, rmin=0.002, rmax=0.1)
+        prof["K"] = entropy_profile(prof, data)
+        profiles[data.source] = prof
+        axes[0].loglog(prof["r"], prof["rho_gas"], style, ms=3, label=f"{data.source} ({halos['mass_msun_h'][0]:.3g} Msun/h)")
+        axes[1].loglog(prof["r"], prof["T_gas"], style, ms=3)
+        axes[2].loglog(prof["r"], prof["K"], style, ms=3)
+    axes[0].set_ylabel(r"gas $\rho / \langle\rho_m\rangle$")
+    axes[0].legend(fontsize=8)
+    axes[0].set_title("most massive FOF halo, z = 0")
+    axes[1].set_ylabel(f"mass-weighted T [K] (mu = {mu})")
+    axes[2].set_ylabel(r"K = k$_B$T n$^{-2/3}$ [keV cm$^2$]")
+    axes[2].set_xlabel("comoving r [Mpc/h]")
+    fig.tight_layout()
+    files["profile"] = _save(fig, os.path.join(outdir, "halo_profile_enzo.png"))
+    cs, ce = cells_per_level(s0), cells_per_level(e0)
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    levels = np.arange(max(cs.size, ce.size))
+    ax.bar(levels - 0.2, np.pad(ce, (0, levels.size - ce.size)), 0.4, color="k", label=f"ENZO ({ce.sum()} cells)")
+    ax.bar(levels + 0.2, np.pad(cs, (0, levels.size - cs.size)), 0.4, color="C0", label=f"Strata ({cs.sum()} cells)")
+    ax.set_yscale("log")
+    ax.set_xlabel("level")
+    ax.set_ylabel("cells (covered ones included)")
+    ax.set_title("cells per level at z = 0")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    files["levels"] = _save(fig, os.path.join(outdir, "cells_per_level_enzo.png"))
+    # the table
+    out = []
+
+    def row(what, e, s, fmt="{:.4g}"):
+        ratio = s / e if e not in (0, None) and np.isfinite(e) and np.isfinite(s) else float("nan")
+        out.append(f"| {what} | {fmt.format(e)} | {fmt.format(s)} | {ratio:.3f} |")
+
+    root_nyquist = np.pi * s0.root_dims[0] / s0.box
+    for name, kmax in (("dm", 2.0), ("gas", root_nyquist)):
+        keep = (ps["k_centre"] <= kmax * 1.0001) & np.isfinite(ps[f"P_{name}"]) & np.isfinite(pe[f"P_{name}"])
+        r = ps[f"P_{name}"][keep] / pe[f"P_{name}"][keep]
+        worst = int(np.argmax(np.abs(r - 1)))
+        out.append(f"| P_{name} Strata/ENZO up to k = {kmax:.2f} h/Mpc | worst bin k = {ps['k_centre'][keep][worst]:.3f} | "
+                   f"{r[worst]:.3f} | range {r.min():.3f}-{r.max():.3f} |")
+    for k in (0.196, 0.982, 1.963, 3.142):
+        for name in ("dm", "gas"):
+            e, kc = _bin_value(pe, f"P_{name}", k)
+            sv, _ = _bin_value(ps, f"P_{name}", k)
+            row(f"P_{name}(k = {kc:.3f} h/Mpc) [(Mpc/h)^3]", e, sv)
+    for zs, ze in zip(sorted(rows_s, key=lambda r: -r[0]), sorted(rows_e, key=lambda r: -r[0])):
+        row(f"z = {zs[0]:.2f}: mass-weighted mean T [K] (mu = {mu})", ze[2], zs[2])
+        row(f"z = {zs[0]:.2f}: median T [K]", ze[3], zs[3])
+        row(f"z = {zs[0]:.2f}: gas mass fraction with delta > 100", ze[4], zs[4])
+    row(f"FOF halos with >= {MIN_HALO} particles", len(halos_e["n"]), len(halos_s["n"]), "{:d}")
+    row("most massive FOF halo [Msun/h]", float(halos_e["mass_msun_h"][0]), float(halos_s["mass_msun_h"][0]), "{:.4g}")
+    for i in (1, 2):
+        if len(halos_e["n"]) > i and len(halos_s["n"]) > i:
+            row(f"FOF halo {i + 1} by mass [Msun/h]", float(halos_e["mass_msun_h"][i]), float(halos_s["mass_msun_h"][i]),
+                "{:.4g}")
+    for L in range(max(cs.size, ce.size)):
+        row(f"cells on level {L} at z = 0", int(ce[L]) if L < ce.size else 0, int(cs[L]) if L < cs.size else 0, "{:d}")
+    if strata_time and enzo_time:
+        row("wall time on 2 ranks [s]", enzo_time, strata_time, "{:.1f}")
+    pe_, ps_ = profiles["ENZO"], profiles["Strata"]
+    text = [f"Strata `{s0.path}` against ENZO `{e0.path}`, measured by tools/cosmology.py (P(k): {grid}^3 grid, "
+            f"windows divided out; T with mu = {mu} for both; FOF b = {linking}).", "",
+            "| quantity | ENZO | Strata | Strata / ENZO |", "|---|---|---|---|", *out, "",
+            "| r [Mpc/h] | ENZO rho_gas | Strata rho_gas | ENZO T [K] | Strata T [K] | ENZO K [keV cm^2] | Strata K |",
+            "|---|---|---|---|---|---|---|"]
+    for i in range(len(pe_["r"])):
+        text.append(f"| {pe_['r'][i]:.3f} | {pe_['rho_gas'][i]:.4g} | {ps_['rho_gas'][i]:.4g} | {pe_['T_gas'][i]:.4g} | "
+                    f"{ps_['T_gas'][i]:.4g} | {pe_['K'][i]:.4g} | {ps_['K'][i]:.4g} |")
+    table_path = os.path.join(outdir, "comparison_table_enzo.md")
+    with open(table_path, "w") as f:
+        f.write("\n".join(text) + "\n")
+    files["table"] = table_path
+    write_power_csv(os.path.join(outdir, "power_spectrum_strata_enzo_ic.csv"), ps, s0)
+    write_power_csv(os.path.join(outdir, "power_spectrum_enzo.csv"), pe, e0)
+    return files
+
+
 # --- command line -----------------------------------------------------------------------------------------
 def latest_snapshot(outdir):
     if not os.path.isdir(outdir):
@@ -1122,6 +1285,15 @@ def main(argv=None):
     p.add_argument("--reference", required=True, help="the reference folder (shared/reference/sph/lcdm_gas)")
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.add_argument("--linking", type=float, default=0.2)
+    p = sub.add_parser("compare-enzo", help="figures and table comparing Strata with ENZO from the same ICs",
+                       description="figures and comparison_table_enzo.md: Strata snapshots against ENZO outputs "
+                                   "(the parameter file of each, e.g. RD0003/RD0003) at the same redshifts")
+    p.add_argument("--strata", nargs="+", required=True, help="Strata snapshots (z = 0 and the history)")
+    p.add_argument("--enzo", nargs="+", required=True, help="ENZO outputs at the same redshifts")
+    p.add_argument("-o", "--output", required=True, help="output folder")
+    p.add_argument("--linking", type=float, default=0.2)
+    p.add_argument("--strata-time", type=float, help="Strata's wall time on 2 ranks [s], for the table")
+    p.add_argument("--enzo-time", type=float, help="ENZO's wall time on 2 ranks [s], for the table")
     p = sub.add_parser("mainjob", help="OUTDIR/projection.png and OUTDIR/power_spectrum.png from the last snapshot",
                        description="from the last snapshot_NNNN.h5 in OUTDIR, write projection.png and "
                                    "power_spectrum.png there")
@@ -1190,6 +1362,11 @@ def run(args):
         print(f"{args.output}: {len(rows)} snapshots")
     elif c == "compare-sph":
         files = compare_sph(args.snapshot, args.others, args.reference, args.output, args.linking)
+        for path in files.values():
+            print(path)
+    elif c == "compare-enzo":
+        files = compare_enzo(args.strata, args.enzo, args.output, args.linking, strata_time=args.strata_time,
+                             enzo_time=args.enzo_time)
         for path in files.values():
             print(path)
     elif c == "mainjob":
