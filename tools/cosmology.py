@@ -429,6 +429,9 @@ class GadgetData(Data):
                 self.mass_msun_h = 1e10
                 self.gamma = 5.0 / 3.0
                 self.mu = GADGET_MU
+                par = f["Parameters"].attrs if "Parameters" in f else head
+                self.omega_matter = float(par["Omega0"]) if "Omega0" in par else None
+                self.hubble = float(par["HubbleParam"]) if "HubbleParam" in par else None
 
                 def masses(group, ptype):
                     if "Masses" in f[group]:
@@ -936,10 +939,20 @@ def plot_profile(prof, data, halo_mass, out):
     return _save(fig, out)
 
 
-def history_rows(paths):
+def with_gadget_temperatures(data):
+    """A Data with its temperatures in GADGET's convention (mu = 0.58824 with m_p, the reference's), so that a
+    Strata run with another cosmology.mean_molecular_weight compares with one mu: T scales as mu m."""
+    if isinstance(data, GadgetData) or data.gas_temperature is None:
+        return data
+    data.gas_temperature = data.gas_temperature * (GADGET_MU * M_P) / (data.mu * M_H)
+    data.mu = GADGET_MU
+    return data
+
+
+def history_rows(paths, gadget_mu=False):
     rows = []
     for path in paths:
-        data = load(path)
+        data = with_gadget_temperatures(load(path)) if gadget_mu else load(path)
         if not data.has_gas:
             raise CosmologyError(f"{path}: no gas")
         stats = temperature_stats(data)
@@ -989,7 +1002,7 @@ def compare_sph(z0, others, reference, outdir, linking=0.2, grid=64):
     gadget_path = os.path.join(reference, "snapshot_z0.hdf5")
     if not os.path.exists(gadget_path):
         raise CosmologyError(f"{gadget_path}: no such file (--reference must be the lcdm_gas reference folder)")
-    strata, gadget = load(z0), GadgetData(gadget_path)
+    strata, gadget = with_gadget_temperatures(load(z0)), GadgetData(gadget_path)
     ps, pg = power_spectra(strata, grid), power_spectra(gadget, grid)
     ref_pk = reference_file(reference, "powerspec_z{z}.csv", 0.0)
     files = {}
@@ -1016,11 +1029,11 @@ def compare_sph(z0, others, reference, outdir, linking=0.2, grid=64):
     hg = phase_histogram(gadget)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), sharey=True)
     im = _phase_axes(axes[0], hg[0], hg[1], hg[2], f"GADGET-4 SPH, z = {gadget.redshift:.2f}")
-    _phase_axes(axes[1], hs[0], hs[1], hs[2], f"Strata, z = {strata.redshift:.2f}")
+    _phase_axes(axes[1], hs[0], hs[1], hs[2], f"Strata, z = {strata.redshift:.2f} (T with GADGET's mu)")
     fig.colorbar(im, ax=axes, label="gas mass fraction per 0.1 dex$^2$")
     files["phase"] = _save(fig, os.path.join(outdir, "rho_T_sph.png"))
     # temperature history
-    rows = history_rows([z0] + list(others))
+    rows = history_rows([z0] + list(others), gadget_mu=True)
     hist_g = read_gadget_history(reference)
     files["history"] = plot_history(rows, os.path.join(outdir, "temperature_history_sph.png"), hist_g)
     # halos
@@ -1039,6 +1052,25 @@ def compare_sph(z0, others, reference, outdir, linking=0.2, grid=64):
     ax.legend(fontsize=8)
     fig.tight_layout()
     files["halos"] = _save(fig, os.path.join(outdir, "halo_mass_function_sph.png"))
+    # the most massive halo's profiles
+    profiles = {}
+    fig, axes = plt.subplots(3, 1, figsize=(6.4, 9), sharex=True)
+    for data, halos, style in ((gadget, halos_g, "k-"), (strata, halos_s, "C0-o")):
+        prof = radial_profiles(data, halos["centre"][0], bins=16, rmin=0.004, rmax=0.1)
+        prof["K"] = entropy_profile(prof, data)
+        profiles[data.source] = prof
+        label = f"{data.source} ({halos['mass_msun_h'][0]:.3g} Msun/h)"
+        axes[0].loglog(prof["r"], prof["rho_gas"], style, ms=3, label=label)
+        axes[1].loglog(prof["r"], prof["T_gas"], style, ms=3)
+        axes[2].loglog(prof["r"], prof["K"], style, ms=3)
+    axes[0].set_ylabel(r"gas $\rho / \langle\rho_m\rangle$")
+    axes[0].legend(fontsize=8)
+    axes[0].set_title(f"most massive FOF halo, z = {strata.redshift:.2f}")
+    axes[1].set_ylabel(f"mass-weighted T [K] (mu = {GADGET_MU:.4f})")
+    axes[2].set_ylabel(r"K = k$_B$T n$^{-2/3}$ [keV cm$^2$]")
+    axes[2].set_xlabel("comoving r [Mpc/h]")
+    fig.tight_layout()
+    files["profile"] = _save(fig, os.path.join(outdir, "halo_profile_sph.png"))
     # table
     ts, tg = temperature_stats(strata), temperature_stats(gadget)
     rows_md = []
@@ -1052,8 +1084,11 @@ def compare_sph(z0, others, reference, outdir, linking=0.2, grid=64):
             g, kc = _bin_value(pg, f"P_{name}", k)
             s, _ = _bin_value(ps, f"P_{name}", k)
             row(f"P_{name}(k = {kc:.3f} h/Mpc) [(Mpc/h)^3]", g, s)
-    row("gas mass-weighted mean T [K]", tg["T_mean"], ts["T_mean"])
+    row(f"gas mass-weighted mean T [K] (mu = {GADGET_MU:.5f})", tg["T_mean"], ts["T_mean"])
     row("gas median T [K]", tg["T_median"], ts["T_median"])
+    row("gas mass-weighted mean specific internal energy [cm^2/s^2]",
+        tg["T_mean"] * K_B / ((gadget.gamma - 1) * GADGET_MU * M_P), ts["T_mean"] * K_B / ((strata.gamma - 1) * GADGET_MU * M_P),
+        "{:.4g}")
     row("gas mass fraction with delta > 100", tg["f_delta_gt100"], ts["f_delta_gt100"])
     row("maximum gas delta", tg["max_delta"], ts["max_delta"])
     row(f"FOF halos with >= {MIN_HALO} particles", len(halos_g["n"]), len(halos_s["n"]), "{:d}")
@@ -1064,10 +1099,17 @@ def compare_sph(z0, others, reference, outdir, linking=0.2, grid=64):
             float((halos_s["mass_msun_h"] > mcut).sum()) / strata.box**3, "{:.3e}")
     text = [f"Strata `{z0}` (z = {strata.redshift:.3f}) against GADGET-4 SPH `{gadget_path}` (z = "
             f"{gadget.redshift:.3f}), both measured by tools/cosmology.py with the same conventions "
-            f"(P(k): {grid}^3 grid, window divided out, no shot-noise subtraction; GADGET T with mu = {GADGET_MU:.5f}).",
+            f"(P(k): {grid}^3 grid, windows divided out (gas leaves each with their own), no shot-noise subtraction; "
+            f"T of both with GADGET's mu = {GADGET_MU:.5f} and m_p).",
             "", "| quantity | GADGET-4 SPH | Strata | Strata / GADGET |", "|---|---|---|---|", *rows_md, ""]
     if ref_pk:
         text.append(f"GADGET P(k) reference file: `{ref_pk}`.")
+    pg_, ps_ = profiles["GADGET"], profiles["Strata"]
+    text += ["", "| r [Mpc/h] | GADGET rho_gas | Strata rho_gas | GADGET T [K] | Strata T [K] | GADGET K [keV cm^2] | "
+             "Strata K |", "|---|---|---|---|---|---|---|"]
+    for i in range(len(pg_["r"])):
+        text.append(f"| {pg_['r'][i]:.3f} | {pg_['rho_gas'][i]:.4g} | {ps_['rho_gas'][i]:.4g} | {pg_['T_gas'][i]:.4g} | "
+                    f"{ps_['T_gas'][i]:.4g} | {pg_['K'][i]:.4g} | {ps_['K'][i]:.4g} |")
     if len(rows):
         text += ["", "| z | Strata T_mean [K] | Strata T_median [K] | Strata f(delta > 100) |", "|---|---|---|---|"]
         text += [f"| {r[0]:.3f} | {r[2]:.4g} | {r[3]:.4g} | {r[4]:.4g} |" for r in rows]
