@@ -12,6 +12,7 @@ Run with Debian's /usr/bin/python3 (numpy, scipy, h5py, matplotlib):
     tools/cosmology.py profile out/snapshot_0010.h5 -o profile.png
     tools/cosmology.py history out/snapshot_*.h5 -o history.png [--csv history.csv]
     tools/cosmology.py compare-sph out/snapshot_z0.h5 [out/snapshot_*.h5 ...] --reference DIR -o OUTDIR
+    tools/cosmology.py compare-enzo --strata out/snapshot_000?.h5 --enzo RD000?/RD000? -o OUTDIR
     tools/cosmology.py mainjob OUTDIR          # OUTDIR/projection.png and OUTDIR/power_spectrum.png
 
 Every SNAP argument may also be a GADGET HDF5 snapshot (Header, PartType0 gas, PartType1 dark matter).
@@ -28,18 +29,22 @@ Conventions (those of the GADGET reference in shared/reference/sph/lcdm_gas, REA
   n k_f (n = 1..N/2; the bin of a mode is round(|k|/k_f)), k in h/Mpc, P in (Mpc/h)^3, no shot-noise
   subtraction. Particles (dark matter, SPH gas) are deposited with cloud-in-cell (Hockney & Eastwood
   1981), W = prod_i sinc^2(k_i L/2N) per axis.
-- Gas from the grid (the documented equivalent of CIC for a finite-volume field): a Strata cell value
-  is the average of the density over the cell, so each leaf cell's mass is assigned to the analysis
-  cell that contains it (a leaf no larger than an analysis cell lies inside exactly one when N is a
-  multiple of the root grid) and a leaf larger than an analysis cell is spread evenly over the r^3
-  analysis cells it covers. The mass is conserved exactly. The window is that of the cell average
-  at the coarser of the two resolutions: W = prod_i sinc(k_i D/2) sin(k_i D/2) / (r sin(k_i L/2N)),
-  D = r L/N the root cell, r = max(1, N / root cells); for r = 1 this is the top-hat sinc(k_i L/2N).
-  A sinusoidal density stored as exact cell averages is then recovered exactly (tools/test_tools.py).
+- Gas from the grid (the documented equivalent of CIC for a finite-volume field): a cell value is the
+  average of the density over the cell. Leaves no larger than an analysis cell (they nest in exactly one
+  when N is a multiple of the root grid) are summed into the analysis cell that holds them: that is the exact
+  analysis-cell average of the field over them, window prod_i sinc(k_i L/2N) whatever their own size. A leaf
+  r > 1 analysis cells wide is spread evenly over its r^3 analysis cells, window
+  prod_i sinc(k_i r L/2N) sin(k_i r L/2N) / (r sin(k_i L/2N)). The field is the sum of these parts, one per
+  leaf size, and each part is divided by its own window (leaf_delta_k; until issue 18 every mode was divided
+  by the root cell's window, which over-corrected the mass in refined cells: 2.4x the dark matter's power at
+  the root Nyquist of box32). Mass is conserved exactly; a sinusoid stored as exact cell averages is
+  recovered exactly, and an AMR snapshot gives the P(k) of the same field on a uniform grid at its finest
+  resolution (tools/test_cosmology_analysis.py).
   The analysis cells are centred on (j + 1/2) L/N, so delta_k is multiplied by exp(-i k.(1,1,1) L/2N) to
   refer it to the same origin as the particle grid (this matters only for the total-matter cross term).
-  When N and the root grid are not commensurate, leaf centres are deposited with CIC instead. With a
-  root grid coarser than N, the gas bins beyond the root Nyquist wave number are NaN (only images).
+  When N and the root grid are not commensurate, leaf centres are deposited with CIC instead. Gas bins
+  beyond the Nyquist wave number of the widest leaf (the root's, when root leaves remain and the root grid
+  is coarser than N) are NaN: there that part holds only images.
   Total matter: delta_k = f_gas delta_gas,k + f_dm delta_dm,k (mass fractions), each window-corrected.
 - FOF: friends-of-friends (Davis, Efstathiou, Frenk & White 1985, ApJ 292, 371) with periodic wrap,
   linking length b times the mean interparticle spacing (box / N_p^(1/3)), at least 20 particles.
@@ -181,46 +186,223 @@ class StrataData(Data):
             raise CosmologyError(f"{self.path}: a power spectrum needs a 3D snapshot (this one is "
                                  f"{self.dimensionality}D)")
         root = int(self.root_dims[0])
-        if not np.all(self.root_dims == root):
+        if not np.all(self.root_dims == root) or (n % root and root % n):
             return cic_delta_k(self.gas_pos, self.gas_mass, n)
-        if n % root == 0:
-            r = n // root
-        elif root % n == 0:
-            r = 1
+        corrected, raw, self.gas_valid_bins = leaf_delta_k(self.gas_pos, self.gas_dx[:, 0], self.gas_mass, n)
+        # (delta_k, window) as for particles: the raw modes and the effective window, raw / corrected (with one
+        # leaf size exactly that size's window; with several, the mode's mixture of theirs).
+        with np.errstate(invalid="ignore", divide="ignore"):
+            window = np.where(np.abs(corrected) > 0, raw / corrected, 1.0)
+        return raw, window
+
+
+def _spread_window(r, n):
+    """Window, relative to the continuous field, of cell averages over cells r analysis cells wide spread
+    evenly onto their r^3 analysis cells of an n^3 grid (r = 1: the analysis cells' own top hat)."""
+    m = mode_numbers(n)
+    window = np.ones((n, n, n))
+    for mi in np.meshgrid(m, m, m, indexing="ij"):
+        s = np.pi * mi / n                                    # k_i L / 2N
+        if r == 1:
+            w = np.sinc(mi / n)
         else:
-            return cic_delta_k(self.gas_pos, self.gas_mass, n)
-        rho = np.zeros(n**3)
-        cell = np.floor(self.gas_pos * n + 1e-9).astype(np.int64) % n      # the analysis cell of the leaf centre
-        leaf_cells = np.rint(self.gas_dx[:, 0] * n).astype(np.int64)        # analysis cells per leaf side
-        small = leaf_cells <= 1
-        flat = (cell[small, 2] * n + cell[small, 1]) * n + cell[small, 0]
-        rho += np.bincount(flat, weights=self.gas_mass[small], minlength=n**3)
-        for size in np.unique(leaf_cells[~small]):
-            pick = leaf_cells == size
-            first = np.floor(self.gas_pos[pick] * n - size / 2.0 + 0.5).astype(np.int64)
-            share = self.gas_mass[pick] / size**3
-            for dz in range(size):
-                for dy in range(size):
-                    for dx in range(size):
-                        c = (first + np.array([dx, dy, dz])) % n
-                        rho += np.bincount((c[:, 2] * n + c[:, 1]) * n + c[:, 0], weights=share, minlength=n**3)
-        rho = rho.reshape(n, n, n)
-        delta_k = np.fft.fftn(rho / rho.mean() - 1.0) / n**3
-        self.gas_valid_bins = n // 2 if r == 1 else root // 2
-        m = mode_numbers(n)
-        mz, my, mx = np.meshgrid(m, m, m, indexing="ij")
-        delta_k *= np.exp(-1j * np.pi * (mx + my + mz) / n)     # cell centres (j + 1/2)/n -> origin of the nodes
-        window = np.ones((n, n, n))
-        for axis, mi in enumerate(np.meshgrid(m, m, m, indexing="ij")):
-            s = np.pi * mi / n                       # k_i L / 2N
+            with np.errstate(invalid="ignore", divide="ignore"):
+                w = np.where(mi == 0, 1.0, np.sinc(r * mi / n) * np.sin(r * s) / (r * np.sin(s)))
+        window *= w
+    return window
+
+
+def _assign(pos, weight, r, n):
+    """Sum of `weight` per analysis cell [n^3]: leaves no wider than an analysis cell (r = 1) into the cell that
+    holds their centre, leaves r > 1 analysis cells wide spread evenly over their r^3 cells."""
+    out = np.zeros(n**3)
+    if r == 1:
+        cell = np.floor(pos * n + 1e-9).astype(np.int64) % n
+        out += np.bincount((cell[:, 2] * n + cell[:, 1]) * n + cell[:, 0], weights=weight, minlength=n**3)
+        return out
+    first = np.floor(pos * n - r / 2.0 + 0.5).astype(np.int64)
+    share = weight / r**3
+    for dz in range(r):
+        for dy in range(r):
+            for dx in range(r):
+                c = (first + np.array([dx, dy, dz])) % n
+                out += np.bincount((c[:, 2] * n + c[:, 1]) * n + c[:, 0], weights=share, minlength=n**3)
+    return out
+
+
+def leaf_delta_k(pos, dx, mass, n):
+    """The gas overdensity's Fourier modes on an n^3 analysis grid from leaf cells of any size. Returns
+    (delta_k window-corrected [n, n, n], FFT order, divided by n^3; the same uncorrected; the number of valid
+    bins, n/2 / (the widest leaf in analysis cells)).
+
+    Every leaf's mass goes onto the analysis grid (_assign): a leaf no wider than an analysis cell (they nest
+    in one when n is a multiple of the root grid and the refinement ratio 2) into the cell that holds it, so
+    that cell holds the exact analysis-cell average of the field over those leaves, whatever their size; a
+    leaf r > 1 analysis cells wide spread evenly over its r^3 cells. The raw field is divided by the analysis
+    cells' top hat, sinc(k_i L/2N) per axis: that is exact for the mass in leaves up to an analysis cell
+    (refined cells), where the previous correction divided every mode by the root cell's window and so
+    over-corrected them. Leaves wider than an analysis cell have lost their sub-cell structure: that part is
+    restored with their own window W_r = sinc(k_i r L/2N) sin(r k_i L/2N) / (r sin(k_i L/2N)), applied to
+    their fluctuation about a smooth field S (the raw field smoothed by a Gaussian of twice the widest leaf):
+        delta_k = raw / sinc + sum_r FFT(rho_r - S vol_r) (1/W_r - 1/sinc),
+    rho_r and vol_r the mass and volume of the r-wide leaves per analysis cell. Using the fluctuation about S,
+    not rho_r itself, keeps the edges of the regions the r-wide leaves cover (a jump of the whole density)
+    out of the deconvolution, whose images would otherwise swamp the bins near their Nyquist; S, smooth, has
+    no sub-cell structure to restore. With one leaf size everywhere, delta_k = raw / W_r exactly.
+    tools/test_cosmology_analysis.py checks the result against the same
+    field on a uniform grid at the finest resolution."""
+    m = mode_numbers(n)
+    mz, my, mx = np.meshgrid(m, m, m, indexing="ij")
+    phase = np.exp(-1j * np.pi * (mx + my + mz) / n)        # cell centres (j + 1/2)/n -> origin of the nodes
+    width = np.rint(dx * n).astype(np.int64)                 # analysis cells per leaf side
+    width[dx * n <= 1.0 + 1e-9] = 1
+    mean = float(mass.sum()) / n**3
+    rho = {int(r): _assign(pos[width == r], mass[width == r], int(r), n).reshape(n, n, n) for r in np.unique(width)}
+    raw = np.fft.fftn(sum(rho.values()) / mean) / n**3 * phase
+    top_hat = _spread_window(1, n)
+    delta_k = raw / top_hat
+    widest = int(width.max())
+    if len(rho) == 1 and widest > 1:
+        # One leaf size everywhere (a uniform grid coarser than the analysis grid): its window is exact.
+        with np.errstate(invalid="ignore", divide="ignore"):
+            window = _spread_window(widest, n)
+            delta_k = np.where(window != 0.0, raw / window, np.nan)
+    elif widest > 1:
+        smooth = np.exp(-0.5 * (2.0 * np.pi * 2.0 * widest / n) ** 2 * (mx**2 + my**2 + mz**2))
+        field = np.real(np.fft.ifftn(np.fft.fftn(sum(rho.values())) * smooth))    # S, mass per analysis cell
+        for r in rho:
             if r == 1:
-                w = np.sinc(mi / n)
-            else:
-                big = r * s                          # k_i D / 2
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    w = np.where(mi == 0, 1.0, np.sinc(r * mi / n) * np.sin(big) / (r * np.sin(s)))
-            window *= w
-        return delta_k, window
+                continue
+            pick = width == r
+            volume = _assign(pos[pick], np.prod(dx[pick] * n, axis=1) if dx.ndim > 1 else (dx[pick] * n) ** 3,
+                             r, n).reshape(n, n, n)                               # analysis cells covered
+            fluct = np.fft.fftn((rho[r] - field * volume) / mean) / n**3 * phase
+            window = _spread_window(r, n)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                delta_k += np.where(window != 0.0, fluct * (1.0 / window - 1.0 / top_hat), np.nan)
+    delta_k[0, 0, 0] = 0.0                                    # delta = rho/mean - 1
+    raw[0, 0, 0] = 0.0
+    return delta_k, raw, n // (2 * widest)
+
+
+class EnzoData(StrataData):
+    """An ENZO output (its parameter file, e.g. RD0003/RD0003, with the .hierarchy text file and the .cpuNNNN
+    HDF5 grids beside it), read with h5py: the leaf cells of every level (cells not covered by a finer grid)
+    and the particles. ENZO's units (CosmologyGetUnits): Density in units of the comoving mean matter density
+    (Strata's code density), GasEnergy the specific internal energy in ENZO's constant velocity unit
+    1.22475e7 box sqrt(Omega_m) sqrt(1 + z_i) cm/s, computed here from its definition (L sqrt(4 pi G rho_m0)
+    sqrt(1 + z_i), Strata's constants), positions in box units, particle_mass the mass over the volume of a cell of the
+    particle's grid (in units of the mean matter density). T = (gamma - 1) mu m_H e / k_B with ENZO's Mu (0.6), the formula the
+    Strata snapshots use. Masses are converted to Strata's mass unit Omega_m rho_crit,0 L^3 (box mass 1)."""
+
+    source = "ENZO"
+
+    def __init__(self, path):
+        self.path = path
+        try:
+            self._read_enzo(path)
+        except OSError as err:
+            raise CosmologyError(f"{path}: {str(err).splitlines()[0]}") from None
+        except (KeyError, ValueError, IndexError) as err:
+            raise CosmologyError(f"{path}: malformed ENZO output ({err})") from None
+
+    @staticmethod
+    def _parameters(path):
+        out = {}
+        with open(path, errors="replace") as f:
+            for line in f:
+                line = line.split("//")[0]
+                if "=" in line and not line.lstrip().startswith("#"):
+                    key, value = line.split("=", 1)
+                    out[key.strip()] = value.strip()
+        return out
+
+    def _read_enzo(self, path):
+        p = self._parameters(path)
+        num = lambda key: [float(v) for v in p[key].split()]  # noqa: E731
+        self.redshift = num("CosmologyCurrentRedshift")[0]
+        self.scale_factor = 1.0 / (1.0 + self.redshift)
+        self.gamma = num("Gamma")[0]
+        self.mu = num("Mu")[0] if "Mu" in p else 0.6
+        self.omega_matter, self.omega_lambda = num("CosmologyOmegaMatterNow")[0], num("CosmologyOmegaLambdaNow")[0]
+        self.hubble, self.box = num("CosmologyHubbleConstantNow")[0], num("CosmologyComovingBoxSize")[0]
+        zi = num("CosmologyInitialRedshift")[0]
+        self.root_dims = np.array([int(v) for v in num("TopGridDimensions")], np.int64)
+        self.dimensionality = int(num("TopGridRank")[0])
+        self.cosmological = True
+        g_cgs = 6.67430e-8
+        rho_crit = 3.0 * (self.hubble * 3.2407792894443648e-18) ** 2 / (8.0 * np.pi * g_cgs)
+        rho_m0 = self.omega_matter * rho_crit
+        length = self.box * MPC_CM / self.hubble
+        velocity_unit = length * np.sqrt(4.0 * np.pi * g_cgs * rho_m0) * np.sqrt(1.0 + zi)
+        self.velocity_unit = velocity_unit
+        mass_unit_g = rho_m0 * length**3
+        self.mass_msun_h = mass_unit_g * self.hubble / MSUN_G
+        self.omega_baryon = None
+        # The hierarchy: one block per grid.
+        grids, current = [], None
+        with open(path + ".hierarchy", errors="replace") as f:
+            for line in f:
+                if line.startswith("Grid = "):
+                    current = {"id": int(line.split("=")[1])}
+                    grids.append(current)
+                elif current is not None and "=" in line and not line.startswith("Pointer"):
+                    key, value = line.split("=", 1)
+                    current[key.strip()] = value.strip()
+        directory = os.path.dirname(os.path.abspath(path))
+        for g in grids:
+            g["left"] = np.array([float(v) for v in g["GridLeftEdge"].split()])
+            g["right"] = np.array([float(v) for v in g["GridRightEdge"].split()])
+            start = np.array([int(v) for v in g["GridStartIndex"].split()])
+            end = np.array([int(v) for v in g["GridEndIndex"].split()])
+            g["dims"] = end - start + 1
+            g["dx"] = (g["right"] - g["left"]) / g["dims"]
+            g["level"] = int(round(np.log2((1.0 / self.root_dims[0]) / g["dx"][0])))
+            g["file"] = os.path.join(directory, os.path.basename(g["BaryonFileName"]))
+        centres, dxs, levels, rho, energy, dm_pos, dm_mass = [], [], [], [], [], [], []
+        handles = {}
+        try:
+            for g in grids:
+                f = handles.setdefault(g["file"], h5py.File(g["file"], "r"))
+                group = f[f"Grid{g['id']:08d}"]
+                nx, ny, nz = g["dims"]
+                idx = np.stack(np.meshgrid(np.arange(nz), np.arange(ny), np.arange(nx), indexing="ij")[::-1], axis=-1)
+                centre = g["left"] + (idx.reshape(-1, 3) + 0.5) * g["dx"]        # [z][y][x] order, x fastest
+                keep = np.ones(centre.shape[0], bool)
+                for child in grids:
+                    if child["level"] == g["level"] + 1:
+                        inside = np.all((centre >= child["left"]) & (centre < child["right"]), axis=1)
+                        keep &= ~inside
+                centres.append(centre[keep])
+                dxs.append(np.broadcast_to(g["dx"], (int(keep.sum()), 3)))
+                levels.append(np.full(int(keep.sum()), g["level"]))
+                rho.append(np.asarray(group["Density"][...], float).reshape(-1)[keep])
+                energy.append(np.asarray(group["GasEnergy"][...], float).reshape(-1)[keep])
+                if "particle_mass" in group and int(g.get("NumberOfParticles", "0")) > 0:
+                    dm_pos.append(np.stack([group[f"particle_position_{a}"][...] for a in "xyz"], axis=1))
+                    # ENZO's particle_mass is a density: the mass over the volume of a cell of the grid holding it.
+                    dm_mass.append(np.asarray(group["particle_mass"][...], float) * float(np.prod(g["dx"])))
+        finally:
+            for f in handles.values():
+                f.close()
+        centre = np.concatenate(centres)
+        dx = np.concatenate(dxs)
+        self.gas_pos = np.mod(centre, 1.0)
+        self.gas_dx = dx
+        self.gas_level = np.concatenate(levels)
+        self.gas_volume = np.prod(dx, axis=1)
+        density = np.concatenate(rho)
+        self.gas_density = density
+        self.gas_mass = density * self.gas_volume
+        self.gas_delta = density / (self.gas_mass.sum() / self.gas_volume.sum())
+        self.gas_temperature = (self.gamma - 1.0) * self.mu * M_H * np.concatenate(energy) * velocity_unit**2 / K_B
+        if dm_pos:
+            self.dm_pos = np.mod(np.concatenate(dm_pos), 1.0)
+            self.dm_mass = np.concatenate(dm_mass)
+        self.levels = int(self.gas_level.max()) + 1
+        self.cells_per_level = np.bincount(self.gas_level)            # leaf cells
+        self.grid_cells_per_level = np.bincount([g["level"] for g in grids],
+                                                weights=[float(np.prod(g["dims"])) for g in grids]).astype(int)
 
 
 class GadgetData(Data):
@@ -247,6 +429,9 @@ class GadgetData(Data):
                 self.mass_msun_h = 1e10
                 self.gamma = 5.0 / 3.0
                 self.mu = GADGET_MU
+                par = f["Parameters"].attrs if "Parameters" in f else head
+                self.omega_matter = float(par["Omega0"]) if "Omega0" in par else None
+                self.hubble = float(par["HubbleParam"]) if "HubbleParam" in par else None
 
                 def masses(group, ptype):
                     if "Masses" in f[group]:
@@ -277,6 +462,8 @@ def load(path):
         raise CosmologyError(f"{path}: no such file")
     if os.path.isdir(path):
         raise CosmologyError(f"{path}: is a directory, not a snapshot file")
+    if os.path.exists(path + ".hierarchy"):
+        return EnzoData(path)
     try:
         with h5py.File(path, "r") as f:
             gadget = "Header" in f and "code" not in f.attrs
@@ -434,6 +621,24 @@ def temperature_stats(data):
         out["max_delta"] = float(data.gas_delta.max())
     out["max_T"] = float(t.max())
     return out
+
+
+def density_pdf(data, edges=None):
+    """The gas overdensity's PDF over the leaf cells (each at its own size): dict edges (log10 delta), mass
+    [bins] (mass fraction per bin) and volume [bins] (volume fraction per bin; SPH particles: volume m/rho).
+    Values outside the edges are left out (the fractions then sum to less than 1)."""
+    if not data.has_gas or data.gas_delta is None:
+        raise CosmologyError(f"{data.path}: no gas densities")
+    edges = np.round(np.arange(PHASE_DELTA[0], PHASE_DELTA[1] + 0.5 * PHASE_STEP, PHASE_STEP), 10) if edges is None \
+        else np.asarray(edges, float)
+    volume = getattr(data, "gas_volume", None)
+    if volume is None:
+        volume = data.gas_mass / data.gas_delta
+    with np.errstate(divide="ignore"):
+        x = np.log10(data.gas_delta)
+    mass = np.histogram(x, edges, weights=data.gas_mass)[0] / data.gas_mass.sum()
+    vol = np.histogram(x, edges, weights=volume)[0] / volume.sum()
+    return {"edges": edges, "mass": mass, "volume": vol}
 
 
 PHASE_DELTA = (-2.0, 4.5)
@@ -734,10 +939,20 @@ def plot_profile(prof, data, halo_mass, out):
     return _save(fig, out)
 
 
-def history_rows(paths):
+def with_gadget_temperatures(data):
+    """A Data with its temperatures in GADGET's convention (mu = 0.58824 with m_p, the reference's), so that a
+    Strata run with another cosmology.mean_molecular_weight compares with one mu: T scales as mu m."""
+    if isinstance(data, GadgetData) or data.gas_temperature is None:
+        return data
+    data.gas_temperature = data.gas_temperature * (GADGET_MU * M_P) / (data.mu * M_H)
+    data.mu = GADGET_MU
+    return data
+
+
+def history_rows(paths, gadget_mu=False):
     rows = []
     for path in paths:
-        data = load(path)
+        data = with_gadget_temperatures(load(path)) if gadget_mu else load(path)
         if not data.has_gas:
             raise CosmologyError(f"{path}: no gas")
         stats = temperature_stats(data)
@@ -787,7 +1002,7 @@ def compare_sph(z0, others, reference, outdir, linking=0.2, grid=64):
     gadget_path = os.path.join(reference, "snapshot_z0.hdf5")
     if not os.path.exists(gadget_path):
         raise CosmologyError(f"{gadget_path}: no such file (--reference must be the lcdm_gas reference folder)")
-    strata, gadget = load(z0), GadgetData(gadget_path)
+    strata, gadget = with_gadget_temperatures(load(z0)), GadgetData(gadget_path)
     ps, pg = power_spectra(strata, grid), power_spectra(gadget, grid)
     ref_pk = reference_file(reference, "powerspec_z{z}.csv", 0.0)
     files = {}
@@ -814,11 +1029,11 @@ def compare_sph(z0, others, reference, outdir, linking=0.2, grid=64):
     hg = phase_histogram(gadget)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), sharey=True)
     im = _phase_axes(axes[0], hg[0], hg[1], hg[2], f"GADGET-4 SPH, z = {gadget.redshift:.2f}")
-    _phase_axes(axes[1], hs[0], hs[1], hs[2], f"Strata, z = {strata.redshift:.2f}")
+    _phase_axes(axes[1], hs[0], hs[1], hs[2], f"Strata, z = {strata.redshift:.2f} (T with GADGET's mu)")
     fig.colorbar(im, ax=axes, label="gas mass fraction per 0.1 dex$^2$")
     files["phase"] = _save(fig, os.path.join(outdir, "rho_T_sph.png"))
     # temperature history
-    rows = history_rows([z0] + list(others))
+    rows = history_rows([z0] + list(others), gadget_mu=True)
     hist_g = read_gadget_history(reference)
     files["history"] = plot_history(rows, os.path.join(outdir, "temperature_history_sph.png"), hist_g)
     # halos
@@ -837,6 +1052,25 @@ def compare_sph(z0, others, reference, outdir, linking=0.2, grid=64):
     ax.legend(fontsize=8)
     fig.tight_layout()
     files["halos"] = _save(fig, os.path.join(outdir, "halo_mass_function_sph.png"))
+    # the most massive halo's profiles
+    profiles = {}
+    fig, axes = plt.subplots(3, 1, figsize=(6.4, 9), sharex=True)
+    for data, halos, style in ((gadget, halos_g, "k-"), (strata, halos_s, "C0-o")):
+        prof = radial_profiles(data, halos["centre"][0], bins=16, rmin=0.004, rmax=0.1)
+        prof["K"] = entropy_profile(prof, data)
+        profiles[data.source] = prof
+        label = f"{data.source} ({halos['mass_msun_h'][0]:.3g} Msun/h)"
+        axes[0].loglog(prof["r"], prof["rho_gas"], style, ms=3, label=label)
+        axes[1].loglog(prof["r"], prof["T_gas"], style, ms=3)
+        axes[2].loglog(prof["r"], prof["K"], style, ms=3)
+    axes[0].set_ylabel(r"gas $\rho / \langle\rho_m\rangle$")
+    axes[0].legend(fontsize=8)
+    axes[0].set_title(f"most massive FOF halo, z = {strata.redshift:.2f}")
+    axes[1].set_ylabel(f"mass-weighted T [K] (mu = {GADGET_MU:.4f})")
+    axes[2].set_ylabel(r"K = k$_B$T n$^{-2/3}$ [keV cm$^2$]")
+    axes[2].set_xlabel("comoving r [Mpc/h]")
+    fig.tight_layout()
+    files["profile"] = _save(fig, os.path.join(outdir, "halo_profile_sph.png"))
     # table
     ts, tg = temperature_stats(strata), temperature_stats(gadget)
     rows_md = []
@@ -850,8 +1084,11 @@ def compare_sph(z0, others, reference, outdir, linking=0.2, grid=64):
             g, kc = _bin_value(pg, f"P_{name}", k)
             s, _ = _bin_value(ps, f"P_{name}", k)
             row(f"P_{name}(k = {kc:.3f} h/Mpc) [(Mpc/h)^3]", g, s)
-    row("gas mass-weighted mean T [K]", tg["T_mean"], ts["T_mean"])
+    row(f"gas mass-weighted mean T [K] (mu = {GADGET_MU:.5f})", tg["T_mean"], ts["T_mean"])
     row("gas median T [K]", tg["T_median"], ts["T_median"])
+    row("gas mass-weighted mean specific internal energy [cm^2/s^2]",
+        tg["T_mean"] * K_B / ((gadget.gamma - 1) * GADGET_MU * M_P), ts["T_mean"] * K_B / ((strata.gamma - 1) * GADGET_MU * M_P),
+        "{:.4g}")
     row("gas mass fraction with delta > 100", tg["f_delta_gt100"], ts["f_delta_gt100"])
     row("maximum gas delta", tg["max_delta"], ts["max_delta"])
     row(f"FOF halos with >= {MIN_HALO} particles", len(halos_g["n"]), len(halos_s["n"]), "{:d}")
@@ -862,10 +1099,17 @@ def compare_sph(z0, others, reference, outdir, linking=0.2, grid=64):
             float((halos_s["mass_msun_h"] > mcut).sum()) / strata.box**3, "{:.3e}")
     text = [f"Strata `{z0}` (z = {strata.redshift:.3f}) against GADGET-4 SPH `{gadget_path}` (z = "
             f"{gadget.redshift:.3f}), both measured by tools/cosmology.py with the same conventions "
-            f"(P(k): {grid}^3 grid, window divided out, no shot-noise subtraction; GADGET T with mu = {GADGET_MU:.5f}).",
+            f"(P(k): {grid}^3 grid, windows divided out (gas leaves each with their own), no shot-noise subtraction; "
+            f"T of both with GADGET's mu = {GADGET_MU:.5f} and m_p).",
             "", "| quantity | GADGET-4 SPH | Strata | Strata / GADGET |", "|---|---|---|---|", *rows_md, ""]
     if ref_pk:
         text.append(f"GADGET P(k) reference file: `{ref_pk}`.")
+    pg_, ps_ = profiles["GADGET"], profiles["Strata"]
+    text += ["", "| r [Mpc/h] | GADGET rho_gas | Strata rho_gas | GADGET T [K] | Strata T [K] | GADGET K [keV cm^2] | "
+             "Strata K |", "|---|---|---|---|---|---|---|"]
+    for i in range(len(pg_["r"])):
+        text.append(f"| {pg_['r'][i]:.3f} | {pg_['rho_gas'][i]:.4g} | {ps_['rho_gas'][i]:.4g} | {pg_['T_gas'][i]:.4g} | "
+                    f"{ps_['T_gas'][i]:.4g} | {pg_['K'][i]:.4g} | {ps_['K'][i]:.4g} |")
     if len(rows):
         text += ["", "| z | Strata T_mean [K] | Strata T_median [K] | Strata f(delta > 100) |", "|---|---|---|---|"]
         text += [f"| {r[0]:.3f} | {r[2]:.4g} | {r[3]:.4g} | {r[4]:.4g} |" for r in rows]
@@ -873,6 +1117,168 @@ def compare_sph(z0, others, reference, outdir, linking=0.2, grid=64):
     with open(table_path, "w") as f:
         f.write("\n".join(text) + "\n")
     files["table"] = table_path
+    return files
+
+
+# --- the ENZO comparison ----------------------------------------------------------------------------------
+def cells_per_level(data):
+    """Cells per level (all cells of each level's patches/grids, covered ones included), from the file."""
+    if isinstance(data, EnzoData):
+        return np.asarray(data.grid_cells_per_level)
+    with h5py.File(data.path, "r") as f:
+        levels = f["levels"]
+        return np.array([int(levels[str(L)]["offsets"][-1]) for L in range(int(levels.attrs["count"]))])
+
+
+def entropy_profile(prof, data):
+    """K = k_B T / n^(2/3) [keV cm^2] per shell, n = rho_gas,proper / (mu m_H), from the shell's gas density and
+    mass-weighted T (the Santa Barbara comparison's entropy, Frenk et al. 1999, up to its constant)."""
+    rho_m0 = data.omega_matter * 3.0 * (data.hubble * 3.2407792894443648e-18) ** 2 / (8.0 * np.pi * 6.67430e-8)
+    n = prof["rho_gas"] * rho_m0 * (1.0 + data.redshift) ** 3 / (data.mu * M_H)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return K_B * prof["T_gas"] / n ** (2.0 / 3.0) / 1.602176634e-9
+
+
+def compare_enzo(strata_paths, enzo_paths, outdir, linking=0.2, grid=64, strata_time=None, enzo_time=None):
+    """Figures and a table, Strata against ENZO from the same initial conditions: the last path of each list is
+    z = 0, the others (same redshifts, any order) give the temperature history."""
+    os.makedirs(outdir, exist_ok=True)
+    strata = [load(p) for p in strata_paths]
+    enzo = [load(p) for p in enzo_paths]
+    s0, e0 = min(strata, key=lambda d: d.redshift), min(enzo, key=lambda d: d.redshift)
+    mus = {d.mu for d in strata + enzo}
+    if len(mus) != 1:
+        raise CosmologyError(f"{s0.path}: the temperatures use different mu ({sorted(mus)}): compare with one mu")
+    mu = mus.pop()
+    files = {}
+    ps, pe = power_spectra(s0, grid), power_spectra(e0, grid)
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True, gridspec_kw={"height_ratios": [3, 1]})
+    for col, name in enumerate(("dm", "gas")):
+        ax, rx = axes[0, col], axes[1, col]
+        ax.loglog(pe["k_mean"], pe[f"P_{name}"], "k-", label="ENZO")
+        ax.loglog(ps["k_mean"], ps[f"P_{name}"], "C0-o", ms=3, label="Strata")
+        ax.set_title(f"{'dark matter' if name == 'dm' else 'gas'} P(k), z = {s0.redshift:.2f} ({grid}$^3$ grid)")
+        ax.set_ylabel(r"P(k) [(Mpc/h)$^3$]")
+        ax.legend(fontsize=8)
+        rx.semilogx(ps["k_mean"], ps[f"P_{name}"] / pe[f"P_{name}"], "C0-o", ms=3)
+        rx.axhline(1, color="k", lw=0.8)
+        rx.set_ylim(0.7, 1.3)
+        rx.set_ylabel("Strata / ENZO")
+        rx.set_xlabel("k [h/Mpc]")
+    fig.tight_layout()
+    files["power"] = _save(fig, os.path.join(outdir, "power_spectrum_enzo.png"))
+    hs, he = phase_histogram(s0), phase_histogram(e0)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.6), sharey=True)
+    im = _phase_axes(axes[0], he[0], he[1], he[2], f"ENZO, z = {e0.redshift:.2f} (mu = {mu})")
+    _phase_axes(axes[1], hs[0], hs[1], hs[2], f"Strata, z = {s0.redshift:.2f} (mu = {mu})")
+    fig.colorbar(im, ax=axes, label="gas mass fraction per 0.1 dex$^2$")
+    files["phase"] = _save(fig, os.path.join(outdir, "rho_T_enzo.png"))
+    rows_s = history_rows([d.path for d in strata])
+    rows_e = history_rows([d.path for d in enzo])
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    for rows, label, style in ((rows_e, "ENZO", "--"), (rows_s, "Strata", "-")):
+        ax.semilogy(1 + rows[:, 0], rows[:, 2], style + "o", color="C0", label=f"{label} mass-weighted mean")
+        ax.semilogy(1 + rows[:, 0], rows[:, 3], style + "s", color="C1", label=f"{label} median")
+    ax.set_xscale("log")
+    ax.invert_xaxis()
+    ax.set_xlabel("1 + z")
+    ax.set_ylabel(f"gas temperature [K] (mu = {mu})")
+    ax.set_title("gas temperature history")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    files["history"] = _save(fig, os.path.join(outdir, "temperature_history_enzo.png"))
+    halos_s, _ = halos_of(s0, linking)
+    halos_e, _ = halos_of(e0, linking)
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    for halos, data, style in ((halos_e, e0, "k-"), (halos_s, s0, "C0--")):
+        m, n = mass_function(halos["mass_msun_h"], data.box)
+        if m.size:
+            ax.step(m, n, style, where="post", label=f"{data.source} ({m.size} FOF halos)")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"M$_{FOF}$ [M$_\odot$/h]")
+    ax.set_ylabel(r"n(>M) [(Mpc/h)$^{-3}$]")
+    ax.set_title(f"cumulative FOF mass function (b = {linking}, >= {MIN_HALO} particles)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    files["halos"] = _save(fig, os.path.join(outdir, "halo_mass_function_enzo.png"))
+    profiles = {}
+    fig, axes = plt.subplots(3, 1, figsize=(6.4, 9), sharex=True)
+    for data, halos, style in ((e0, halos_e, "k-"), (s0, halos_s, "C0-o")):
+        prof = radial_profiles(data, halos["centre"][0], bins=16, rmin=0.002, rmax=0.1)
+        prof["K"] = entropy_profile(prof, data)
+        profiles[data.source] = prof
+        axes[0].loglog(prof["r"], prof["rho_gas"], style, ms=3, label=f"{data.source} ({halos['mass_msun_h'][0]:.3g} Msun/h)")
+        axes[1].loglog(prof["r"], prof["T_gas"], style, ms=3)
+        axes[2].loglog(prof["r"], prof["K"], style, ms=3)
+    axes[0].set_ylabel(r"gas $\rho / \langle\rho_m\rangle$")
+    axes[0].legend(fontsize=8)
+    axes[0].set_title("most massive FOF halo, z = 0")
+    axes[1].set_ylabel(f"mass-weighted T [K] (mu = {mu})")
+    axes[2].set_ylabel(r"K = k$_B$T n$^{-2/3}$ [keV cm$^2$]")
+    axes[2].set_xlabel("comoving r [Mpc/h]")
+    fig.tight_layout()
+    files["profile"] = _save(fig, os.path.join(outdir, "halo_profile_enzo.png"))
+    cs, ce = cells_per_level(s0), cells_per_level(e0)
+    fig, ax = plt.subplots(figsize=(6.4, 4.2))
+    levels = np.arange(max(cs.size, ce.size))
+    ax.bar(levels - 0.2, np.pad(ce, (0, levels.size - ce.size)), 0.4, color="k", label=f"ENZO ({ce.sum()} cells)")
+    ax.bar(levels + 0.2, np.pad(cs, (0, levels.size - cs.size)), 0.4, color="C0", label=f"Strata ({cs.sum()} cells)")
+    ax.set_yscale("log")
+    ax.set_xlabel("level")
+    ax.set_ylabel("cells (covered ones included)")
+    ax.set_title("cells per level at z = 0")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    files["levels"] = _save(fig, os.path.join(outdir, "cells_per_level_enzo.png"))
+    # the table
+    out = []
+
+    def row(what, e, s, fmt="{:.4g}"):
+        ratio = s / e if e not in (0, None) and np.isfinite(e) and np.isfinite(s) else float("nan")
+        out.append(f"| {what} | {fmt.format(e)} | {fmt.format(s)} | {ratio:.3f} |")
+
+    root_nyquist = np.pi * s0.root_dims[0] / s0.box
+    for name, kmax in (("dm", 2.0), ("gas", root_nyquist)):
+        keep = (ps["k_centre"] <= kmax * 1.0001) & np.isfinite(ps[f"P_{name}"]) & np.isfinite(pe[f"P_{name}"])
+        r = ps[f"P_{name}"][keep] / pe[f"P_{name}"][keep]
+        worst = int(np.argmax(np.abs(r - 1)))
+        out.append(f"| P_{name} Strata/ENZO up to k = {kmax:.2f} h/Mpc | worst bin k = {ps['k_centre'][keep][worst]:.3f} | "
+                   f"{r[worst]:.3f} | range {r.min():.3f}-{r.max():.3f} |")
+    for k in (0.196, 0.982, 1.963, 3.142):
+        for name in ("dm", "gas"):
+            e, kc = _bin_value(pe, f"P_{name}", k)
+            sv, _ = _bin_value(ps, f"P_{name}", k)
+            row(f"P_{name}(k = {kc:.3f} h/Mpc) [(Mpc/h)^3]", e, sv)
+    for zs, ze in zip(sorted(rows_s, key=lambda r: -r[0]), sorted(rows_e, key=lambda r: -r[0])):
+        row(f"z = {zs[0]:.2f}: mass-weighted mean T [K] (mu = {mu})", ze[2], zs[2])
+        row(f"z = {zs[0]:.2f}: median T [K]", ze[3], zs[3])
+        row(f"z = {zs[0]:.2f}: gas mass fraction with delta > 100", ze[4], zs[4])
+    row(f"FOF halos with >= {MIN_HALO} particles", len(halos_e["n"]), len(halos_s["n"]), "{:d}")
+    row("most massive FOF halo [Msun/h]", float(halos_e["mass_msun_h"][0]), float(halos_s["mass_msun_h"][0]), "{:.4g}")
+    for i in (1, 2):
+        if len(halos_e["n"]) > i and len(halos_s["n"]) > i:
+            row(f"FOF halo {i + 1} by mass [Msun/h]", float(halos_e["mass_msun_h"][i]), float(halos_s["mass_msun_h"][i]),
+                "{:.4g}")
+    for L in range(max(cs.size, ce.size)):
+        row(f"cells on level {L} at z = 0", int(ce[L]) if L < ce.size else 0, int(cs[L]) if L < cs.size else 0, "{:d}")
+    if strata_time and enzo_time:
+        row("wall time on 2 ranks [s]", enzo_time, strata_time, "{:.1f}")
+    pe_, ps_ = profiles["ENZO"], profiles["Strata"]
+    text = [f"Strata `{s0.path}` against ENZO `{e0.path}`, measured by tools/cosmology.py (P(k): {grid}^3 grid, "
+            f"windows divided out; T with mu = {mu} for both; FOF b = {linking}).", "",
+            "| quantity | ENZO | Strata | Strata / ENZO |", "|---|---|---|---|", *out, "",
+            "| r [Mpc/h] | ENZO rho_gas | Strata rho_gas | ENZO T [K] | Strata T [K] | ENZO K [keV cm^2] | Strata K |",
+            "|---|---|---|---|---|---|---|"]
+    for i in range(len(pe_["r"])):
+        text.append(f"| {pe_['r'][i]:.3f} | {pe_['rho_gas'][i]:.4g} | {ps_['rho_gas'][i]:.4g} | {pe_['T_gas'][i]:.4g} | "
+                    f"{ps_['T_gas'][i]:.4g} | {pe_['K'][i]:.4g} | {ps_['K'][i]:.4g} |")
+    table_path = os.path.join(outdir, "comparison_table_enzo.md")
+    with open(table_path, "w") as f:
+        f.write("\n".join(text) + "\n")
+    files["table"] = table_path
+    write_power_csv(os.path.join(outdir, "power_spectrum_strata_enzo_ic.csv"), ps, s0)
+    write_power_csv(os.path.join(outdir, "power_spectrum_enzo.csv"), pe, e0)
     return files
 
 
@@ -921,6 +1327,15 @@ def main(argv=None):
     p.add_argument("--reference", required=True, help="the reference folder (shared/reference/sph/lcdm_gas)")
     p.add_argument("-o", "--output", required=True, help="output folder")
     p.add_argument("--linking", type=float, default=0.2)
+    p = sub.add_parser("compare-enzo", help="figures and table comparing Strata with ENZO from the same ICs",
+                       description="figures and comparison_table_enzo.md: Strata snapshots against ENZO outputs "
+                                   "(the parameter file of each, e.g. RD0003/RD0003) at the same redshifts")
+    p.add_argument("--strata", nargs="+", required=True, help="Strata snapshots (z = 0 and the history)")
+    p.add_argument("--enzo", nargs="+", required=True, help="ENZO outputs at the same redshifts")
+    p.add_argument("-o", "--output", required=True, help="output folder")
+    p.add_argument("--linking", type=float, default=0.2)
+    p.add_argument("--strata-time", type=float, help="Strata's wall time on 2 ranks [s], for the table")
+    p.add_argument("--enzo-time", type=float, help="ENZO's wall time on 2 ranks [s], for the table")
     p = sub.add_parser("mainjob", help="OUTDIR/projection.png and OUTDIR/power_spectrum.png from the last snapshot",
                        description="from the last snapshot_NNNN.h5 in OUTDIR, write projection.png and "
                                    "power_spectrum.png there")
@@ -989,6 +1404,11 @@ def run(args):
         print(f"{args.output}: {len(rows)} snapshots")
     elif c == "compare-sph":
         files = compare_sph(args.snapshot, args.others, args.reference, args.output, args.linking)
+        for path in files.values():
+            print(path)
+    elif c == "compare-enzo":
+        files = compare_enzo(args.strata, args.enzo, args.output, args.linking, strata_time=args.strata_time,
+                             enzo_time=args.enzo_time)
         for path in files.values():
             print(path)
     elif c == "mainjob":
