@@ -688,8 +688,8 @@ void Simulation::rebuild_registers(int from) {
 
 void Simulation::note_sweep_scratch() {
   // The sweep's reused buffers grow to the largest patch and stay: their size after a step.
-  std::size_t bytes = (scratch_.face_weight.capacity() + scratch_.neighbour_energy.capacity() + scratch_.captured.capacity()) *
-                      sizeof(double);
+  std::size_t bytes = (scratch_.pencil_energy.capacity() + scratch_.neighbour_energy.capacity() +
+                       scratch_.captured.capacity()) * sizeof(double) + scratch_.face_ok.capacity();
   for (hydro::PencilBuffer* b : {&scratch_.cells, &scratch_.left, &scratch_.right, &scratch_.flux})
     bytes += static_cast<std::size_t>(b->view().num_vars) * static_cast<std::size_t>(b->length()) * sizeof(double);
   memory_.set("hydro.sweep_scratch", bytes);

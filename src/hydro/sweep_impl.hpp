@@ -11,6 +11,40 @@
 
 namespace strata::hydro {
 
+// The first-order flux correction's test of one part of a cell's update (see sweep): the cell's
+// state (ρ, v, its pressure p and total energy E) moved by s (F − F_cell) with F the face's flux,
+// admissible: ρ > 0 and a positive, finite thermal energy (with dual energy ρ > 0 and E > 0).
+// No branch and no division, so that a loop of it vectorises.
+template <bool Dual>
+inline bool flux_part_admissible(double d0, double vn, double v1, double v2, double p, double e0, double f_mass,
+                                 double f_normal, double f_t1, double f_t2, double f_energy, double s) {
+  const double mass = d0 * vn;
+  const double d = d0 + s * (f_mass - mass);
+  const double a = mass + s * (f_normal - (mass * vn + p));
+  const double b = d0 * v1 + s * (f_t1 - mass * v1);
+  const double q = d0 * v2 + s * (f_t2 - mass * v2);
+  const double e = e0 + s * (f_energy - (e0 + p) * vn);
+  const double thermal_d = e * d - 0.5 * (a * a + b * b + q * q);  // ρ × the thermal energy
+  const bool energy_ok = Dual ? e > 0.0 : thermal_d > 0.0;
+  return (d > 0.0) & energy_ok & (thermal_d < HUGE_VAL);
+}
+
+// ok[m] for faces m0 … m1: both parts through face m, of cells m − 1 (step −s) and m (step +s).
+template <bool Dual>
+void flux_first_test(const double* __restrict wr, const double* __restrict wv, const double* __restrict w1,
+                     const double* __restrict w2, const double* __restrict wp, const double* __restrict ep,
+                     const double* __restrict fr, const double* __restrict fv, const double* __restrict f1,
+                     const double* __restrict f2, const double* __restrict fe, int m0, int m1, double s,
+                     unsigned char* __restrict ok) {
+  for (int m = m0; m <= m1; ++m) {
+    const bool below = flux_part_admissible<Dual>(wr[m - 1], wv[m - 1], w1[m - 1], w2[m - 1], wp[m - 1], ep[m - 1], fr[m],
+                                                  fv[m], f1[m], f2[m], fe[m], -s);
+    const bool above =
+        flux_part_admissible<Dual>(wr[m], wv[m], w1[m], w2[m], wp[m], ep[m], fr[m], fv[m], f1[m], f2[m], fe[m], s);
+    ok[m] = static_cast<unsigned char>(below & above);
+  }
+}
+
 template <class Recon, class Solver>
 void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConfig& config, SweepScratch& scratch) {
   const ArrayLayout& layout = u.layout();
@@ -53,6 +87,8 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
     double* w1 = w.var[kVt1];
     double* w2 = w.var[kVt2];
     double* wp = w.var[kP];
+    scratch.pencil_energy.resize(static_cast<std::size_t>(plen));
+    double* ep = scratch.pencil_energy.data();
     for (int m = 0; m < plen; ++m) {
       const Index n = n0 + m * stride;
       const double d = rho[n];
@@ -63,6 +99,7 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
       w1[m] = v1;
       w2[m] = v2;
       wp[m] = gm1 * (en[n] - 0.5 * d * (vn * vn + v1 * v1 + v2 * v2));
+      ep[m] = en[n];
     }
     if (dual) {
       // Where E − ρv²/2 is a small fraction of E, the pressure comes from ρe (Bryan et al. 1995).
@@ -131,42 +168,41 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
     // interior rows are counted once each (by the cell above them). The advected ρe, which is
     // not conserved (its p dV source is no flux), does not decide fluxes: where its update alone
     // would leave it non-positive, the cell keeps its specific internal energy instead (below).
-    // weight[c] = w_c for cells ng − 1 … ng + len.
-    std::vector<double>& weight = scratch.face_weight;
-    weight.assign(static_cast<std::size_t>(plen + 1), 0.5);
+    // Most faces pass a cheaper test first: each part at the largest step the weights allow,
+    // λ/0.2. The admissible set is convex and holds the cell's own state, so a part admissible at
+    // that step is admissible at every smaller one, whatever the weight; only a face that fails
+    // it has the weights of its two cells computed.
     static_assert(ng >= 2, "the flux correction's weights read two cells beyond the interior");
-    {
-      const auto jump = [&](int m) {  // between cells m − 1 and m
-        const double dr = std::fabs(wr[m] - wr[m - 1]) / (std::fabs(wr[m]) + std::fabs(wr[m - 1]));
-        const double dp = std::fabs(wp[m] - wp[m - 1]) / (std::fabs(wp[m]) + std::fabs(wp[m - 1]));
-        const double cs = std::sqrt(gamma * std::fabs(wp[m]) / wr[m]) + std::sqrt(gamma * std::fabs(wp[m - 1]) / wr[m - 1]);
-        const double dv = std::fabs(wv[m] - wv[m - 1]) / (std::fabs(wv[m]) + std::fabs(wv[m - 1]) + cs);
-        const double j = dr + dp + dv;
-        return j < HUGE_VAL ? j : 0.0;  // a bad state (0/0) weighs nothing; its face is judged as it is
-      };
-      double below = jump(ng - 1);
-      for (int c = ng - 1; c <= ng + len; ++c) {
-        const double above = jump(c + 1);
-        const double sum = below + above;
-        weight[static_cast<std::size_t>(c)] = sum > 0.0 ? 0.2 + 0.6 * above / sum : 0.5;
-        below = above;
-      }
-    }
-    // The half state of the cell at pencil index c through face m: its upper face (m = c + 1,
-    // sign −1) or its lower face (m = c, sign +1).
-    const auto half_ok = [&](int c, int m, double sign) {
-      const Index n = n0 + c * stride;
-      const double wc = weight[static_cast<std::size_t>(c)];
-      const double s = sign * dtdx / (sign < 0.0 ? wc : 1.0 - wc);
-      const double vn = wv[c], mass = rho[n] * vn;
-      const double d = rho[n] + s * (fr[m] - mass);
-      const double a = mn[n] + s * (fv[m] - (mass * vn + wp[c]));
-      const double b = m1[n] + s * (f1[m] - mass * w1[c]);
-      const double q = m2[n] + s * (f2[m] - mass * w2[c]);
-      const double e = en[n] + s * (fe[m] - (en[n] + wp[c]) * vn);
-      const double thermal = e - 0.5 * (a * a + b * b + q * q) / d;
-      const bool energy_ok = dual ? e > 0.0 : thermal > 0.0;
-      return d > 0.0 && energy_ok && thermal < HUGE_VAL;
+    constexpr double kLeast = 0.2;  // the weights run from kLeast to 1 − kLeast
+    const auto jump = [&](int m) {  // between cells m − 1 and m
+      const double dr = std::fabs(wr[m] - wr[m - 1]) / (std::fabs(wr[m]) + std::fabs(wr[m - 1]));
+      const double dp = std::fabs(wp[m] - wp[m - 1]) / (std::fabs(wp[m]) + std::fabs(wp[m - 1]));
+      const double cs = std::sqrt(gamma * std::fabs(wp[m]) / wr[m]) + std::sqrt(gamma * std::fabs(wp[m - 1]) / wr[m - 1]);
+      const double dv = std::fabs(wv[m] - wv[m - 1]) / (std::fabs(wv[m]) + std::fabs(wv[m - 1]) + cs);
+      const double j = dr + dp + dv;
+      return j < HUGE_VAL ? j : 0.0;  // a bad state (0/0) weighs nothing; its face is judged as it is
+    };
+    const auto weight = [&](int c) {  // w_c: the share of cell c's update given to its upper face
+      const double below = jump(c), above = jump(c + 1), sum = below + above;
+      return sum > 0.0 ? kLeast + (1.0 - 2.0 * kLeast) * above / sum : 0.5;
+    };
+    // The part of the cell at pencil index c through face m at the signed step s (s < 0: its
+    // upper face, m = c + 1; s > 0: its lower face, m = c): the cell's state from the pencil (ρ,
+    // ρv from the primitives, E itself), the same on both patches of a face.
+    const auto part_ok = [&](int c, int m, double s) {
+      return dual ? flux_part_admissible<true>(wr[c], wv[c], w1[c], w2[c], wp[c], ep[c], fr[m], fv[m], f1[m], f2[m], fe[m], s)
+                  : flux_part_admissible<false>(wr[c], wv[c], w1[c], w2[c], wp[c], ep[c], fr[m], fv[m], f1[m], f2[m], fe[m], s);
+    };
+    std::vector<unsigned char>& first = scratch.face_ok;
+    first.resize(static_cast<std::size_t>(plen + 1));
+    unsigned char* ok = first.data();
+    const double widest = dtdx / kLeast;
+    if (dual)
+      flux_first_test<true>(wr, wv, w1, w2, wp, ep, fr, fv, f1, f2, fe, ng, ng + len, widest, ok);
+    else
+      flux_first_test<false>(wr, wv, w1, w2, wp, ep, fr, fv, f1, f2, fe, ng, ng + len, widest, ok);
+    const auto weighed_ok = [&](int m) {
+      return part_ok(m - 1, m, -dtdx / weight(m - 1)) && part_ok(m, m, dtdx / (1.0 - weight(m)));
     };
     bool interior_row = true;
     {
@@ -175,7 +211,7 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
         if (d != dir && (at[d] < u.interior().lo[d] || at[d] > u.interior().hi[d])) interior_row = false;
     }
     for (int m = ng; m <= ng + len; ++m) {
-      if (half_ok(m - 1, m, -1.0) && half_ok(m, m, 1.0)) continue;
+      if (ok[m] || weighed_ok(m)) continue;
       if (interior_row && m < ng + len) ++scratch.fallback_faces;
       const Prim l{wr[m - 1], wv[m - 1], w1[m - 1], w2[m - 1], wp[m - 1]};
       const Prim r{wr[m], wv[m], w1[m], w2[m], wp[m]};
@@ -187,7 +223,7 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
       fe[m] = f.energy;
       for (int q = 0; q < num_extra; ++q)
         flux.var[kPencilBase + q][m] = f.mass * (f.mass >= 0.0 ? w.var[kPencilBase + q][m - 1] : w.var[kPencilBase + q][m]);
-      if (half_ok(m - 1, m, -1.0) && half_ok(m, m, 1.0)) continue;
+      if (weighed_ok(m)) continue;
       fr[m] = fv[m] = f1[m] = f2[m] = fe[m] = 0.0;
       for (int q = 0; q < num_extra; ++q) flux.var[kPencilBase + q][m] = 0.0;
     }
