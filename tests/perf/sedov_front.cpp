@@ -1,6 +1,6 @@
 // Error against run time on the 2D Sedov-Taylor blast (cylindrical, E per unit length): for every
 // reconstruction x Riemann solver and N, L1(density) against the similarity solution and the
-// seconds of the evolution. Prints CSV for tools/accuracy_front.py; a benchmark, not a test.
+// seconds of the evolution. Prints CSV for tools/accuracy_methods.py; a benchmark, not a test.
 #include <mpi.h>
 
 #include <chrono>
