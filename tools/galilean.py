@@ -125,7 +125,8 @@ def main(argv=None):
     parser.add_argument("--strata", default=os.path.join(ROOT, "build/bin/strata"))
     parser.add_argument("--machs", default="0,1,5,20", type=lambda s: [float(v) for v in s.split(",")])
     parser.add_argument("--sod-n", default=256, type=int)
-    parser.add_argument("--kh-n", default="64,128", type=lambda s: [int(v) for v in s.split(",")])
+    parser.add_argument("--kh-n", default="64,128", type=lambda s: [int(v) for v in s.split(",") if v],
+                        help="KH grids (empty: Sod only)")
     parser.add_argument("--csv", default=os.path.join(ROOT, "docs/figures/galilean.csv"))
     parser.add_argument("--png", default=os.path.join(ROOT, "docs/figures/galilean.png"))
     args = parser.parse_args(argv)
