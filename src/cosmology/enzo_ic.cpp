@@ -11,6 +11,7 @@
 #include <optional>
 #include <sstream>
 
+#include "cosmology/hdf5_reading.hpp"
 #include "strata/core/error.hpp"
 
 namespace strata::cosmology {
@@ -20,30 +21,8 @@ namespace {
 
 [[noreturn]] void fail(const std::string& path, const std::string& what) { throw InputError(path + ": " + what); }
 
-class Hdf5Quiet {  // HDF5's own error printing off while a file is read (our messages replace it)
- public:
-  Hdf5Quiet() {
-    H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  }
-  ~Hdf5Quiet() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
-
- private:
-  H5E_auto2_t func_ = nullptr;
-  void* data_ = nullptr;
-};
-
-struct Handle {
-  hid_t id = -1;
-  herr_t (*close)(hid_t) = nullptr;
-  Handle(hid_t i, herr_t (*c)(hid_t)) : id(i), close(c) {}
-  Handle(const Handle&) = delete;
-  Handle& operator=(const Handle&) = delete;
-  ~Handle() {
-    if (id >= 0 && close) close(id);
-  }
-  explicit operator bool() const { return id >= 0; }
-};
+using hdf5::Handle;
+using Hdf5Quiet = hdf5::Quiet;
 
 bool is_hdf5(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

@@ -12,6 +12,7 @@
 #include <map>
 #include <optional>
 
+#include "cosmology/hdf5_reading.hpp"
 #include "strata/core/error.hpp"
 
 namespace strata::cosmology {
@@ -294,31 +295,8 @@ FileData read_binary_file(const std::string& path, GadgetFormat format, bool swa
 // ---------------------------------------------------------------------------------------------
 // HDF5.
 
-// Silences HDF5's error printing while a file is read (our own messages replace it).
-class Hdf5Quiet {
- public:
-  Hdf5Quiet() {
-    H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  }
-  ~Hdf5Quiet() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
-
- private:
-  H5E_auto2_t func_ = nullptr;
-  void* data_ = nullptr;
-};
-
-struct Handle {
-  hid_t id = -1;
-  herr_t (*close)(hid_t) = nullptr;
-  Handle(hid_t i, herr_t (*c)(hid_t)) : id(i), close(c) {}
-  Handle(const Handle&) = delete;
-  Handle& operator=(const Handle&) = delete;
-  ~Handle() {
-    if (id >= 0 && close) close(id);
-  }
-  explicit operator bool() const { return id >= 0; }
-};
+using hdf5::Handle;
+using Hdf5Quiet = hdf5::Quiet;
 
 bool has_link(hid_t loc, const char* name) { return H5Lexists(loc, name, H5P_DEFAULT) > 0; }
 

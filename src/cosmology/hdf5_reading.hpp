@@ -1,0 +1,36 @@
+// What the initial-condition readers (GADGET, ENZO) share to read HDF5 files: HDF5's own error
+// printing silenced while a file is read (their one-line messages replace it), and an owning handle.
+#pragma once
+
+#include <hdf5.h>
+
+namespace strata::cosmology::hdf5 {
+
+class Quiet {
+ public:
+  Quiet() {
+    H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  }
+  ~Quiet() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
+  Quiet(const Quiet&) = delete;
+  Quiet& operator=(const Quiet&) = delete;
+
+ private:
+  H5E_auto2_t func_ = nullptr;
+  void* data_ = nullptr;
+};
+
+struct Handle {
+  hid_t id = -1;
+  herr_t (*close)(hid_t) = nullptr;
+  Handle(hid_t i, herr_t (*c)(hid_t)) : id(i), close(c) {}
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  ~Handle() {
+    if (id >= 0 && close) close(id);
+  }
+  explicit operator bool() const { return id >= 0; }
+};
+
+}  // namespace strata::cosmology::hdf5
