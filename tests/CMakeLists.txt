@@ -1,5 +1,8 @@
 # ctest labels: unit, regression, mpi, slow (DESIGN.md §4).
 set(STRATA_MPI_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
+# A test whose input is missing fails, unless STRATA_ALLOW_MISSING_INPUTS=1 opts out; its program then
+# exits with this status, which ctest reports as "not run" (tests/support/not_run.hpp).
+set(STRATA_NOT_RUN_STATUS 77)
 # Instrumented code runs several times slower (docs/running.md, Sanitizers): in a STRATA_SANITIZE
 # build the tests' time limits scale by this factor (what the tests check is unchanged).
 if(STRATA_SANITIZE)
@@ -28,7 +31,8 @@ foreach(src ${unit_sources})
   target_link_libraries(unit_${short} PRIVATE strata_test_main)
   target_compile_definitions(unit_${short} PRIVATE STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   add_test(NAME unit.${short} COMMAND unit_${short})
-  set_tests_properties(unit.${short} PROPERTIES LABELS unit ENVIRONMENT "${STRATA_MPI_ENV}")
+  set_tests_properties(unit.${short} PROPERTIES LABELS unit ENVIRONMENT "${STRATA_MPI_ENV}"
+                       SKIP_RETURN_CODE ${STRATA_NOT_RUN_STATUS})
 endforeach()
 
 # The sanitizer build's self-check (tests/sanitize/run_sanitizers.sh): one deliberate defect per

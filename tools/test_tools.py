@@ -2,7 +2,8 @@
 # Self-contained test of the Python tools: writes small format-v1 snapshots with h5py in a temporary folder and
 # checks strata_snapshot.composite(), plot.py's PNGs (profile, slice with patch outlines, 3D slice), strata_yt and
 # the cosmology statistics of cosmology.py (P(k), FOF, phase histogram, projection) against analytic answers and the
-# GADGET-4 reference's own P(k) (shared/reference/sph/lcdm_gas, skipped when absent).
+# GADGET-4 reference's own P(k) (shared/reference/sph/lcdm_gas; absent, it fails, or with
+# STRATA_ALLOW_MISSING_INPUTS=1 the run reports "not run" through exit status 77).
 """Run as ``/usr/bin/python3 tools/test_tools.py`` (unittest; add -v for names). Takes well under a minute.
 
 The snapshots hold density = 7 + x + 2y + 3z sampled at cell centres (a linear field, so every cell value
@@ -635,8 +636,6 @@ class CosmologyTest(TempDirCase):
         self.assertIn("compare-sph", text.getvalue())
 
 
-@unittest.skipUnless(os.path.exists(os.path.join(REFERENCE, "snapshot_z0.hdf5")),
-                     f"the GADGET-4 reference {REFERENCE} is absent")
 def write_single_patch(f, n, dx, fields):
     """The /levels group of a snapshot whose one level is a single n^3 patch, with the given fields."""
     group = f.create_group("levels")
@@ -764,9 +763,22 @@ class SedovRadiusTest(TempDirCase):
         self.assertIn("shock radius 0.30", printed.getvalue())
 
 
+REFERENCE_PRESENT = os.path.exists(os.path.join(REFERENCE, "snapshot_z0.hdf5"))
+# The reference is an input from outside the checkout: its absence fails these tests, unless
+# STRATA_ALLOW_MISSING_INPUTS=1 opts out; they are then skipped and the run exits with NOT_RUN_STATUS,
+# which ctest reports as "not run" (tests/support/not_run.hpp).
+MISSING_ALLOWED = os.environ.get("STRATA_ALLOW_MISSING_INPUTS") == "1"
+NOT_RUN_STATUS = 77
+
+
+@unittest.skipUnless(REFERENCE_PRESENT or not MISSING_ALLOWED,
+                     f"not run: the GADGET-4 reference {REFERENCE} is absent (STRATA_ALLOW_MISSING_INPUTS=1)")
 class GadgetReferenceTest(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
+        if not REFERENCE_PRESENT:
+            raise AssertionError(f"the GADGET-4 reference {REFERENCE} is absent (set STRATA_SPH_REFERENCE to its folder, "
+                                 "or STRATA_ALLOW_MISSING_INPUTS=1 to report these tests as not run)")
         cls.gadget = cosmology.GadgetData(os.path.join(REFERENCE, "snapshot_z0.hdf5"))
 
     def test_power_matches_reference(self):
@@ -847,7 +859,10 @@ class GadgetReferenceTest(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    if not os.path.exists(os.path.join(REFERENCE, "snapshot_z0.hdf5")):
-        print(f"test_tools.py: skipping GadgetReferenceTest: the GADGET-4 reference {REFERENCE} is absent "
-              "(set STRATA_SPH_REFERENCE to its folder)", file=sys.stderr)
-    unittest.main()
+    result = unittest.main(exit=False).result
+    if not result.wasSuccessful():
+        sys.exit(1)
+    if result.skipped:
+        for case, why in result.skipped:
+            print(f"test_tools.py: NOT RUN {case.id()}: {why}", file=sys.stderr)
+        sys.exit(NOT_RUN_STATUS)

@@ -12,7 +12,8 @@ foreach(src ${regression_sources})
   target_compile_definitions(regression_${short} PRIVATE STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   # Tests named *Slow* run only in the slow label (below).
   add_test(NAME regression.${short} COMMAND regression_${short} --gtest_filter=-*Slow*)
-  set_tests_properties(regression.${short} PROPERTIES LABELS regression ENVIRONMENT "${STRATA_MPI_ENV}")
+  set_tests_properties(regression.${short} PROPERTIES LABELS regression ENVIRONMENT "${STRATA_MPI_ENV}"
+                       SKIP_RETURN_CODE ${STRATA_NOT_RUN_STATUS})
 endforeach()
 # A ratio of two timings: measured alone, not beside other tests.
 set_tests_properties(regression.skip_cost PROPERTIES RUN_SERIAL TRUE)
@@ -56,13 +57,14 @@ set_tests_properties(slow.amr_sedov PROPERTIES LABELS slow ENVIRONMENT "${STRATA
 
 # The Python tools (reader, plot.py, yt loader) on small snapshots written by the test itself.
 add_test(NAME unit.python_tools COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tools/test_tools.py)
-set_tests_properties(unit.python_tools PROPERTIES LABELS unit)
+set_tests_properties(unit.python_tools PROPERTIES LABELS unit SKIP_RETURN_CODE ${STRATA_NOT_RUN_STATUS})
 
 # Checkpoint/restart bit-identity, SIGTERM, SIGKILL during writes, hostile checkpoint files.
 add_test(NAME mpi.restart
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/restart.sh $<TARGET_FILE:strata> ${PROJECT_SOURCE_DIR}/problems/hydro/blast2d.toml
                  ${CMAKE_CURRENT_BINARY_DIR}/restart)
-set_tests_properties(mpi.restart PROPERTIES LABELS "mpi;regression" ENVIRONMENT "${STRATA_MPI_ENV}" PROCESSORS 2)
+set_tests_properties(mpi.restart PROPERTIES LABELS "mpi;regression" ENVIRONMENT "${STRATA_MPI_ENV}" PROCESSORS 2
+                     SKIP_RETURN_CODE ${STRATA_NOT_RUN_STATUS})
 
 add_test(NAME mpi.amr_restart
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/amr_restart.sh $<TARGET_FILE:strata> ${PROJECT_SOURCE_DIR}/problems/hydro/pulse2d_amr.toml

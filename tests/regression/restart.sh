@@ -73,10 +73,28 @@ if "$strata" run "$problem" "${common[@]}" --output "$work/unwritable" --set out
 fi
 grep -q "^error: $work/unwritable/snapshot_0002.h5.tmp: cannot create snapshot file" "$work/err" || { cat "$work/err"; exit 1; }
 for n in 0 1; do "$strata" info "$work/unwritable/snapshot_000$n.h5" > /dev/null; done
-# A full disk (a 2 MiB tmpfs; only where this process may mount one, as root in CI).
+# A full disk: a 2 MiB tmpfs, or where this process may not mount one, a 2 MiB ext2 image mounted
+# through a loop device; where neither can be mounted the check is not run, and the script says so
+# and exits with status 77 after the other checks (ctest: "not run", never passed).
+# STRATA_FULL_DISK=tmpfs|loop|none forces one way (to test the fallbacks).
 full="$work/full_disk"
 mkdir -p "$full"
-if mount -t tmpfs -o size=2m tmpfs "$full" 2> /dev/null; then
+full_disk_not_run=""
+mount_full_disk() {
+  local how="${STRATA_FULL_DISK:-any}"
+  if [ "$how" = any ] || [ "$how" = tmpfs ]; then
+    mount -t tmpfs -o size=2m tmpfs "$full" 2> /dev/null && { echo "(full disk: a 2 MiB tmpfs)"; return 0; }
+  fi
+  if [ "$how" = any ] || [ "$how" = loop ]; then
+    rm -f "$work/full_disk.img"
+    if truncate -s 2M "$work/full_disk.img" && mkfs.ext2 -q -F -m 0 "$work/full_disk.img" > /dev/null 2>&1 &&
+        mount -o loop "$work/full_disk.img" "$full" 2> /dev/null; then
+      echo "(full disk: a 2 MiB ext2 image on a loop device)"; return 0
+    fi
+  fi
+  return 1
+}
+if mount_full_disk; then
   trap 'umount "$full" 2> /dev/null || true' EXIT
   if "$strata" run "$problem" "${common[@]}" --output "$full/out" --set output.interval=5 --set time.max_cycles=200 \
       2> "$work/err"; then
@@ -91,7 +109,7 @@ if mount -t tmpfs -o size=2m tmpfs "$full" 2> /dev/null; then
   umount "$full"
   trap - EXIT
 else
-  echo "(full disk: skipped, this process may not mount a tmpfs)"
+  full_disk_not_run="this process may mount neither a tmpfs nor a loop device"
 fi
 
 echo "== hostile restart files get a one-line error"
@@ -104,4 +122,8 @@ done
 head -c 5000 "$last" > "$work/truncated.h5"
 if "$strata" run "$problem" --quiet --output "$work/bad" --restart "$work/truncated.h5" 2> "$work/err"; then exit 1; fi
 grep -q "^error: $work/truncated.h5: " "$work/err" || { cat "$work/err"; exit 1; }
+if [ -n "$full_disk_not_run" ]; then
+  echo "NOT RUN: the full-disk check ($full_disk_not_run); every other restart check passed"
+  exit 77
+fi
 echo "all restart checks passed"

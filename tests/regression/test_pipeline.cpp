@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <map>
 
+#include "not_run.hpp"
 #include "run_problem.hpp"
 #include "strata/core/error.hpp"
 #include "strata/driver/pipeline.hpp"
@@ -71,10 +72,7 @@ TEST(Pipeline, GivenEveryProblemFile_WhenRunForTwoCycles_ThenWhatItSkipsIsNeverC
   for (const std::string& file : files) {
     SCOPED_TRACE(file);
     const std::string reference = reference_file(file);
-    if (!reference.empty() && !std::filesystem::exists(reference)) {
-      std::printf("[ SKIPPED  ] %s: its reference file %s is absent\n", file.c_str(), reference.c_str());
-      continue;
-    }
+    if (!reference.empty() && !test::require_input(reference)) continue;  // failed, or not run when opted out
     auto sim = test::run_problem(file, cheap(file), "pipeline");
     const Params& params = sim->params();
     const Pipeline pipeline = describe_pipeline(params);

@@ -1,12 +1,14 @@
 // Every reconstruction x Riemann solver on Sod and Toro's tests 1-5 (Toro 2009, table 4.1) at
 // N = 200: positive, finite, and L1(density) against the exact solution at or below the
-// threshold recorded from measured values in shock_tube_l1.csv (also in docs/accuracy.md).
+// threshold recorded from measured values in shock_tube_l1.csv (also in docs/accuracy.md). With
+// STRATA_RECORD_THRESHOLDS set it rewrites the file instead, and ctest reports the test not run.
 #include <gtest/gtest.h>
 
 #include <fstream>
 #include <map>
 #include <sstream>
 
+#include "not_run.hpp"
 #include "run_problem.hpp"
 #include "strata/core/error.hpp"
 
@@ -100,4 +102,6 @@ TEST(ShockTubes, GivenEveryMethod_WhenRunOnSodAndToro1To5AtN200_ThenPositiveAndW
       EXPECT_LE(l1, it->second) << key;
     }
   }
+  // Recording checks nothing: the program then reports "not run", and the next run checks.
+  if (record) test::note_not_run("thresholds recorded in shock_tube_l1.csv (STRATA_RECORD_THRESHOLDS), not checked");
 }

@@ -1,8 +1,10 @@
 // GoogleTest entry point for Strata's tests: MPI is initialised around the tests (parallel HDF5
-// and the communicator wrapper need it); only rank 0 reports.
+// and the communicator wrapper need it); only rank 0 reports. A program whose tests all passed but
+// some were not run (not_run.hpp) exits with the status ctest reports as "not run".
 #include <gtest/gtest.h>
 #include <mpi.h>
 
+#include "not_run.hpp"
 #include "strata/core/log.hpp"
 
 int main(int argc, char** argv) {
@@ -16,7 +18,8 @@ int main(int argc, char** argv) {
     auto& listeners = ::testing::UnitTest::GetInstance()->listeners();
     delete listeners.Release(listeners.default_result_printer());
   }
-  const int status = RUN_ALL_TESTS();
+  int status = RUN_ALL_TESTS();
+  if (status == 0 && strata::test::not_run_count() > 0) status = strata::test::kNotRunStatus;
   MPI_Finalize();
   return status;
 }

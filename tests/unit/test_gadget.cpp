@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -21,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "not_run.hpp"
 #include "particle_fixtures.hpp"
 #include "strata/core/error.hpp"
 #include "strata/cosmology/gadget.hpp"
@@ -34,7 +36,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const std::string kReference = std::string(STRATA_SOURCE_DIR) + "/../shared/reference/sph/lcdm_gas/";
+// The GADGET-4 reference run beside the checkout, or STRATA_SPH_REFERENCE (as tools/test_tools.py).
+const std::string kReference = std::getenv("STRATA_SPH_REFERENCE") != nullptr
+                                   ? std::string(std::getenv("STRATA_SPH_REFERENCE")) + "/"
+                                   : std::string(STRATA_SOURCE_DIR) + "/../shared/reference/sph/lcdm_gas/";
 
 // ---------------------------------------------------------------------------------------------
 // A synthetic snapshot: values exactly representable in float32, so every layout reads back exactly.
@@ -483,7 +488,7 @@ TEST_F(Gadget, CodeUnitConversion) {
 
 TEST_F(Gadget, ReferenceSnapshot) {
   const std::string file = kReference + "snapshot_z10_start.hdf5";
-  if (!fs::exists(file)) GTEST_SKIP() << "reference data absent: " << file;
+  STRATA_REQUIRE_INPUT(file);
   GadgetSnapshot s = read_gadget(file);
   EXPECT_EQ(s.header.format, GadgetFormat::Hdf5);
   EXPECT_EQ(s.gas.size(), 32768u);
@@ -761,7 +766,7 @@ TEST_F(Gadget, GeneratorChecksParameters) {
 
 TEST_F(Gadget, ReferenceProblemFiles) {
   const std::string file = kReference + "snapshot_z10_start.hdf5";
-  if (!fs::exists(file)) GTEST_SKIP() << "reference data absent: " << file;
+  STRATA_REQUIRE_INPUT(file);
   for (const char* name : {"lcdm_gas.toml", "lcdm_gas64.toml"}) {
     SCOPED_TRACE(name);
     // The problem files name the reference relative to problems/cosmology/ of a checkout in /work/<name>/.
