@@ -63,19 +63,25 @@ TEST(AmrConservation, GivenThePeriodic3DBlastOnThreeLevels_WhenRunFor100RootStep
   EXPECT_LE(ie_unexplained, 1e-13);
 }
 
-TEST(AmrSod, GivenA64CellRootAndThreeLevels_ThenL1IsWithin1Point3TimesTheUniformFinestGrid) {
+// Limits of the AMR runs: the measured values (docs/accuracy.md, README "Measured") plus this margin
+// (deterministic runs, -ffp-contract=off; the margin absorbs changes of compiler or platform).
+constexpr double kMargin = 0.03;
+
+TEST(AmrSod, GivenA64CellRootAndThreeLevels_ThenL1AndCostAreTheMeasuredOnesAgainstTheUniformFinestGrid) {
   auto amr = test::run_problem("problems/hydro/sod_amr.toml", {}, "amr_sod");
   ASSERT_EQ(amr->num_levels(), 4);
   const double l1_amr = test::shock_tube_l1_density(*amr, kLeft, kRight, 1.4, 0.5);
   auto uniform = test::run_problem("problems/hydro/sod.toml", {"domain.root_dims=[512, 1, 1]"}, "amr_sod_uniform");
   const double l1_uniform = test::shock_tube_l1_density(*uniform, kLeft, kRight, 1.4, 0.5);
-  std::printf("Sod L1(density): AMR 64 + 3 levels %.4e, uniform 512 %.4e (ratio %.3f); cell updates %.3g against "
-              "%.3g (%.1f%%), hydro time %.4f s against %.4f s\n",
+  std::printf("Sod L1(density): AMR 64 + 3 levels %.4e, uniform 512 %.4e (ratio %.4f); cell updates %.0f against "
+              "%.0f (%.2f%%), hydro time %.4f s against %.4f s\n",
               l1_amr, l1_uniform, l1_amr / l1_uniform, amr->cell_updates(), uniform->cell_updates(),
               100 * amr->cell_updates() / uniform->cell_updates(), amr->timers().seconds("hydro_sweeps"),
               uniform->timers().seconds("hydro_sweeps"));
-  EXPECT_LT(amr->cell_updates(), 0.5 * uniform->cell_updates());
-  EXPECT_LE(l1_amr, 1.3 * l1_uniform);
+  // Measured: L1 7.8047e-4, 1.0666 times the uniform grid's, with 27.81% of its cell updates (39868 of 143360).
+  EXPECT_LE(l1_amr, 7.8047e-4 * (1 + kMargin));
+  EXPECT_LE(l1_amr / l1_uniform, 1.0666 * (1 + kMargin));
+  EXPECT_LE(amr->cell_updates() / uniform->cell_updates(), 0.27810 * (1 + kMargin));
 }
 
 namespace {
@@ -102,20 +108,23 @@ PulseError pulse_error(const Simulation& sim) {
 }
 }  // namespace
 
-TEST(AmrPulse, GivenAPulseAdvectedThroughCoarseFineBoundaries_ThenL1IsWithin1Point2TimesTheUniformFinestGrid) {
+TEST(AmrPulse, GivenAPulseAdvectedThroughCoarseFineBoundaries_ThenL1AndCostAreTheMeasuredOnesAgainstTheUniformFinestGrid) {
   auto amr = test::run_problem("problems/hydro/pulse2d_amr.toml", {}, "amr_pulse");
   ASSERT_EQ(amr->num_levels(), 3);
   auto uniform = test::run_problem("problems/hydro/pulse2d_amr.toml", {"domain.root_dims=[128, 128, 1]", "amr.max_level=0"},
                                    "amr_pulse_uniform");
   const PulseError a = pulse_error(*amr), u = pulse_error(*uniform);
-  std::printf("pulse after one crossing: L1(density) AMR %.4e, uniform 128^2 %.4e (ratio %.3f); largest error beyond "
-              "r = 0.3: AMR %.3e, uniform %.3e; cell updates %.3g against %.3g (%.1f%%)\n",
+  std::printf("pulse after one crossing: L1(density) AMR %.4e, uniform 128^2 %.4e (ratio %.4f); largest error beyond "
+              "r = 0.3: AMR %.4e, uniform %.4e; cell updates %.0f against %.0f (%.2f%%)\n",
               a.l1, u.l1, a.l1 / u.l1, a.far_max, u.far_max, amr->cell_updates(), uniform->cell_updates(),
               100 * amr->cell_updates() / uniform->cell_updates());
-  EXPECT_LE(a.l1, 1.2 * u.l1);
-  // No spurious waves from the coarse-fine boundaries: far from the pulse the gas stays at rest
-  // in its background state to within a small fraction of the pulse amplitude (1).
-  EXPECT_LE(a.far_max, 1e-3);
+  // Measured: L1 3.6504e-4, 1.1373 times the uniform grid's, with 20.93% of its cell updates (1258496 of 6012928).
+  EXPECT_LE(a.l1, 3.6504e-4 * (1 + kMargin));
+  EXPECT_LE(a.l1 / u.l1, 1.1373 * (1 + kMargin));
+  EXPECT_LE(amr->cell_updates() / uniform->cell_updates(), 0.20930 * (1 + kMargin));
+  // No spurious waves from the coarse-fine boundaries: far from the pulse the gas stays at rest in
+  // its background state, to the measured 9.4777e-10 of the pulse amplitude (1; uniform grid 7.0e-13).
+  EXPECT_LE(a.far_max, 9.4777e-10 * (1 + kMargin));
 }
 
 // A regrid whose flags did not change since the last one must change nothing: with a static

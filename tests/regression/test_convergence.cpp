@@ -1,9 +1,12 @@
 // Convergence order in L1 for smooth flows whose exact solution after the run is the initial
 // state: linear sound waves (1D, 2D oblique, 3D oblique; Stone et al. 2008 §8.1) and the
-// isentropic vortex (Yee et al. 1999). PLM and PPM must reach order 1.9, PCM about 1.
+// isentropic vortex (Yee et al. 1999). PLM and PPM must reach order 1.9, PCM about 1, and every
+// error must stay at its measured value (+3%).
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <map>
 
 #include "run_problem.hpp"
 
@@ -32,6 +35,18 @@ double order_of(const Case& c, const std::string& recon, int n0, std::vector<dou
   return std::log2(errors[0] / errors[1]);
 }
 
+// The measured L1 at the two resolutions (docs/accuracy.md), by reconstruction (pcm, plm, ppm) and
+// dimension: each run must stay within kMargin of them (deterministic runs; the margin absorbs
+// changes of compiler or platform), so an error 4x worse fails even at the right order.
+constexpr double kMargin = 0.03;
+double measured_l1(const std::string& recon, int dims, int finer) {
+  static const std::map<std::string, std::array<std::array<double, 2>, 3>> measured = {
+      {"pcm", {{{3.808e-08, 1.934e-08}, {7.096e-08, 3.638e-08}, {1.554e-07, 8.079e-08}}}},
+      {"plm", {{{1.293e-09, 2.897e-10}, {5.586e-09, 1.424e-09}, {4.524e-08, 1.188e-08}}}},
+      {"ppm", {{{8.344e-10, 1.592e-10}, {4.244e-09, 9.801e-10}, {4.387e-08, 1.128e-08}}}}};
+  return measured.at(recon)[static_cast<std::size_t>(dims - 1)][static_cast<std::size_t>(finer)];
+}
+
 }  // namespace
 
 class WaveConvergence : public ::testing::TestWithParam<std::tuple<std::string, int>> {};
@@ -45,6 +60,9 @@ TEST_P(WaveConvergence, GivenASoundWave_WhenResolutionDoubles_ThenTheL1ErrorFall
   const double order = order_of(c, recon, c.base, e);
   std::printf("%dD sound wave %s+hllc: L1 %.3e (n=%d), %.3e (n=%d), order %.3f\n", dims, recon.c_str(), e[0], c.base,
               e[1], 2 * c.base, order);
+  for (int i = 0; i < 2; ++i)
+    EXPECT_LE(e[static_cast<std::size_t>(i)], measured_l1(recon, dims, i) * (1 + kMargin))
+        << "n = " << (c.base << i) << ", measured " << measured_l1(recon, dims, i);
   if (recon == "pcm") {
     EXPECT_GT(order, 0.8);
     EXPECT_LT(order, 1.3);
@@ -66,4 +84,6 @@ TEST(VortexConvergence, GivenTheIsentropicVortex_WhenResolutionDoubles_ThenPpmCo
   const double order = std::log2(e[0] / e[1]);
   std::printf("isentropic vortex ppm+hllc: L1 %.3e (32^2), %.3e (64^2), order %.3f\n", e[0], e[1], order);
   EXPECT_GE(order, 1.9);
+  EXPECT_LE(e[0], 2.087e-03 * (1 + kMargin));  // measured
+  EXPECT_LE(e[1], 3.524e-04 * (1 + kMargin));
 }

@@ -69,10 +69,14 @@ TEST(AdiabaticExpansion, TemperatureFallsAsAToTheMinusTwoAndVelocityAsOneOverA) 
         transverse = std::max({transverse, std::fabs(root.data(q)(hydro::kMomentumY, i, j, k)),
                                std::fabs(root.data(q)(hydro::kMomentumZ, i, j, k))});
       });
-    std::printf("adiabatic expansion to z = %s (%lld steps): T/(T_i (a_i/a)^2) - 1 = %.2e, v/(v_i a_i/a) - 1 = %.2e\n", z_stop,
+    std::printf("adiabatic expansion to z = %s (%lld steps): T/(T_i (a_i/a)^2) - 1 = %.3e, v/(v_i a_i/a) - 1 = %.3e\n", z_stop,
                 sim->cycle(), t_err, v_err);
-    EXPECT_LT(t_err, 1e-10);
-    EXPECT_LT(v_err, 1e-10);
+    // Round-off accumulated over the steps, measured 9.597e-13 / 2.229e-12 (T) and 1.554e-15 / 1.443e-15 (v) at
+    // z = 10 / 0: limits of 1.5x the measured values (a round-off sum moves by tens of percent between
+    // compilers, an error of the expansion terms by orders of magnitude).
+    const bool z10 = std::string(z_stop) == "10.0";
+    EXPECT_LT(t_err, 1.5 * (z10 ? 9.597e-13 : 2.229e-12));
+    EXPECT_LT(v_err, 1.5 * (z10 ? 1.554e-15 : 1.443e-15));
     EXPECT_EQ(transverse, 0.0);
   }
 }
@@ -108,23 +112,32 @@ PancakeErrors pancake_errors(const Simulation& sim) {
 }
 }  // namespace
 
+// The measured L1 of density, velocity and temperature at z = 2 (docs/accuracy.md), 256 and 1024 cells.
+constexpr double kMargin = 0.03;
+constexpr double kPancake256[3] = {3.0012e-4, 7.5590e-5, 2.0324e-3};
+constexpr double kPancake1024[3] = {6.1715e-5, 1.9232e-5, 6.9067e-4};
+
 TEST(Zeldovich, BeforeTheCausticDensityAndVelocityFollowTheExactSolution) {
   auto sim = test::run_problem("problems/cosmology/zeldovich.toml", {"time.stop_redshift=2.0", "output.redshifts=[]"},
                                "zeldovich_z2");
   const PancakeErrors e = pancake_errors(*sim);
-  std::printf("Zel'dovich pancake, 256 cells, z = 2 (A = 2/3): L1 density %.2e, velocity %.2e, temperature %.2e\n",
+  std::printf("Zel'dovich pancake, 256 cells, z = 2 (A = 2/3): L1 density %.4e, velocity %.4e, temperature %.4e\n",
               e.density, e.velocity, e.temperature);
-  EXPECT_LT(e.density, 0.01);
-  EXPECT_LT(e.velocity, 0.01);
-  EXPECT_LT(e.temperature, 0.01);
+  // Limits: the measured values + 3% (deterministic runs; the margin absorbs changes of compiler or platform).
+  EXPECT_LT(e.density, kPancake256[0] * (1 + kMargin));
+  EXPECT_LT(e.velocity, kPancake256[1] * (1 + kMargin));
+  EXPECT_LT(e.temperature, kPancake256[2] * (1 + kMargin));
   // Four times finer: density and velocity converge.
   auto fine = test::run_problem("problems/cosmology/zeldovich.toml",
                                 {"time.stop_redshift=2.0", "output.redshifts=[]", "domain.root_dims=[1024,1,1]"}, "zeldovich_z2_fine");
   const PancakeErrors f = pancake_errors(*fine);
-  std::printf("Zel'dovich pancake, 1024 cells, z = 2: L1 density %.2e, velocity %.2e, temperature %.2e\n", f.density,
+  std::printf("Zel'dovich pancake, 1024 cells, z = 2: L1 density %.4e, velocity %.4e, temperature %.4e\n", f.density,
               f.velocity, f.temperature);
   EXPECT_LT(f.velocity, 0.5 * e.velocity);
   EXPECT_LT(f.density, e.density);
+  EXPECT_LT(f.density, kPancake1024[0] * (1 + kMargin));
+  EXPECT_LT(f.velocity, kPancake1024[1] * (1 + kMargin));
+  EXPECT_LT(f.temperature, kPancake1024[2] * (1 + kMargin));
 }
 
 TEST(Zeldovich, AfterTheCausticTemperaturesStayPositiveAndTheShocksConverge) {

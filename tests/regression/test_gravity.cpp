@@ -17,11 +17,17 @@ using namespace strata;
 
 namespace {
 constexpr double kPi = std::numbers::pi;
+// Limits are the measured values (printed by each test, quoted in docs/gravity.md) plus this margin:
+// the solves are deterministic on one rank (-ffp-contract=off); the margin absorbs changes of
+// compiler or platform.
+constexpr double kMargin = 0.03;
+// |amplitude ratio + 1| of the stable Jeans wave after half a period, measured.
+constexpr double kStableJeansDeviation = 3.2765e-5;
 
 std::unique_ptr<Simulation> make(const std::string& file, std::vector<std::string> sets, const std::string& name) {
   sets.push_back("output.dir=\"" + test::temp_output(name) + "\"");
   sets.push_back("output.progress_interval=0");
-  Params params = load_parameters(test::problem_path(file), sets);
+  Params params = test::load_test_parameters(file, sets);
   return std::make_unique<Simulation>(params, Comm::world());
 }
 
@@ -90,10 +96,11 @@ TEST(GravitySphere, GivenAUniformSphereWithIsolatedBoundaries_ThenPotentialAndFo
   }
   phi_err = Comm::world().max(phi_err);
   g_err = Comm::world().max(g_err);
-  std::printf("uniform sphere 32^3: max |phi error| %.3e of the central depth; radial g outside R + 2dx within %.3e\n",
+  std::printf("uniform sphere 32^3: max |phi error| %.4e of the central depth; radial g outside R + 2dx within %.4e\n",
               phi_err, g_err);
-  EXPECT_LT(phi_err, 0.02);
-  EXPECT_LT(g_err, 0.02);
+  // Measured 1.8491e-3 and 1.0128e-2: limits with kMargin on top.
+  EXPECT_LT(phi_err, 1.8491e-3 * (1 + kMargin));
+  EXPECT_LT(g_err, 1.0128e-2 * (1 + kMargin));
 }
 
 namespace {
@@ -288,9 +295,11 @@ TEST(GravityJeans, GivenAnUnstableWavelengthAt64CellsPerWavelength_ThenTheGrowth
   const double fit = (n * sta - st * sa) / (n * stt - st * st);
   const double endpoint = std::log(jeans_amplitude(*sim) / a0) / (sim->time() - t0);
   std::printf("Jeans, 64 cells per wavelength, lambda = 2 lambda_J: growth rate %.5f (fit), %.5f (end point), linear "
-              "theory %.5f: relative error %.3e\n", fit, endpoint, rate, std::fabs(fit - rate) / rate);
-  EXPECT_LT(std::fabs(fit - rate) / rate, 0.02);
-  EXPECT_LT(std::fabs(endpoint - rate) / rate, 0.02);
+              "theory %.5f: relative error %.4e (fit), %.4e (end point)\n", fit, endpoint, rate, std::fabs(fit - rate) / rate,
+              std::fabs(endpoint - rate) / rate);
+  // Measured −1.118e-3 (fit) and −1.139e-3 (end point): limits with kMargin on top.
+  EXPECT_LT(std::fabs(fit - rate) / rate, 1.118e-3 * (1 + kMargin));
+  EXPECT_LT(std::fabs(endpoint - rate) / rate, 1.139e-3 * (1 + kMargin));
 }
 
 TEST(GravityJeans, GivenAStableWavelength_ThenTheDensityOscillatesAtTheJeansFrequency) {
@@ -304,8 +313,9 @@ TEST(GravityJeans, GivenAStableWavelength_ThenTheDensityOscillatesAtTheJeansFreq
   const double a0 = jeans_amplitude(*sim);
   sim->run();
   const double ratio = jeans_amplitude(*sim) / a0;
-  std::printf("Jeans, stable lambda = lambda_J/2, after half a period: amplitude ratio %.4f (linear theory -1)\n", ratio);
-  EXPECT_NEAR(ratio, -1.0, 0.03);
+  std::printf("Jeans, stable lambda = lambda_J/2, after half a period: amplitude ratio %.6f (linear theory -1; |ratio + 1| "
+              "%.4e)\n", ratio, std::fabs(ratio + 1.0));
+  EXPECT_NEAR(ratio, -1.0, kStableJeansDeviation * (1 + kMargin));
 }
 
 TEST(GravityOff, GivenAHydroProblem_ThenNothingOfGravityIsAllocatedOrCalled) {
@@ -416,10 +426,15 @@ TEST(GravityAmr, GivenACompactMassInAStaticRefinedRegion_ThenTheForceFollowsInve
   for (std::size_t l = 0; l < 3; ++l) rms[l] = std::sqrt(square[l] / count[l]);
   std::printf("point mass: rms |g r^2 / GM - 1| beyond 2 cells, coarse-fine layer included: level 0 %.3e (%0.f cells), "
               "level 1 %.3e (%0.f), level 2 %.3e (%0.f)\n", rms[0], count[0], rms[1], count[1], rms[2], count[2]);
-  for (double e : rms) EXPECT_LE(e, 0.02);
-  for (double e : inner) EXPECT_LT(e, 0.02);
+  // Measured per level (docs/gravity.md): limits with kMargin on top.
+  const double rms_measured[3] = {1.276e-3, 7.167e-3, 6.498e-3}, inner_measured[3] = {1.013e-2, 1.374e-2, 5.006e-3};
+  for (std::size_t l = 0; l < 3; ++l) {
+    EXPECT_LE(rms[l], rms_measured[l] * (1 + kMargin)) << "level " << l;
+    EXPECT_LT(inner[l], inner_measured[l] * (1 + kMargin)) << "level " << l;
+  }
   // The Dirichlet values there are the parent potential by limited linear interpolation (O(Δx²)).
-  for (double e : face) EXPECT_LT(e, 0.05);
+  EXPECT_LT(face[1], 4.346e-2 * (1 + kMargin));
+  EXPECT_LT(face[2], 3.860e-2 * (1 + kMargin));
   EXPECT_EQ(sim->timers().calls("gravity_poisson"), 3);
 }
 
@@ -433,9 +448,9 @@ TEST(GravityAmr, GivenTheJeansWaveWithARefinedMiddleHalf_ThenTheGrowthRateIsStil
   const double a0 = jeans_amplitude(*sim);
   sim->run();
   const double measured = std::log(jeans_amplitude(*sim) / a0) / sim->time();
-  std::printf("Jeans with a refined middle half (64 + 2x): growth rate %.5f, linear theory %.5f: relative error %.3e\n",
+  std::printf("Jeans with a refined middle half (64 + 2x): growth rate %.5f, linear theory %.5f: relative error %.4e\n",
               measured, rate, std::fabs(measured - rate) / rate);
-  EXPECT_LT(std::fabs(measured - rate) / rate, 0.02);
+  EXPECT_LT(std::fabs(measured - rate) / rate, 9.603e-4 * (1 + kMargin));  // measured −9.603e-4
   EXPECT_GT(sim->timers().calls("gravity_poisson"), 2 * sim->cycle());
 }
 
@@ -515,8 +530,8 @@ JeansEnergy jeans_energy_over_a_period(const std::vector<std::string>& extra, co
 TEST(GravityEnergy, GivenTheStableJeansOscillation_ThenGasPlusGravitationalEnergyIsConservedAsTheyExchange) {
   const JeansEnergy r = jeans_energy_over_a_period({}, "jeans_energy");
   std::printf("stable Jeans wave, one period: gravitational energy swings by %.3e, gas + gravitational energy by %.3e "
-              "(%.2e of the swing)\n", r.swing, r.drift, r.drift / r.swing);
-  EXPECT_LT(r.drift / r.swing, 0.02);
+              "(%.4e of the swing)\n", r.swing, r.drift, r.drift / r.swing);
+  EXPECT_LT(r.drift / r.swing, 2.2925e-3 * (1 + kMargin));  // measured 2.2925e-3
 }
 
 TEST(GravityEnergy, GivenTheMassFluxEnergySource_ThenGasPlusGravitationalEnergyIsConservedToRoundOff) {

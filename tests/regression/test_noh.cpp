@@ -1,5 +1,6 @@
 // Noh (1987) implosion against its exact solution: the post-shock plateau at 16 (2D) and 64 (3D)
-// within 5% away from the centre and walls (wall heating) and the shock; mirror symmetry to round-off.
+// away from the centre and walls (wall heating) and the shock, and its worst single cell, both at
+// their measured values (+3%); mirror symmetry to round-off.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -69,20 +70,33 @@ double mirror_asymmetry(const Simulation& sim) {
 
 }  // namespace
 
-TEST(Noh, Given2DQuadrant_WhenRunToT06_ThenPostShockDensityIsWithin5PercentOf16) {
-  auto sim = test::run_problem("problems/hydro/noh2d.toml", {}, "noh2d");
-  const Shell s = post_shock(*sim, 2);
-  std::printf("Noh 2D 128^2 t=0.6: post-shock mean density %.3f (exact 16), worst cell %.3f%%\n", s.mean,
-              100 * s.worst);
-  // The plateau level is the criterion; single cells deviate more (reported, in docs/accuracy.md).
-  EXPECT_NEAR(s.mean, 16.0, 0.05 * 16.0);
+// The measured plateau deficit and worst single cell (docs/accuracy.md); each is a limit with
+// kMargin on top: the runs are deterministic (-ffp-contract=off), the margin absorbs changes of
+// compiler or platform.
+constexpr double kMargin = 0.03;
+
+void check_plateau(const Shell& s, double exact, double deficit, double worst) {
+  const double got = 1.0 - s.mean / exact;
+  std::printf("  plateau deficit %.4f%% (measured %.4f%%, limit %.4f%%), worst cell %.4f%% (measured %.4f%%, limit %.4f%%)\n",
+              100 * got, 100 * deficit, 100 * deficit * (1 + kMargin), 100 * s.worst, 100 * worst,
+              100 * worst * (1 + kMargin));
+  EXPECT_LE(std::fabs(got), deficit * (1 + kMargin));
+  EXPECT_LE(s.worst, worst * (1 + kMargin));
 }
 
-TEST(Noh, Given3DOctant_WhenRunToT2_ThenPostShockDensityIsWithin5PercentOf64) {
+TEST(Noh, Given2DQuadrant_WhenRunToT06_ThenThePostShockPlateauAndItsWorstCellAreAtTheMeasuredValues) {
+  auto sim = test::run_problem("problems/hydro/noh2d.toml", {}, "noh2d");
+  const Shell s = post_shock(*sim, 2);
+  std::printf("Noh 2D 128^2 t=0.6: post-shock mean density %.4f (exact 16), worst cell %.3f%%\n", s.mean,
+              100 * s.worst);
+  check_plateau(s, 16.0, 1.0 - 15.6808 / 16.0, 0.055688);  // measured 15.6808 and 5.5688%
+}
+
+TEST(Noh, Given3DOctant_WhenRunToT2_ThenThePostShockPlateauAndItsWorstCellAreAtTheMeasuredValues) {
   auto sim = test::run_problem("problems/hydro/noh3d.toml", {}, "noh3d");
   const Shell s = post_shock(*sim, 3);
-  std::printf("Noh 3D 64^3 t=2: post-shock mean density %.3f (exact 64), worst cell %.3f%%\n", s.mean, 100 * s.worst);
-  EXPECT_NEAR(s.mean, 64.0, 0.05 * 64.0);
+  std::printf("Noh 3D 64^3 t=2: post-shock mean density %.4f (exact 64), worst cell %.3f%%\n", s.mean, 100 * s.worst);
+  check_plateau(s, 64.0, 1.0 - 62.4323 / 64.0, 0.068887);  // measured 62.4323 and 6.8887%
 }
 
 TEST(Noh, GivenAFullBoxCentredOnTheOrigin_ThenMirrorSymmetryHoldsToRoundOff) {

@@ -1,5 +1,6 @@
 // Sod's shock tube against the exact Riemann solution (Toro 2009, ch. 4): the L1 density error
-// falls with resolution at a measured rate, and PPM is at or below the peers' published errors.
+// falls with resolution at a measured rate, PPM's error is at its measured value (+3%) and at or
+// below the peers' published errors.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -11,6 +12,9 @@ using namespace strata;
 namespace {
 const hydro::Prim kLeft{1.0, 0.0, 0.0, 0.0, 1.0};
 const hydro::Prim kRight{0.125, 0.0, 0.0, 0.0, 0.1};
+// Limits are the measured value plus this margin: the runs are deterministic (-ffp-contract=off),
+// the margin absorbs changes of compiler or platform; a worse method or solver exceeds it.
+constexpr double kMargin = 0.03;
 
 double sod_l1(int n, const std::string& recon, const std::string& riemann, double stop = 0.2) {
   auto sim = test::run_problem("problems/hydro/sod.toml",
@@ -30,26 +34,33 @@ TEST(Sod, GivenPcmHll_WhenResolutionGrowsFrom128To1024_ThenL1FallsAtTheMeasuredR
   std::printf("Sod PCM+HLL L1(density): N=128 %.4e, 256 %.4e, 512 %.4e, 1024 %.4e; rate %.3f\n", errors[0], errors[1],
               errors[2], errors[3], rate);
   // First-order Godunov on a problem with discontinuities: the contact limits the rate (~N^-1/2)
-  // while shock and rarefaction converge at about first order. Thresholds from measured values.
-  EXPECT_GT(rate, 0.62);         // measured 0.660
-  EXPECT_LT(errors[0], 1.5e-2);  // measured 1.423e-2
-  EXPECT_LT(errors[3], 3.8e-3);  // measured 3.609e-3
+  // while shock and rarefaction converge at about first order. Limits: measured values ± kMargin.
+  EXPECT_GT(rate, 0.6600 * (1 - kMargin));
+  EXPECT_LT(errors[0], 1.4233e-2 * (1 + kMargin));
+  EXPECT_LT(errors[3], 3.6094e-3 * (1 + kMargin));
 }
 
-TEST(Sod, GivenPpmHllc_ThenL1IsAtOrBelowAthenaPlusPlus) {
+TEST(Sod, GivenPpmHllc_ThenL1IsAtItsMeasuredValueAndBelowAthenaPlusPlus) {
   // Athena++ PPM+HLLC, t = 0.2, cell centres: 4.15e-3, 2.17e-3, 1.21e-3 at N = 128, 256, 512.
   const double athena[3] = {4.15e-3, 2.17e-3, 1.21e-3};
+  // Strata's measured L1 (docs/accuracy.md); the limit is the measured value + kMargin.
+  const double measured[3] = {2.8846e-3, 1.3354e-3, 7.3172e-4};
   const int n[3] = {128, 256, 512};
   for (int i = 0; i < 3; ++i) {
     const double e = sod_l1(n[i], "ppm", "hllc");
-    std::printf("Sod PPM+HLLC N=%d: L1(density) %.4e (Athena++ %.2e)\n", n[i], e, athena[i]);
+    std::printf("Sod PPM+HLLC N=%d: L1(density) %.4e (measured %.4e, limit %.4e; Athena++ %.2e)\n", n[i], e, measured[i],
+                measured[i] * (1 + kMargin), athena[i]);
+    EXPECT_LE(e, measured[i] * (1 + kMargin)) << "N = " << n[i];
     EXPECT_LE(e, athena[i]);
   }
 }
 
-TEST(Sod, GivenPpmTwoShockAtN100_WhenRunToT025_ThenL1IsAtOrBelowEnzo) {
-  // ENZO's PPM (two-shock solver) L1(density) on Sod at N = 100, t = 0.25: 2.8e-3.
+TEST(Sod, GivenPpmTwoShockAtN100_WhenRunToT025_ThenL1IsAtItsMeasuredValueAndBelowEnzo) {
+  // ENZO's PPM (two-shock solver) L1(density) on Sod at N = 100, t = 0.25: 2.8e-3; Strata measured 2.1974e-3.
+  const double measured = 2.1974e-3;
   const double e = sod_l1(100, "ppm", "two_shock", 0.25);
-  std::printf("Sod PPM+two-shock N=100 t=0.25: L1(density) %.4e (ENZO 2.8e-3)\n", e);
+  std::printf("Sod PPM+two-shock N=100 t=0.25: L1(density) %.4e (measured %.4e, limit %.4e; ENZO 2.8e-3)\n", e, measured,
+              measured * (1 + kMargin));
+  EXPECT_LE(e, measured * (1 + kMargin));
   EXPECT_LE(e, 2.8e-3);
 }

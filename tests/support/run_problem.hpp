@@ -4,7 +4,10 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -31,12 +34,28 @@ inline std::filesystem::path temp_dir(const std::string& name) {
   return p;
 }
 
+// The parameters of a test run: the file with the test's overrides, then those of STRATA_TEST_SET
+// (overrides separated by ';', e.g. 'hydro.reconstruction="plm"'), which exists to show that a
+// limit turns red when the physics is made worse (docs/testing.md); it is printed when used.
+inline Params load_test_parameters(const std::string& relative, std::vector<std::string> sets) {
+  if (const char* injected = std::getenv("STRATA_TEST_SET"); injected != nullptr && *injected != '\0') {
+    std::string all = injected;
+    for (std::size_t start = 0; start <= all.size();) {
+      const std::size_t end = std::min(all.find(';', start), all.size());
+      if (end > start) sets.push_back(all.substr(start, end - start));
+      start = end + 1;
+    }
+    std::printf("[ STRATA_TEST_SET ] %s\n", injected);
+  }
+  return load_parameters(problem_path(relative), sets);
+}
+
 // Runs to the end (including the final snapshot) and returns the finished simulation.
 inline std::unique_ptr<Simulation> run_problem(const std::string& relative, std::vector<std::string> sets,
                                                const std::string& name) {
   sets.push_back("output.dir=\"" + temp_output(name) + "\"");
   sets.push_back("output.progress_interval=0");
-  Params params = load_parameters(problem_path(relative), sets);
+  Params params = load_test_parameters(relative, sets);
   auto sim = std::make_unique<Simulation>(params, Comm::world());
   sim->run();
   return sim;
@@ -133,7 +152,7 @@ inline double l1_density_against(const Simulation& sim, const std::vector<std::v
 inline double periodic_return_l1(const std::string& relative, std::vector<std::string> sets, const std::string& name) {
   sets.push_back("output.dir=\"" + temp_output(name) + "\"");
   sets.push_back("output.progress_interval=0");
-  Params params = load_parameters(problem_path(relative), sets);
+  Params params = load_test_parameters(relative, sets);
   Simulation sim(params, Comm::world());
   const auto initial = local_density(sim);
   sim.run();
