@@ -102,7 +102,7 @@ Collapse run_evrard(std::vector<std::string> sets, double stop, const std::strin
   sets.push_back("output.times=[]");
   sets.push_back("output.dir=\"" + test::temp_output(name) + "\"");
   sets.push_back("output.progress_interval=0");
-  Params params = load_parameters(test::problem_path("problems/gravity/evrard.toml"), sets);
+  Params params = test::load_test_parameters("problems/gravity/evrard.toml", sets);
   Simulation sim(params, Comm::world());
   Collapse r;
   r.start = energies(sim);
@@ -139,17 +139,20 @@ TEST(Evrard, GivenTheCollapse_WhenRunToTheFirstOutput_ThenEnergyIsConservedAndTh
   EXPECT_NEAR(r.start.thermal, 0.05, 1e-3);
   EXPECT_EQ(r.levels, 5);
   // The collapse has turned potential energy into kinetic and thermal energy (SPH at t = 0.8125:
-  // W = −1.43, K = 0.36, U = 0.45) ...
-  EXPECT_LT(r.end.potential, -1.3);
-  EXPECT_GT(r.end.kinetic, 0.3);
-  EXPECT_GT(r.end.thermal, 0.35);
-  // ... the total is kept ...
-  EXPECT_LT(r.worst, 0.01);
-  // ... and the accretion shock is within two finest cells of the 1D PPM radius. The mass-flux
-  // source, split between the cells of a face by their masses, leaves every cell's E positive
-  // (split in halves, the ambient cells next to the sphere's edge were charged half the work on
-  // the sphere's gas and went negative, and 33 000 faces fell back to first-order fluxes by t = 0.8).
-  EXPECT_NEAR(r.shock, 0.133, 2 * 0.0078125);
+  // W = −1.43, K = 0.36, U = 0.45); measured K = 0.4310, U = 0.4653, W = −1.5121, each within 3% ...
+  EXPECT_NEAR(r.end.kinetic, 0.4310, 0.03 * 0.4310);
+  EXPECT_NEAR(r.end.thermal, 0.4653, 0.03 * 0.4653);
+  EXPECT_NEAR(r.end.potential, -1.5121, 0.03 * 1.5121);
+  // ... the total is kept to the measured 1.007e-3 + 3% (the kinetic source of the parent of
+  // 6a4ccd5 measures 5.85e-3 here) ...
+  EXPECT_LT(r.worst, 1.007e-3 * 1.03);
+  // ... and the accretion shock is in the measured shell, 0.1350 (1D PPM 0.133): the shells are 5.1%
+  // wide in r, so ±2.5% admits no neighbour (the kinetic source puts it one shell out, 0.1419).
+  // The mass-flux source, split between the cells of a face by their masses, leaves every cell's E
+  // positive (split in halves, the ambient cells next to the sphere's edge were charged half the
+  // work on the sphere's gas and went negative, and 33 000 faces fell back to first-order fluxes by
+  // t = 0.8).
+  EXPECT_NEAR(r.shock, 0.1350, 0.025 * 0.1350);
   EXPECT_GT(r.smallest_energy, 0.0);
 }
 
