@@ -357,7 +357,7 @@ TEST(RiemannHLLCSpeeds, GivenNearVacuumPairs_WhenStarStatesAreFormed_ThenEinfeld
   EXPECT_GT(pvrs_bad, count / 10);  // the reason for the choice still holds
 }
 
-// --- Cost: nanoseconds per flux in a sweep-like loop (reported, not asserted). ---
+// --- Cost: nanoseconds per flux in a sweep-like loop (reported, not asserted), and the fluxes timed. ---
 
 // The interface loop of the sweep (src/hydro/sweep_impl.hpp): separate arrays per variable.
 template <class Solver>
@@ -398,7 +398,33 @@ double nanoseconds_per_flux(const std::vector<double>* left, const std::vector<d
   return best;
 }
 
-TEST(RiemannCost, GivenSmoothAndShockedInterfaces_WhenTimed_ThenNanosecondsPerFluxAreReported) {
+// The fluxes of one solver over the interfaces, per conserved variable.
+template <class Solver>
+std::array<std::vector<double>, 5> fluxes_of(const std::vector<double>* left, const std::vector<double>* right, int n) {
+  std::vector<double> out[5];
+  for (auto& o : out) o.assign(static_cast<std::size_t>(n), 0.0);
+  flux_loop<Solver>(left, right, out, n);
+  return {out[0], out[1], out[2], out[3], out[4]};
+}
+
+// Σ |F − F_exact| over the interfaces m with smooth[m] == want, relative to Σ |F_exact| of the same
+// variable: the largest over the five variables.
+double largest_difference(const std::array<std::vector<double>, 5>& f, const std::array<std::vector<double>, 5>& exact,
+                          const std::vector<bool>& smooth, bool want) {
+  double worst = 0.0;
+  for (std::size_t q = 0; q < 5; ++q) {
+    double scale = 0.0, diff = 0.0;
+    for (std::size_t m = 0; m < f[q].size(); ++m)
+      if (smooth[m] == want) {
+        scale += std::fabs(exact[q][m]);
+        diff += std::fabs(f[q][m] - exact[q][m]);
+      }
+    if (scale > 0) worst = std::max(worst, diff / scale);
+  }
+  return worst;
+}
+
+TEST(RiemannCost, GivenSmoothAndShockedInterfaces_WhenTimed_ThenNanosecondsPerFluxAreReportedAndTheFluxesAreTheMeasuredOnes) {
   // Interfaces like a sweep sees: mostly nearby states (smooth flow), some shocks and contacts.
   const int n = 4096;
   std::vector<double> left[5], right[5];
@@ -425,6 +451,24 @@ TEST(RiemannCost, GivenSmoothAndShockedInterfaces_WhenTimed_ThenNanosecondsPerFl
   std::printf("[ measured ] ns per flux: HLL %.2f, HLLC %.2f, two-shock %.2f, exact %.2f\n", hll, hllc, two_shock,
               exact);
   EXPECT_TRUE(std::isfinite(sum));
+  // The timings depend on the machine and are not asserted. What was timed is: the fluxes of each
+  // approximate solver over these interfaces differ from the exact solver's by the measured
+  // amounts (L1 difference relative to the L1 of F_exact, the largest over the five variables), on
+  // the smooth interfaces and on the jumps; the limits are those + 3%.
+  std::vector<bool> smooth(static_cast<std::size_t>(n));
+  for (int m = 0; m < n; ++m) smooth[static_cast<std::size_t>(m)] = m % 8 != 0;
+  const auto f_exact = fluxes_of<RiemannExact>(left, right, n);
+  const auto f_hll = fluxes_of<RiemannHLL>(left, right, n), f_hllc = fluxes_of<RiemannHLLC>(left, right, n),
+             f_two = fluxes_of<RiemannTwoShock>(left, right, n);
+  const double d[3][2] = {{largest_difference(f_hll, f_exact, smooth, true), largest_difference(f_hll, f_exact, smooth, false)},
+                          {largest_difference(f_hllc, f_exact, smooth, true), largest_difference(f_hllc, f_exact, smooth, false)},
+                          {largest_difference(f_two, f_exact, smooth, true), largest_difference(f_two, f_exact, smooth, false)}};
+  std::printf("[ measured ] sum |F - F_exact| / sum |F_exact|, largest variable, smooth / jumps: HLL %.4e / %.4e, HLLC %.4e / %.4e, "
+              "two-shock %.4e / %.4e\n", d[0][0], d[0][1], d[1][0], d[1][1], d[2][0], d[2][1]);
+  const double measured[3][2] = {{3.7573, 1.1436}, {5.8463e-05, 1.8671e-01}, {2.3127e-08, 4.2044e-02}};
+  const char* names[3] = {"HLL", "HLLC", "two-shock"};
+  for (int s = 0; s < 3; ++s)
+    for (int j = 0; j < 2; ++j) EXPECT_LE(d[s][j], measured[s][j] * 1.03) << names[s] << (j == 0 ? " smooth" : " jumps");
 }
 
 }  // namespace
