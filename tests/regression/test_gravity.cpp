@@ -354,9 +354,23 @@ TEST(GravityProblems, EveryGravityParameterFileSetsUpAndCitesItsSource) {
     for (std::string line; std::getline(in, line) && line.rfind("#", 0) == 0;) header += line + "\n";
     EXPECT_TRUE(std::regex_search(header, std::regex("(19|20)[0-9][0-9]")))
         << entry.path().filename() << " does not open with a comment citing its source";
-    EXPECT_NO_THROW(make("problems/gravity/" + entry.path().filename().string(), {"time.max_cycles=1"},
-                         "setup_" + entry.path().stem().string()))
+    std::unique_ptr<Simulation> sim;
+    ASSERT_NO_THROW(sim = make("problems/gravity/" + entry.path().filename().string(), {"time.max_cycles=1"},
+                               "setup_" + entry.path().stem().string()))
         << entry.path().filename();
+    // The initial solve gives a finite potential with a well somewhere (every file holds a mass).
+    const Level* g = sim->gravity_level();
+    ASSERT_NE(g, nullptr) << entry.path().filename();
+    double lowest = HUGE_VAL;
+    int bad = 0;
+    for (int p : g->local_patches())
+      for_each_cell(g->box(p), [&](Index i, Index j, Index k) {
+        const double phi = g->data(p)(Simulation::kPotential, i, j, k);
+        if (!std::isfinite(phi)) ++bad;
+        lowest = std::min(lowest, phi);
+      });
+    EXPECT_EQ(Comm::world().sum(std::int64_t(bad)), 0) << entry.path().filename();
+    EXPECT_LT(Comm::world().min(lowest), 0.0) << entry.path().filename();
   }
   EXPECT_GE(files, 4);
 }

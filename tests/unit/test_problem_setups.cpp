@@ -110,7 +110,19 @@ TEST_F(ProblemSetup, EveryHydroParameterFileSetsUpAndCitesItsSource) {
     for (std::string line; std::getline(in, line) && line.rfind("#", 0) == 0;) header += line + "\n";
     EXPECT_TRUE(std::regex_search(header, std::regex("(19|20)[0-9][0-9]")))
         << entry.path().filename() << " does not open with a comment citing its source";
-    EXPECT_NO_THROW(simulation(entry.path().filename().string())) << entry.path().filename();
+    std::unique_ptr<Simulation> sim;
+    ASSERT_NO_THROW(sim = simulation(entry.path().filename().string())) << entry.path().filename();
+    // The initial state covers the root grid with finite, positive density and thermal energy.
+    const std::vector<Cell> state = cells(*sim);
+    const auto dims = sim->params().get_int_list("domain.root_dims");
+    EXPECT_EQ(static_cast<long long>(state.size()), dims[0] * dims[1] * dims[2]) << entry.path().filename();
+    int bad = 0;
+    for (const Cell& c : state) {
+      const double kinetic =
+          0.5 * (c.momentum[0] * c.momentum[0] + c.momentum[1] * c.momentum[1] + c.momentum[2] * c.momentum[2]) / c.density;
+      if (!(std::isfinite(c.density) && c.density > 0 && std::isfinite(c.energy) && c.energy - kinetic > 0)) ++bad;
+    }
+    EXPECT_EQ(bad, 0) << entry.path().filename() << ": cells with non-positive or non-finite density or thermal energy";
   }
   EXPECT_GE(files, 16);
 }
