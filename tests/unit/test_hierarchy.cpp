@@ -424,6 +424,9 @@ TEST_P(RankIndependence, GivenRandomData_WhenFilledOnAllRanksAndOnOne_ThenEveryF
   // single-rank copy with garbage in the coarse ghost zones
   const Comm world = Comm::world();
   const Comm self(MPI_COMM_SELF);
+  // On one rank the two hierarchies would be the same distribution: the comparison runs under
+  // mpirun on 2, 3 and 4 ranks (mpi.unit_ranks, tests/regression/CMakeLists.txt).
+  if (world.size() == 1) GTEST_SKIP() << "compares a distribution over ranks with one rank: run under mpirun (mpi.unit_ranks)";
   auto spread = boundaries ? boundary_layout(dim, 3, world) : interior_layout(dim, 2, 3, world);
   auto alone = boundaries ? boundary_layout(dim, 3, self) : interior_layout(dim, 2, 3, self);
   set_random(*spread, kNaN);
@@ -449,10 +452,8 @@ TEST_P(RankIndependence, GivenRandomData_WhenFilledOnAllRanksAndOnOne_ThenEveryF
           if (parent.box(q).shifted(s).intersects(under) && parent.owner()[static_cast<std::size_t>(q)] != world.rank())
             ++remote_parent;
     }
-    // on several ranks some fine patch lies over a parent (or its periodic image) held elsewhere
-    if (world.size() > 1) {
-      EXPECT_GT(world.sum(std::int64_t{remote_parent}), 0);
-    }
+    // some fine patch lies over a parent (or its periodic image) held by another rank
+    EXPECT_GT(world.sum(std::int64_t{remote_parent}), 0) << "level " << l;
   }
 }
 

@@ -636,4 +636,16 @@ TEST(AverageDown, GivenFinePatchesOnOtherRanks_WhenAveragedDown_ThenCoveredCoars
         EXPECT_NEAR(u(m, i, j, k), expected, 1e-14) << IntVect{i, j, k};
       });
   }
+  // Under mpirun (mpi.unit_ranks) a fine patch and a coarse patch under it belong to different
+  // ranks, so the averages travel over MPI.
+  const Comm comm = Comm::world();
+  if (comm.size() > 1) {
+    int remote = 0;
+    for (int p = 0; p < h.fine->num_patches(); ++p)
+      for (int q = 0; q < h.coarse->num_patches(); ++q)
+        if (h.fine->box(p).coarsened(h.ratio).intersects(h.coarse->box(q)) &&
+            h.fine->owner()[static_cast<std::size_t>(p)] != h.coarse->owner()[static_cast<std::size_t>(q)])
+          ++remote;
+    EXPECT_GT(remote, 0);
+  }
 }

@@ -78,6 +78,7 @@ TEST_P(GhostFill, GivenTaggedCells_WhenGhostsAreFilled_ThenEachGhostHoldsItsSour
         });
     }
     level.fill_ghosts();
+    long long remote = 0;  // ghosts whose source cell another rank holds
     for (int p : level.local_patches()) {
       const FieldSet& u = level.data(p);
       for (int f = 0; f < 4; ++f)
@@ -96,7 +97,14 @@ TEST_P(GhostFill, GivenTaggedCells_WhenGhostsAreFilled_ThenEachGhostHoldsItsSour
           }
           ASSERT_EQ(u(f, i, j, k), sign * tag(f, c[0], c[1], c[2]))
               << "boundary " << to_string(b) << " field " << f << " cell " << IntVect{i, j, k};
+          if (f == 0 && !level.box(p).contains(IntVect{i, j, k}))
+            for (std::size_t q = 0; q < tiles.size(); ++q)
+              if (tiles[q].contains(c) && owner[q] != comm.rank()) ++remote;
         });
+    }
+    // On several ranks (mpi.unit_ranks) the fill goes over MPI: some ghost's source is remote.
+    if (comm.size() > 1 && tiles.size() > 1) {
+      EXPECT_GT(comm.sum(std::int64_t(remote)), 0) << "boundary " << to_string(b);
     }
   }
 }
