@@ -1,6 +1,7 @@
 // Stress suite (label slow): near vacuum, a 10^10 pressure ratio, Noh 3D, colliding strong shocks,
 // random Riemann problems from fixed seeds, and CFL numbers from 0.1 to 0.95, for every method.
-// Prints a table of which runs stay positive and finite (docs/accuracy.md) and checks the defaults.
+// Prints a table of which runs stay positive and finite (docs/accuracy.md) and checks every row of
+// it at its measured value.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -94,10 +95,15 @@ TEST(Stress, EveryMethodOnTheHardCases) {
       table << row;
       std::fputs(row, stdout);
       std::fflush(stdout);
-      if (r == 2 && s == 1) {  // the default, PPM + HLLC, must pass everything at the default CFL
-        EXPECT_TRUE(toro2 && ratio && noh && toro4);
-        EXPECT_EQ(random_ok, 300);
-        EXPECT_GE(best, 0.8);
-      }
+      // Every row of the measured table (docs/accuracy.md) holds for every method: all four hard
+      // cases survive, 300 of the 300 random problems, and the largest CFL tried, 0.95. A method
+      // that loses one of them is a regression (the default, PPM + HLLC, included).
+      const std::string name = std::string(kRecon[r]) + "+" + kSolver[s];
+      EXPECT_TRUE(toro2) << name << ": Toro 2";
+      EXPECT_TRUE(ratio) << name << ": 2D blast, p ratio 1e10";
+      EXPECT_TRUE(noh) << name << ": Noh 3D 32^3";
+      EXPECT_TRUE(toro4) << name << ": Toro 4";
+      EXPECT_EQ(random_ok, 300) << name << ": random Riemann problems (measured 300 of 300)";
+      EXPECT_GE(best, 0.95) << name << ": largest stable CFL (measured 0.95)";
     }
 }
