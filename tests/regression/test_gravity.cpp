@@ -61,8 +61,11 @@ TEST(GravitySine, GivenASineDensity_ThenPotentialAndAccelerationConvergeAtSecond
   const Errors a = sine_errors(32), b = sine_errors(64);
   std::printf("sine potential: max relative error phi %.3e (32 cells) %.3e (64), order %.2f; g %.3e %.3e, order %.2f\n",
               a.phi, b.phi, std::log2(a.phi / b.phi), a.g, b.g, std::log2(a.g / b.g));
-  EXPECT_LT(b.phi, 2e-3);
-  EXPECT_LT(b.g, 2e-3);
+  // Measured: φ 1.600e-3 → 4.012e-4, g 4.792e-3 → 1.203e-3 (orders 2.00, 1.99): limits with kMargin.
+  EXPECT_LT(a.phi, 1.600e-3 * (1 + kMargin));
+  EXPECT_LT(b.phi, 4.012e-4 * (1 + kMargin));
+  EXPECT_LT(a.g, 4.792e-3 * (1 + kMargin));
+  EXPECT_LT(b.g, 1.203e-3 * (1 + kMargin));
   EXPECT_GT(std::log2(a.phi / b.phi), 1.8);
   EXPECT_GT(std::log2(a.g / b.g), 1.8);
 }
@@ -174,8 +177,8 @@ TEST(GravityTwoBody, GivenACircularOrbit_WhenRunForTenOrbits_ThenEnergyIsKeptTo1
   std::printf("two-body, %lld steps, %.3f orbits: max |dE/E| %.3e, max |total momentum| %.3e of m v, separation "
               "%.5f..%.5f\n", o.steps, o.turns, o.energy, o.momentum, o.rmin, o.rmax);
   EXPECT_GT(o.turns, 9.5);
-  EXPECT_LE(o.energy, 1e-3);
-  EXPECT_LE(o.momentum, 2e-13);
+  EXPECT_LE(o.energy, 4.976e-4 * (1 + kMargin));  // measured 4.976e-4
+  EXPECT_LE(o.momentum, 2e-13);                    // round-off (measured 5.9e-14)
   EXPECT_GT(sim->timers().calls("particle_kick"), 2 * sim->cycle() - 1);
 }
 
@@ -226,10 +229,10 @@ TEST(GravityAmr, GivenTheTwoBodyOrbitInsideARefinedLevel_ThenTheParticlesUseItsF
   EXPECT_EQ(sim->num_levels(), 2);
   for (std::size_t i = 0; i < sim->particles()->size(); ++i) EXPECT_EQ(sim->particles()->level(i), 1);
   EXPECT_GT(o.turns, 2.9);
-  EXPECT_LE(o.energy, 1e-3);
+  EXPECT_LE(o.energy, 8.605e-4 * (1 + kMargin));  // measured 8.605e-4
   // Not round-off here: the refined level's potential has Dirichlet values from the parent (and a
-  // multigrid tolerance), so the pair forces are not exactly antisymmetric.
-  EXPECT_LE(o.momentum, 1e-5);
+  // multigrid tolerance), so the pair forces are not exactly antisymmetric: measured 1.423e-8.
+  EXPECT_LE(o.momentum, 1.423e-8 * (1 + kMargin));
 }
 
 TEST(GravityAmr, GivenTheTwoBodyOrbitInsideARefinedLevelWithLevelSteps_ThenTheLevelSubCyclesAndKeepsTheEnergyOfRootSteps) {
@@ -258,9 +261,11 @@ TEST(GravityAmr, GivenTheTwoBodyOrbitInsideARefinedLevelWithLevelSteps_ThenTheLe
   EXPECT_GE(kicks, 6.0 * double(o.steps) - 2.0);  // the last root step may end with one refined step
   EXPECT_LT(double(o.steps), 0.75 * double(r.steps));
   EXPECT_GT(o.turns, 9.9);
-  EXPECT_LE(o.energy, 1e-2);  // the nested-grid force, not the steps, sets it (as with root steps)
+  // The nested-grid force, not the steps, sets it (as with root steps): measured 8.683e-3 (root
+  // steps 8.866e-3), momentum 2.420e-10.
+  EXPECT_LE(o.energy, 8.683e-3 * (1 + kMargin));
   EXPECT_LE(o.energy, 1.1 * r.energy);
-  EXPECT_LE(o.momentum, 1e-5);
+  EXPECT_LE(o.momentum, 2.420e-10 * (1 + kMargin));
 }
 
 namespace {
@@ -589,6 +594,7 @@ TEST(GravityPlummer, GivenAPlummerSphereWithIsolatedBoundaries_ThenThePotentialC
   const double coarse = plummer_error(32), fine = plummer_error(64);
   std::printf("Plummer sphere, b = 6.4 and 12.8 cells: max |phi - phi_exact| inside r_t %.3e (32^3), %.3e (64^3) of GM/b, "
               "order %.2f\n", coarse, fine, std::log2(coarse / fine));
-  EXPECT_LT(fine, 2e-3);
+  EXPECT_LT(coarse, 5.366e-3 * (1 + kMargin));  // measured 5.366e-3 and 1.396e-3 (order 1.94)
+  EXPECT_LT(fine, 1.396e-3 * (1 + kMargin));
   EXPECT_GT(std::log2(coarse / fine), 1.8);
 }
