@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Checkpoint and restart: a run stopped midway and restarted (also on another rank count, after
-# SIGTERM, and after SIGKILL during checkpoint writes) ends bit-identical to the uninterrupted run.
+# SIGTERM, and after a SIGKILL verified to land inside a checkpoint write) ends bit-identical to the
+# uninterrupted run.
 set -euo pipefail
 strata="$1"; problem="$2"; work="$3"
 rm -rf "$work"; mkdir -p "$work"
@@ -30,15 +31,29 @@ mpirun --oversubscribe -n 4 "$strata" run "$problem" --quiet --output "$work/ter
   --restart "$(newest "$work/term")"
 same "$work/fullT/snapshot_0000.h5" "$work/term/snapshot_0000.h5"
 
-echo "== SIGKILL while writing checkpoints leaves the previous ones intact"
-"$strata" run "$problem" --quiet --output "$work/kill" --set time.max_cycles=400 --set output.checkpoint_interval=1 \
-  --set output.keep_checkpoints=3 &
-pid=$!
-# Kill once a few checkpoints exist, most likely while the next one is being written.
-for _ in $(seq 300); do [ "$(ls "$work/kill"/checkpoint_*.h5 2>/dev/null | wc -l)" -ge 3 ] && break; sleep 0.1; done
-kill -KILL "$pid"
-wait "$pid" || true
+echo "== SIGKILL inside a checkpoint write leaves the previous ones intact"
+# A checkpoint is written as checkpoint_NNNN.h5.tmp and renamed when complete: once a few exist,
+# the run is killed as soon as the next one's temporary file appears. The kill landed inside the
+# write if that file is still there afterwards (else the attempt is repeated, at most 5 times).
+landed=""
+for attempt in 1 2 3 4 5; do
+  rm -rf "$work/kill"
+  "$strata" run "$problem" --quiet --output "$work/kill" --set time.max_cycles=400 --set output.checkpoint_interval=1 \
+    --set output.keep_checkpoints=3 &
+  pid=$!
+  for _ in $(seq 3000); do [ "$(ls "$work/kill"/checkpoint_[0-9][0-9][0-9][0-9].h5 2>/dev/null | wc -l)" -ge 3 ] && break; sleep 0.01; done
+  while kill -0 "$pid" 2> /dev/null && ! compgen -G "$work/kill/checkpoint_*.h5.tmp" > /dev/null; do :; done
+  kill -KILL "$pid" 2> /dev/null || true
+  wait "$pid" || true
+  if compgen -G "$work/kill/checkpoint_*.h5.tmp" > /dev/null; then landed="$attempt"; break; fi
+done
+test -n "$landed" || { echo "no SIGKILL landed inside a checkpoint write in 5 attempts"; exit 1; }
+partial="$(compgen -G "$work/kill/checkpoint_*.h5.tmp" | head -n 1)"
 last="$(newest "$work/kill")"
+echo "(attempt $landed: killed inside the write of $(basename "$partial"), $(stat -c %s "$partial") of $(stat -c %s "$last") bytes; restarting from $(basename "$last"))"
+# The temporary file is incomplete (its Strata header is written last): refused in one line.
+if "$strata" info "$partial" > /dev/null 2> "$work/err"; then echo "the interrupted $partial reads as complete"; exit 1; fi
+grep -q "no Strata header" "$work/err" || { cat "$work/err"; exit 1; }
 "$strata" info "$last" > /dev/null
 "$strata" run "$problem" --quiet --output "$work/kill" --set time.max_cycles=400 --restart "$last"
 same "$work/fullT/snapshot_0000.h5" "$work/kill/snapshot_0000.h5"
