@@ -138,6 +138,20 @@ add_test(NAME slow.dm_only64_growth
                  ${PROJECT_SOURCE_DIR}/problems/cosmology/dm_only64.toml ${CMAKE_CURRENT_BINARY_DIR}/dm_only64 2
                  --paired --set cosmology.box_size=1000)
 set_tests_properties(slow.dm_only64_growth PROPERTIES LABELS slow ENVIRONMENT "${STRATA_MPI_ENV}" PROCESSORS 2 TIMEOUT 3600)
+# Against GADGET-4 SPH (docs/comparison-sph.md): lcdm_gas on its uniform 32^3 root, every Strata
+# figure of the comparison table (P(k), temperatures, dense-gas fraction, halos) at its measured
+# value within the stated margins; to z = 0 (slow) and shortened to z = 2 (default suite).
+add_test(NAME slow.lcdm_gas32
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sph_compare.py $<TARGET_FILE:strata>
+                 ${PROJECT_SOURCE_DIR}/problems/cosmology/lcdm_gas.toml ${CMAKE_CURRENT_BINARY_DIR}/lcdm_gas32 2 full)
+set_tests_properties(slow.lcdm_gas32 PROPERTIES LABELS slow ENVIRONMENT "${STRATA_MPI_ENV}" PROCESSORS 2 TIMEOUT 3600
+                     SKIP_RETURN_CODE ${STRATA_NOT_RUN_STATUS})
+add_test(NAME regression.lcdm_gas32_short
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/sph_compare.py $<TARGET_FILE:strata>
+                 ${PROJECT_SOURCE_DIR}/problems/cosmology/lcdm_gas.toml ${CMAKE_CURRENT_BINARY_DIR}/lcdm_gas32_short 2 short)
+set_tests_properties(regression.lcdm_gas32_short PROPERTIES LABELS regression ENVIRONMENT "${STRATA_MPI_ENV}" PROCESSORS 2
+                     TIMEOUT ${timeout_300} SKIP_RETURN_CODE ${STRATA_NOT_RUN_STATUS})
+
 # The Evrard collapse to t = 3 (the problem file: 32^3 root, 4 levels): total energy within 1 %.
 add_test(NAME slow.evrard COMMAND regression_evrard --gtest_filter=*Slow*)
 set_tests_properties(slow.evrard PROPERTIES LABELS slow ENVIRONMENT "${STRATA_MPI_ENV}" TIMEOUT 3600)
