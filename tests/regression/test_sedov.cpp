@@ -1,5 +1,6 @@
 // Sedov-Taylor blast in 3D against the similarity solution (Sedov 1959; our own ξ0 from the
-// similarity ODEs): shock radius within 1% at 64³ (and 128³, slow), total energy conserved.
+// similarity ODEs): shock radius at its measured error (+3%) at 64³ (and 128³, slow), total energy
+// conserved.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -36,7 +37,9 @@ double density_peak_radius(const Simulation& sim) {
   return (double(peak) + 0.5 + offset) * width;
 }
 
-void check_sedov(int n) {
+// `measured`: the shock radius's relative error measured at this resolution (docs/accuracy.md); the
+// limit is its size + 3% (deterministic runs; the margin absorbs changes of compiler or platform).
+void check_sedov(int n, double measured_error) {
   const std::string dims = "domain.root_dims=[" + std::to_string(n) + ", " + std::to_string(n) + ", " + std::to_string(n) + "]";
   Params params = load_parameters(test::problem_path("problems/hydro/sedov3d.toml"),
                                   {dims, "output.dir=\"" + test::temp_output("sedov0") + "\""});
@@ -49,14 +52,14 @@ void check_sedov(int n) {
                                           params.get_real("problem.sedov.density"), sim->time());
   const double measured = density_peak_radius(*sim);
   const double energy = std::fabs(end.energy - start.energy) / start.energy;
-  std::printf("Sedov 3D %d^3 t=%.3f: shock radius %.5f, exact %.5f (%+.2f%%); energy change %.2e\n", n, sim->time(),
+  std::printf("Sedov 3D %d^3 t=%.3f: shock radius %.6f, exact %.6f (%+.4f%%); energy change %.2e\n", n, sim->time(),
               measured, exact, 100 * (measured / exact - 1), energy);
-  EXPECT_NEAR(measured / exact, 1.0, 0.01);
+  EXPECT_LE(std::fabs(measured / exact - 1), std::fabs(measured_error) * 1.03) << "measured " << measured_error;
   EXPECT_LE(energy, 1e-12);
 }
 
 }  // namespace
 
-TEST(Sedov, Given64Cubed_ThenTheShockRadiusIsWithin1PercentAndEnergyIsConserved) { check_sedov(64); }
+TEST(Sedov, Given64Cubed_ThenTheShockRadiusIsAtItsMeasuredErrorAndEnergyIsConserved) { check_sedov(64, -6.745e-3); }
 
-TEST(SedovSlow, Given128Cubed_ThenTheShockRadiusIsWithin1PercentAndEnergyIsConserved) { check_sedov(128); }
+TEST(SedovSlow, Given128Cubed_ThenTheShockRadiusIsAtItsMeasuredErrorAndEnergyIsConserved) { check_sedov(128, -7.313e-3); }
