@@ -36,4 +36,5 @@ TEST(Memory, GivenAPureHydro3DRun_ThenItAllocatesTheStateGhostsAndSweepBuffersOn
               "%.3f); target <= 160\n",
               per_cell, double(m.allocated("hydro.ghosts")) / double(cells), double(m.peak("hydro.sweep_scratch")) / double(cells));
   EXPECT_LE(per_cell, 160.0);
+  EXPECT_LE(per_cell, 57.00 * 1.03);  // measured 57.00: a new per-cell buffer shows here before the target
 }
