@@ -233,10 +233,13 @@ TEST(EvrardAmr, GivenTheMassFluxEnergySourceOnTwoLevels_ThenTheGasEnergyChangesB
   EXPECT_LT(worst, 1e-13 * energy);   // ... exactly as the leaf cells' −Σ φ̄ Δm
 }
 
-TEST(EvrardSlow, GivenTheCollapse_WhenRunToT3_ThenTotalEnergyIsConservedWithin1Percent) {
+TEST(EvrardSlow, GivenTheCollapse_WhenRunToT3_ThenTotalEnergyIsConservedToItsMeasuredValue) {
   const Collapse r = run_evrard({}, 3.0, "evrard_slow");
   report("Evrard 32^3 + 4 levels", r);
-  EXPECT_GT(r.end.thermal, 0.5);  // after the bounce: virialising (SPH: 0.70 at t = 3)
-  EXPECT_LT(r.end.potential, -1.2);  // (SPH: −1.44)
-  EXPECT_LT(r.worst, 0.01);
+  // After the bounce, virialising (SPH at t = 3: U = 0.70, W = −1.44); measured U = 0.7947,
+  // W = −1.6229, each within 3%; the total kept to the measured 2.121e-3 + 3% (the kinetic source:
+  // 5.08e-2).
+  EXPECT_NEAR(r.end.thermal, 0.7947, 0.03 * 0.7947);
+  EXPECT_NEAR(r.end.potential, -1.6229, 0.03 * 1.6229);
+  EXPECT_LT(r.worst, 2.121e-3 * 1.03);
 }
