@@ -152,7 +152,8 @@ add_test(NAME regression.lcdm_gas32_short
 set_tests_properties(regression.lcdm_gas32_short PROPERTIES LABELS regression ENVIRONMENT "${STRATA_MPI_ENV}" PROCESSORS 2
                      TIMEOUT ${timeout_300} SKIP_RETURN_CODE ${STRATA_NOT_RUN_STATUS})
 
-# The Evrard collapse to t = 3 (the problem file: 32^3 root, 4 levels): total energy within 1 %.
+# The Evrard collapse to t = 3 (the problem file: 32^3 root, 4 levels): total energy kept to its
+# measured 2.121e-3 + 3%.
 add_test(NAME slow.evrard COMMAND regression_evrard --gtest_filter=*Slow*)
 set_tests_properties(slow.evrard PROPERTIES LABELS slow ENVIRONMENT "${STRATA_MPI_ENV}" TIMEOUT 3600)
 

@@ -1,8 +1,8 @@
 // The Evrard (1988) adiabatic collapse (problems/gravity/evrard.toml) on a coarse AMR hierarchy:
 // the initial potential energy against the analytic −(2/3) GM²/R, and the total energy
-// K + U + W (W from the solved potential, plus what left through the outflow faces) conserved
-// within 1 %, and the shock radius at t = 0.8 against the 1D PPM solution (Steinmetz & Müller
-// 1993). The fast test follows the collapse to t = 0.8 (the first standard output, before the
+// K + U + W (W from the solved potential, plus what left through the outflow faces) conserved to
+// its measured value + 3%, and the shock radius at t = 0.8 against the 1D PPM solution (Steinmetz &
+// Müller 1993). The fast test follows the collapse to t = 0.8 (the first standard output, before the
 // bounce); the slow one to t = 3.
 #include <gtest/gtest.h>
 
