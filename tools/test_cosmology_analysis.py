@@ -250,9 +250,20 @@ class LeafStatistics(TempDir):
 ENZO_RD = os.path.join(HERE, "..", "..", "shared", "reference", "enzo", "amr_cosmology", "RD0003", "RD0003")
 
 
-@unittest.skipUnless(os.path.exists(ENZO_RD), "ENZO reference run absent")
+# The reference run is an input from outside the checkout: its absence fails the test unless
+# STRATA_ALLOW_MISSING_INPUTS=1 opts out, and the run then reports "not run" (exit status 77).
+ENZO_PRESENT = os.path.exists(ENZO_RD)
+MISSING_ALLOWED = os.environ.get("STRATA_ALLOW_MISSING_INPUTS") == "1"
+NOT_RUN_STATUS = 77
+
+
+@unittest.skipUnless(ENZO_PRESENT or not MISSING_ALLOWED,
+                     f"not run: ENZO's reference run {ENZO_RD} is absent (STRATA_ALLOW_MISSING_INPUTS=1)")
 class EnzoOutput(unittest.TestCase):
     def test_leaves_masses_and_temperature(self):
+        if not ENZO_PRESENT:
+            raise AssertionError(f"ENZO's reference run {ENZO_RD} is absent (STRATA_ALLOW_MISSING_INPUTS=1 reports "
+                                 "this test as not run)")
         data = cosmology.load(ENZO_RD)
         self.assertIsInstance(data, cosmology.EnzoData)
         self.assertAlmostEqual(data.gas_volume.sum(), 1.0, places=12)             # the leaves tile the box
@@ -275,4 +286,10 @@ class EnzoOutput(unittest.TestCase):
 
 
 if __name__ == "__main__":
-    unittest.main(verbosity=2)
+    result = unittest.main(verbosity=2, exit=False).result
+    if not result.wasSuccessful():
+        sys.exit(1)
+    if result.skipped:
+        for case, why in result.skipped:
+            print(f"test_cosmology_analysis.py: NOT RUN {case.id()}: {why}", file=sys.stderr)
+        sys.exit(NOT_RUN_STATUS)

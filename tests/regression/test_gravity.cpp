@@ -17,11 +17,17 @@ using namespace strata;
 
 namespace {
 constexpr double kPi = std::numbers::pi;
+// Limits are the measured values (printed by each test, quoted in docs/gravity.md) plus this margin:
+// the solves are deterministic on one rank (-ffp-contract=off); the margin absorbs changes of
+// compiler or platform.
+constexpr double kMargin = 0.03;
+// |amplitude ratio + 1| of the stable Jeans wave after half a period, measured.
+constexpr double kStableJeansDeviation = 3.2765e-5;
 
 std::unique_ptr<Simulation> make(const std::string& file, std::vector<std::string> sets, const std::string& name) {
   sets.push_back("output.dir=\"" + test::temp_output(name) + "\"");
   sets.push_back("output.progress_interval=0");
-  Params params = load_parameters(test::problem_path(file), sets);
+  Params params = test::load_test_parameters(file, sets);
   return std::make_unique<Simulation>(params, Comm::world());
 }
 
@@ -55,8 +61,11 @@ TEST(GravitySine, GivenASineDensity_ThenPotentialAndAccelerationConvergeAtSecond
   const Errors a = sine_errors(32), b = sine_errors(64);
   std::printf("sine potential: max relative error phi %.3e (32 cells) %.3e (64), order %.2f; g %.3e %.3e, order %.2f\n",
               a.phi, b.phi, std::log2(a.phi / b.phi), a.g, b.g, std::log2(a.g / b.g));
-  EXPECT_LT(b.phi, 2e-3);
-  EXPECT_LT(b.g, 2e-3);
+  // Measured: φ 1.600e-3 → 4.012e-4, g 4.792e-3 → 1.203e-3 (orders 2.00, 1.99): limits with kMargin.
+  EXPECT_LT(a.phi, 1.600e-3 * (1 + kMargin));
+  EXPECT_LT(b.phi, 4.012e-4 * (1 + kMargin));
+  EXPECT_LT(a.g, 4.792e-3 * (1 + kMargin));
+  EXPECT_LT(b.g, 1.203e-3 * (1 + kMargin));
   EXPECT_GT(std::log2(a.phi / b.phi), 1.8);
   EXPECT_GT(std::log2(a.g / b.g), 1.8);
 }
@@ -90,10 +99,11 @@ TEST(GravitySphere, GivenAUniformSphereWithIsolatedBoundaries_ThenPotentialAndFo
   }
   phi_err = Comm::world().max(phi_err);
   g_err = Comm::world().max(g_err);
-  std::printf("uniform sphere 32^3: max |phi error| %.3e of the central depth; radial g outside R + 2dx within %.3e\n",
+  std::printf("uniform sphere 32^3: max |phi error| %.4e of the central depth; radial g outside R + 2dx within %.4e\n",
               phi_err, g_err);
-  EXPECT_LT(phi_err, 0.02);
-  EXPECT_LT(g_err, 0.02);
+  // Measured 1.8491e-3 and 1.0128e-2: limits with kMargin on top.
+  EXPECT_LT(phi_err, 1.8491e-3 * (1 + kMargin));
+  EXPECT_LT(g_err, 1.0128e-2 * (1 + kMargin));
 }
 
 namespace {
@@ -167,8 +177,8 @@ TEST(GravityTwoBody, GivenACircularOrbit_WhenRunForTenOrbits_ThenEnergyIsKeptTo1
   std::printf("two-body, %lld steps, %.3f orbits: max |dE/E| %.3e, max |total momentum| %.3e of m v, separation "
               "%.5f..%.5f\n", o.steps, o.turns, o.energy, o.momentum, o.rmin, o.rmax);
   EXPECT_GT(o.turns, 9.5);
-  EXPECT_LE(o.energy, 1e-3);
-  EXPECT_LE(o.momentum, 2e-13);
+  EXPECT_LE(o.energy, 4.976e-4 * (1 + kMargin));  // measured 4.976e-4
+  EXPECT_LE(o.momentum, 2e-13);                    // round-off (measured 5.9e-14)
   EXPECT_GT(sim->timers().calls("particle_kick"), 2 * sim->cycle() - 1);
 }
 
@@ -219,10 +229,10 @@ TEST(GravityAmr, GivenTheTwoBodyOrbitInsideARefinedLevel_ThenTheParticlesUseItsF
   EXPECT_EQ(sim->num_levels(), 2);
   for (std::size_t i = 0; i < sim->particles()->size(); ++i) EXPECT_EQ(sim->particles()->level(i), 1);
   EXPECT_GT(o.turns, 2.9);
-  EXPECT_LE(o.energy, 1e-3);
+  EXPECT_LE(o.energy, 8.605e-4 * (1 + kMargin));  // measured 8.605e-4
   // Not round-off here: the refined level's potential has Dirichlet values from the parent (and a
-  // multigrid tolerance), so the pair forces are not exactly antisymmetric.
-  EXPECT_LE(o.momentum, 1e-5);
+  // multigrid tolerance), so the pair forces are not exactly antisymmetric: measured 1.423e-8.
+  EXPECT_LE(o.momentum, 1.423e-8 * (1 + kMargin));
 }
 
 TEST(GravityAmr, GivenTheTwoBodyOrbitInsideARefinedLevelWithLevelSteps_ThenTheLevelSubCyclesAndKeepsTheEnergyOfRootSteps) {
@@ -251,9 +261,11 @@ TEST(GravityAmr, GivenTheTwoBodyOrbitInsideARefinedLevelWithLevelSteps_ThenTheLe
   EXPECT_GE(kicks, 6.0 * double(o.steps) - 2.0);  // the last root step may end with one refined step
   EXPECT_LT(double(o.steps), 0.75 * double(r.steps));
   EXPECT_GT(o.turns, 9.9);
-  EXPECT_LE(o.energy, 1e-2);  // the nested-grid force, not the steps, sets it (as with root steps)
+  // The nested-grid force, not the steps, sets it (as with root steps): measured 8.683e-3 (root
+  // steps 8.866e-3), momentum 2.420e-10.
+  EXPECT_LE(o.energy, 8.683e-3 * (1 + kMargin));
   EXPECT_LE(o.energy, 1.1 * r.energy);
-  EXPECT_LE(o.momentum, 1e-5);
+  EXPECT_LE(o.momentum, 2.420e-10 * (1 + kMargin));
 }
 
 namespace {
@@ -288,9 +300,11 @@ TEST(GravityJeans, GivenAnUnstableWavelengthAt64CellsPerWavelength_ThenTheGrowth
   const double fit = (n * sta - st * sa) / (n * stt - st * st);
   const double endpoint = std::log(jeans_amplitude(*sim) / a0) / (sim->time() - t0);
   std::printf("Jeans, 64 cells per wavelength, lambda = 2 lambda_J: growth rate %.5f (fit), %.5f (end point), linear "
-              "theory %.5f: relative error %.3e\n", fit, endpoint, rate, std::fabs(fit - rate) / rate);
-  EXPECT_LT(std::fabs(fit - rate) / rate, 0.02);
-  EXPECT_LT(std::fabs(endpoint - rate) / rate, 0.02);
+              "theory %.5f: relative error %.4e (fit), %.4e (end point)\n", fit, endpoint, rate, std::fabs(fit - rate) / rate,
+              std::fabs(endpoint - rate) / rate);
+  // Measured −1.118e-3 (fit) and −1.139e-3 (end point): limits with kMargin on top.
+  EXPECT_LT(std::fabs(fit - rate) / rate, 1.118e-3 * (1 + kMargin));
+  EXPECT_LT(std::fabs(endpoint - rate) / rate, 1.139e-3 * (1 + kMargin));
 }
 
 TEST(GravityJeans, GivenAStableWavelength_ThenTheDensityOscillatesAtTheJeansFrequency) {
@@ -304,8 +318,9 @@ TEST(GravityJeans, GivenAStableWavelength_ThenTheDensityOscillatesAtTheJeansFreq
   const double a0 = jeans_amplitude(*sim);
   sim->run();
   const double ratio = jeans_amplitude(*sim) / a0;
-  std::printf("Jeans, stable lambda = lambda_J/2, after half a period: amplitude ratio %.4f (linear theory -1)\n", ratio);
-  EXPECT_NEAR(ratio, -1.0, 0.03);
+  std::printf("Jeans, stable lambda = lambda_J/2, after half a period: amplitude ratio %.6f (linear theory -1; |ratio + 1| "
+              "%.4e)\n", ratio, std::fabs(ratio + 1.0));
+  EXPECT_NEAR(ratio, -1.0, kStableJeansDeviation * (1 + kMargin));
 }
 
 TEST(GravityOff, GivenAHydroProblem_ThenNothingOfGravityIsAllocatedOrCalled) {
@@ -344,9 +359,23 @@ TEST(GravityProblems, EveryGravityParameterFileSetsUpAndCitesItsSource) {
     for (std::string line; std::getline(in, line) && line.rfind("#", 0) == 0;) header += line + "\n";
     EXPECT_TRUE(std::regex_search(header, std::regex("(19|20)[0-9][0-9]")))
         << entry.path().filename() << " does not open with a comment citing its source";
-    EXPECT_NO_THROW(make("problems/gravity/" + entry.path().filename().string(), {"time.max_cycles=1"},
-                         "setup_" + entry.path().stem().string()))
+    std::unique_ptr<Simulation> sim;
+    ASSERT_NO_THROW(sim = make("problems/gravity/" + entry.path().filename().string(), {"time.max_cycles=1"},
+                               "setup_" + entry.path().stem().string()))
         << entry.path().filename();
+    // The initial solve gives a finite potential with a well somewhere (every file holds a mass).
+    const Level* g = sim->gravity_level();
+    ASSERT_NE(g, nullptr) << entry.path().filename();
+    double lowest = HUGE_VAL;
+    int bad = 0;
+    for (int p : g->local_patches())
+      for_each_cell(g->box(p), [&](Index i, Index j, Index k) {
+        const double phi = g->data(p)(Simulation::kPotential, i, j, k);
+        if (!std::isfinite(phi)) ++bad;
+        lowest = std::min(lowest, phi);
+      });
+    EXPECT_EQ(Comm::world().sum(std::int64_t(bad)), 0) << entry.path().filename();
+    EXPECT_LT(Comm::world().min(lowest), 0.0) << entry.path().filename();
   }
   EXPECT_GE(files, 4);
 }
@@ -416,10 +445,15 @@ TEST(GravityAmr, GivenACompactMassInAStaticRefinedRegion_ThenTheForceFollowsInve
   for (std::size_t l = 0; l < 3; ++l) rms[l] = std::sqrt(square[l] / count[l]);
   std::printf("point mass: rms |g r^2 / GM - 1| beyond 2 cells, coarse-fine layer included: level 0 %.3e (%0.f cells), "
               "level 1 %.3e (%0.f), level 2 %.3e (%0.f)\n", rms[0], count[0], rms[1], count[1], rms[2], count[2]);
-  for (double e : rms) EXPECT_LE(e, 0.02);
-  for (double e : inner) EXPECT_LT(e, 0.02);
+  // Measured per level (docs/gravity.md): limits with kMargin on top.
+  const double rms_measured[3] = {1.276e-3, 7.167e-3, 6.498e-3}, inner_measured[3] = {1.013e-2, 1.374e-2, 5.006e-3};
+  for (std::size_t l = 0; l < 3; ++l) {
+    EXPECT_LE(rms[l], rms_measured[l] * (1 + kMargin)) << "level " << l;
+    EXPECT_LT(inner[l], inner_measured[l] * (1 + kMargin)) << "level " << l;
+  }
   // The Dirichlet values there are the parent potential by limited linear interpolation (O(Δx²)).
-  for (double e : face) EXPECT_LT(e, 0.05);
+  EXPECT_LT(face[1], 4.346e-2 * (1 + kMargin));
+  EXPECT_LT(face[2], 3.860e-2 * (1 + kMargin));
   EXPECT_EQ(sim->timers().calls("gravity_poisson"), 3);
 }
 
@@ -433,9 +467,9 @@ TEST(GravityAmr, GivenTheJeansWaveWithARefinedMiddleHalf_ThenTheGrowthRateIsStil
   const double a0 = jeans_amplitude(*sim);
   sim->run();
   const double measured = std::log(jeans_amplitude(*sim) / a0) / sim->time();
-  std::printf("Jeans with a refined middle half (64 + 2x): growth rate %.5f, linear theory %.5f: relative error %.3e\n",
+  std::printf("Jeans with a refined middle half (64 + 2x): growth rate %.5f, linear theory %.5f: relative error %.4e\n",
               measured, rate, std::fabs(measured - rate) / rate);
-  EXPECT_LT(std::fabs(measured - rate) / rate, 0.02);
+  EXPECT_LT(std::fabs(measured - rate) / rate, 9.603e-4 * (1 + kMargin));  // measured −9.603e-4
   EXPECT_GT(sim->timers().calls("gravity_poisson"), 2 * sim->cycle());
 }
 
@@ -515,8 +549,8 @@ JeansEnergy jeans_energy_over_a_period(const std::vector<std::string>& extra, co
 TEST(GravityEnergy, GivenTheStableJeansOscillation_ThenGasPlusGravitationalEnergyIsConservedAsTheyExchange) {
   const JeansEnergy r = jeans_energy_over_a_period({}, "jeans_energy");
   std::printf("stable Jeans wave, one period: gravitational energy swings by %.3e, gas + gravitational energy by %.3e "
-              "(%.2e of the swing)\n", r.swing, r.drift, r.drift / r.swing);
-  EXPECT_LT(r.drift / r.swing, 0.02);
+              "(%.4e of the swing)\n", r.swing, r.drift, r.drift / r.swing);
+  EXPECT_LT(r.drift / r.swing, 2.2925e-3 * (1 + kMargin));  // measured 2.2925e-3
 }
 
 TEST(GravityEnergy, GivenTheMassFluxEnergySource_ThenGasPlusGravitationalEnergyIsConservedToRoundOff) {
@@ -560,6 +594,7 @@ TEST(GravityPlummer, GivenAPlummerSphereWithIsolatedBoundaries_ThenThePotentialC
   const double coarse = plummer_error(32), fine = plummer_error(64);
   std::printf("Plummer sphere, b = 6.4 and 12.8 cells: max |phi - phi_exact| inside r_t %.3e (32^3), %.3e (64^3) of GM/b, "
               "order %.2f\n", coarse, fine, std::log2(coarse / fine));
-  EXPECT_LT(fine, 2e-3);
+  EXPECT_LT(coarse, 5.366e-3 * (1 + kMargin));  // measured 5.366e-3 and 1.396e-3 (order 1.94)
+  EXPECT_LT(fine, 1.396e-3 * (1 + kMargin));
   EXPECT_GT(std::log2(coarse / fine), 1.8);
 }
