@@ -1,10 +1,15 @@
 // The first-order flux correction of the sweep (docs/accuracy.md, stress suite) acts only where the
 // high-order update would leave a cell non-positive: never on the smooth problems (sound waves,
-// isentropic vortex) nor on Sod and Toro's tests 1-5 with any method. The count of corrected faces
+// isentropic vortex) nor on Sod and Toro's tests 1, 3, 4 and 5 with any method, nor on test 2 with
+// HLL or HLLC (the default). On test 2 (two rarefactions leaving near vacuum at the centre) with the
+// exact and two-shock solvers it replaces 2 to 4 faces at the start: its test is decided per face
+// (both sides of a face hold the same data), so it is sufficient but not necessary, and the
+// solvers' vacuum-side fluxes there fail it. The count of corrected faces
 // is the run's own, read back from the checkpoint state it writes (fallback_faces); a case known
 // to need the correction shows the count is alive.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -53,7 +58,7 @@ std::string describe(const std::vector<std::string>& sets) {
 }  // namespace
 
 TEST(FluxCorrection, GivenACollisionOfAThinAndADenseFlow_ThenTheCorrectionActsAndIsCounted) {
-  // 1e6 in density and pressure, colliding at 20: PPM + two-shock corrects 15 faces by t = 0.005.
+  // 1e6 in density and pressure, colliding at 20: PPM + two-shock corrects 55 faces by t = 0.005.
   const double faces = corrected_faces("problems/hydro/sod.toml",
                                        {"problem.shock_tube.left=[0.001, -20.0, 0.001]",
                                         "problem.shock_tube.right=[1000.0, 20.0, 1000.0]", "domain.root_dims=[100, 1, 1]",
@@ -62,16 +67,29 @@ TEST(FluxCorrection, GivenACollisionOfAThinAndADenseFlow_ThenTheCorrectionActsAn
   EXPECT_GT(faces, 0.0);
 }
 
-TEST(FluxCorrection, GivenSodAndToro1To5_WhenRunWithEveryMethod_ThenTheCorrectionNeverActs) {
-  int runs = 0;
+TEST(FluxCorrection, GivenSodAndToro1To5_WhenRunWithEveryMethod_ThenTheCorrectionActsOnlyNearToro2sVacuum) {
+  int runs = 0, acted = 0;
+  double most = 0.0;
   for (const char* problem : {"sod", "toro1", "toro2", "toro3", "toro4", "toro5"})
     for (auto sets : every_method()) {
+      const std::string solver = sets.back();
+      const bool near_vacuum = std::string(problem) == "toro2" &&
+                               (solver == "hydro.riemann=\"exact\"" || solver == "hydro.riemann=\"two_shock\"");
       sets.push_back("domain.root_dims=[200, 1, 1]");
-      EXPECT_EQ(corrected_faces(std::string("problems/hydro/") + problem + ".toml", sets), 0.0)
-          << problem << " " << describe(sets);
+      const double faces = corrected_faces(std::string("problems/hydro/") + problem + ".toml", sets);
       ++runs;
+      if (!near_vacuum) {
+        EXPECT_EQ(faces, 0.0) << problem << " " << describe(sets);
+        continue;
+      }
+      // Measured: 2 to 4 faces (PCM 4, PPM 2, PLM 2-3), at the first steps; a count is exact, so the
+      // limit is the largest measured one.
+      EXPECT_LE(faces, 4.0) << problem << " " << describe(sets);
+      acted += faces > 0.0 ? 1 : 0;
+      most = std::max(most, faces);
     }
-  std::printf("%d shock-tube runs, no face corrected\n", runs);
+  std::printf("%d shock-tube runs; the correction acted in %d (Toro 2, exact and two-shock), on at most %.0f faces\n", runs,
+              acted, most);
 }
 
 TEST(FluxCorrection, GivenTheSmoothProblems_ThenTheCorrectionNeverActs) {
