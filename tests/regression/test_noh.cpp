@@ -96,7 +96,8 @@ TEST(Noh, Given3DOctant_WhenRunToT2_ThenThePostShockPlateauAndItsWorstCellAreAtT
   auto sim = test::run_problem("problems/hydro/noh3d.toml", {}, "noh3d");
   const Shell s = post_shock(*sim, 3);
   std::printf("Noh 3D 64^3 t=2: post-shock mean density %.4f (exact 64), worst cell %.3f%%\n", s.mean, 100 * s.worst);
-  check_plateau(s, 64.0, 1.0 - 62.4323 / 64.0, 0.068887);  // measured 62.4323 and 6.8887%
+  // measured 62.4326 and 7.1315% (6.8887% before the flux correction was decided per face)
+  check_plateau(s, 64.0, 1.0 - 62.4326 / 64.0, 0.071315);
 }
 
 TEST(Noh, GivenAFullBoxCentredOnTheOrigin_ThenMirrorSymmetryHoldsToRoundOff) {
