@@ -29,7 +29,9 @@ MARGIN = 0.03
 COUNT_MARGIN = 2
 ABUNDANCE_MARGIN = 8.0e-6
 
-# Strata's column, measured (docs/comparison-sph.md): quantity -> value.
+# Strata's column, measured (docs/comparison-sph.md): quantity -> value. Temperatures with GADGET's
+# mu = 0.58824 for both codes (the comparison's one mu; with lcdm_gas.toml's 1.2195 they were 2.0746x
+# higher: 1.418e6 and 2.012e4 K for the full run, 5.388e4 and 90.41 K for the short one).
 MEASURED = {
     "full": {
         "P_dm(k = 0.126 h/Mpc) [(Mpc/h)^3]": 2436,
@@ -40,8 +42,9 @@ MEASURED = {
         "P_gas(k = 1.005 h/Mpc) [(Mpc/h)^3]": 177.5,
         "P_dm(k = 2.011 h/Mpc) [(Mpc/h)^3]": 60.61,
         "P_gas(k = 2.011 h/Mpc) [(Mpc/h)^3]": 81.83,
-        "gas mass-weighted mean T [K]": 1.418e6,
-        "gas median T [K]": 2.012e4,
+        "gas mass-weighted mean T [K] (mu = 0.58824)": 6.834e5,
+        "gas median T [K]": 9698,
+        "gas mass-weighted mean specific internal energy [cm^2/s^2]": 1.439e14,
         "gas mass fraction with delta > 100": 0.03142,
         "maximum gas delta": 237.7,
         "FOF halos with >= 20 particles": 45,
@@ -58,8 +61,9 @@ MEASURED = {
         "P_gas(k = 1.005 h/Mpc) [(Mpc/h)^3]": 16.24,
         "P_dm(k = 2.011 h/Mpc) [(Mpc/h)^3]": 3.597,
         "P_gas(k = 2.011 h/Mpc) [(Mpc/h)^3]": 3.29,
-        "gas mass-weighted mean T [K]": 5.388e4,
-        "gas median T [K]": 90.41,
+        "gas mass-weighted mean T [K] (mu = 0.58824)": 2.597e4,
+        "gas median T [K]": 43.59,
+        "gas mass-weighted mean specific internal energy [cm^2/s^2]": 5.467e12,
         "gas mass fraction with delta > 100": 0.0,
         "maximum gas delta": 34.7,
         "FOF halos with >= 20 particles": 1,
