@@ -997,6 +997,45 @@ def _bin_value(spec, key, k):
     return float(spec[key][i]), float(spec["k_centre"][i])
 
 
+def plot_mass_functions(pairs, linking, path):
+    """The cumulative FOF mass functions of (data, halos, style) pairs, the reference first (drawn solid)."""
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    for (data, halos, _), line in zip(pairs, ("k-", "C0--")):
+        m, n = mass_function(halos["mass_msun_h"], data.box)
+        if m.size:
+            ax.step(m, n, line, where="post", label=f"{data.source} ({m.size} FOF halos)")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"M$_{FOF}$ [M$_\odot$/h]")
+    ax.set_ylabel(r"n(>M) [(Mpc/h)$^{-3}$]")
+    ax.set_title(f"cumulative FOF mass function (b = {linking}, >= {MIN_HALO} particles)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_halo_profiles(pairs, rmin, title, mu_label, path):
+    """Gas density, temperature and entropy profiles of each pair's most massive halo (16 bins from rmin to
+    0.1 comoving Mpc/h): the file written and the profiles by their data's source."""
+    profiles = {}
+    fig, axes = plt.subplots(3, 1, figsize=(6.4, 9), sharex=True)
+    for data, halos, style in pairs:
+        prof = radial_profiles(data, halos["centre"][0], bins=16, rmin=rmin, rmax=0.1)
+        prof["K"] = entropy_profile(prof, data)
+        profiles[data.source] = prof
+        axes[0].loglog(prof["r"], prof["rho_gas"], style, ms=3, label=f"{data.source} ({halos['mass_msun_h'][0]:.3g} Msun/h)")
+        axes[1].loglog(prof["r"], prof["T_gas"], style, ms=3)
+        axes[2].loglog(prof["r"], prof["K"], style, ms=3)
+    axes[0].set_ylabel(r"gas $\rho / \langle\rho_m\rangle$")
+    axes[0].legend(fontsize=8)
+    axes[0].set_title(title)
+    axes[1].set_ylabel(f"mass-weighted T [K] (mu = {mu_label})")
+    axes[2].set_ylabel(r"K = k$_B$T n$^{-2/3}$ [keV cm$^2$]")
+    axes[2].set_xlabel("comoving r [Mpc/h]")
+    fig.tight_layout()
+    return _save(fig, path), profiles
+
+
 def compare_sph(z0, others, reference, outdir, linking=0.2, grid=64):
     os.makedirs(outdir, exist_ok=True)
     gadget_path = os.path.join(reference, "snapshot_z0.hdf5")
@@ -1039,38 +1078,10 @@ def compare_sph(z0, others, reference, outdir, linking=0.2, grid=64):
     # halos
     halos_s, _ = halos_of(strata, linking)
     halos_g, _ = halos_of(gadget, linking)
-    fig, ax = plt.subplots(figsize=(6.4, 4.8))
-    for halos, data, style in ((halos_g, gadget, "k-"), (halos_s, strata, "C0--")):
-        m, n = mass_function(halos["mass_msun_h"], data.box)
-        if m.size:
-            ax.step(m, n, style, where="post", label=f"{data.source} ({m.size} FOF halos)")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel(r"M$_{FOF}$ [M$_\odot$/h]")
-    ax.set_ylabel(r"n(>M) [(Mpc/h)$^{-3}$]")
-    ax.set_title(f"cumulative FOF mass function (b = {linking}, >= {MIN_HALO} particles)")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    files["halos"] = _save(fig, os.path.join(outdir, "halo_mass_function_sph.png"))
-    # the most massive halo's profiles
-    profiles = {}
-    fig, axes = plt.subplots(3, 1, figsize=(6.4, 9), sharex=True)
-    for data, halos, style in ((gadget, halos_g, "k-"), (strata, halos_s, "C0-o")):
-        prof = radial_profiles(data, halos["centre"][0], bins=16, rmin=0.004, rmax=0.1)
-        prof["K"] = entropy_profile(prof, data)
-        profiles[data.source] = prof
-        label = f"{data.source} ({halos['mass_msun_h'][0]:.3g} Msun/h)"
-        axes[0].loglog(prof["r"], prof["rho_gas"], style, ms=3, label=label)
-        axes[1].loglog(prof["r"], prof["T_gas"], style, ms=3)
-        axes[2].loglog(prof["r"], prof["K"], style, ms=3)
-    axes[0].set_ylabel(r"gas $\rho / \langle\rho_m\rangle$")
-    axes[0].legend(fontsize=8)
-    axes[0].set_title(f"most massive FOF halo, z = {strata.redshift:.2f}")
-    axes[1].set_ylabel(f"mass-weighted T [K] (mu = {GADGET_MU:.4f})")
-    axes[2].set_ylabel(r"K = k$_B$T n$^{-2/3}$ [keV cm$^2$]")
-    axes[2].set_xlabel("comoving r [Mpc/h]")
-    fig.tight_layout()
-    files["profile"] = _save(fig, os.path.join(outdir, "halo_profile_sph.png"))
+    pairs = ((gadget, halos_g, "k-"), (strata, halos_s, "C0-o"))
+    files["halos"] = plot_mass_functions(pairs, linking, os.path.join(outdir, "halo_mass_function_sph.png"))
+    files["profile"], profiles = plot_halo_profiles(pairs, 0.004, f"most massive FOF halo, z = {strata.redshift:.2f}",
+                                                    f"{GADGET_MU:.4f}", os.path.join(outdir, "halo_profile_sph.png"))
     # table
     ts, tg = temperature_stats(strata), temperature_stats(gadget)
     rows_md = []
@@ -1189,36 +1200,10 @@ def compare_enzo(strata_paths, enzo_paths, outdir, linking=0.2, grid=64, strata_
     files["history"] = _save(fig, os.path.join(outdir, "temperature_history_enzo.png"))
     halos_s, _ = halos_of(s0, linking)
     halos_e, _ = halos_of(e0, linking)
-    fig, ax = plt.subplots(figsize=(6.4, 4.8))
-    for halos, data, style in ((halos_e, e0, "k-"), (halos_s, s0, "C0--")):
-        m, n = mass_function(halos["mass_msun_h"], data.box)
-        if m.size:
-            ax.step(m, n, style, where="post", label=f"{data.source} ({m.size} FOF halos)")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel(r"M$_{FOF}$ [M$_\odot$/h]")
-    ax.set_ylabel(r"n(>M) [(Mpc/h)$^{-3}$]")
-    ax.set_title(f"cumulative FOF mass function (b = {linking}, >= {MIN_HALO} particles)")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    files["halos"] = _save(fig, os.path.join(outdir, "halo_mass_function_enzo.png"))
-    profiles = {}
-    fig, axes = plt.subplots(3, 1, figsize=(6.4, 9), sharex=True)
-    for data, halos, style in ((e0, halos_e, "k-"), (s0, halos_s, "C0-o")):
-        prof = radial_profiles(data, halos["centre"][0], bins=16, rmin=0.002, rmax=0.1)
-        prof["K"] = entropy_profile(prof, data)
-        profiles[data.source] = prof
-        axes[0].loglog(prof["r"], prof["rho_gas"], style, ms=3, label=f"{data.source} ({halos['mass_msun_h'][0]:.3g} Msun/h)")
-        axes[1].loglog(prof["r"], prof["T_gas"], style, ms=3)
-        axes[2].loglog(prof["r"], prof["K"], style, ms=3)
-    axes[0].set_ylabel(r"gas $\rho / \langle\rho_m\rangle$")
-    axes[0].legend(fontsize=8)
-    axes[0].set_title("most massive FOF halo, z = 0")
-    axes[1].set_ylabel(f"mass-weighted T [K] (mu = {mu})")
-    axes[2].set_ylabel(r"K = k$_B$T n$^{-2/3}$ [keV cm$^2$]")
-    axes[2].set_xlabel("comoving r [Mpc/h]")
-    fig.tight_layout()
-    files["profile"] = _save(fig, os.path.join(outdir, "halo_profile_enzo.png"))
+    pairs = ((e0, halos_e, "k-"), (s0, halos_s, "C0-o"))
+    files["halos"] = plot_mass_functions(pairs, linking, os.path.join(outdir, "halo_mass_function_enzo.png"))
+    files["profile"], profiles = plot_halo_profiles(pairs, 0.002, "most massive FOF halo, z = 0", mu,
+                                                    os.path.join(outdir, "halo_profile_enzo.png"))
     cs, ce = cells_per_level(s0), cells_per_level(e0)
     fig, ax = plt.subplots(figsize=(6.4, 4.2))
     levels = np.arange(max(cs.size, ce.size))

@@ -24,13 +24,7 @@ namespace {
 using hdf5::Handle;
 using Hdf5Quiet = hdf5::Quiet;
 
-bool is_hdf5(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  unsigned char sig[8] = {0};
-  in.read(reinterpret_cast<char*>(sig), 8);
-  static const unsigned char kSig[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
-  return in.gcount() == 8 && std::memcmp(sig, kSig, 8) == 0;
-}
+using hdf5::is_hdf5;
 
 std::string list(const std::vector<std::int64_t>& v) {
   std::string s;

@@ -458,13 +458,7 @@ void check_values(const std::string& path, int type, const GadgetSpecies& s) {
 // ---------------------------------------------------------------------------------------------
 // Files of a set, format detection.
 
-bool is_hdf5(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  unsigned char sig[8] = {0};
-  in.read(reinterpret_cast<char*>(sig), 8);
-  static const unsigned char kSig[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
-  return in.gcount() == 8 && std::memcmp(sig, kSig, 8) == 0;
-}
+using hdf5::is_hdf5;
 
 FileData read_file_unchecked(const std::string& path, bool header_only);
 

@@ -1,8 +1,13 @@
 // What the initial-condition readers (GADGET, ENZO) share to read HDF5 files: HDF5's own error
-// printing silenced while a file is read (their one-line messages replace it), and an owning handle.
+// printing silenced while a file is read (their one-line messages replace it), an owning handle, and
+// the test of HDF5's file signature.
 #pragma once
 
 #include <hdf5.h>
+
+#include <cstring>
+#include <fstream>
+#include <string>
 
 namespace strata::cosmology::hdf5 {
 
@@ -32,5 +37,14 @@ struct Handle {
   }
   explicit operator bool() const { return id >= 0; }
 };
+
+// The file starts with HDF5's 8-byte signature (at offset 0, where every file these readers take has it).
+inline bool is_hdf5(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  unsigned char sig[8] = {0};
+  in.read(reinterpret_cast<char*>(sig), 8);
+  static const unsigned char kSig[8] = {0x89, 'H', 'D', 'F', '\r', '\n', 0x1a, '\n'};
+  return in.gcount() == 8 && std::memcmp(sig, kSig, 8) == 0;
+}
 
 }  // namespace strata::cosmology::hdf5

@@ -53,6 +53,18 @@ const CosmologyContext& require_cosmology(const ProblemContext& c) {
   return *c.cosmology;
 }
 
+// Particle q of the files, in code units, as the set-up takes it (its index is its id).
+ParticleInit particle_of(const cosmology::EnzoIC& ic, std::size_t q) {
+  ParticleInit p;
+  p.id = std::int64_t(q);
+  p.mass = ic.particles.mass[q];
+  for (std::size_t d = 0; d < 3; ++d) {
+    p.position[d] = ic.particles.position[3 * q + d];
+    p.velocity[d] = ic.particles.velocity[3 * q + d];
+  }
+  return p;
+}
+
 class EnzoIC final : public Problem {
  public:
   explicit EnzoIC(const ProblemContext& c) : gamma_(c.gamma), cosmo_(require_cosmology(c)) {
@@ -175,14 +187,7 @@ class EnzoIC final : public Problem {
     const std::size_t ranks = static_cast<std::size_t>(comm.size()), rank = static_cast<std::size_t>(comm.rank());
     share_.clear();
     for (std::size_t q = rank; q < ic.particles.size(); q += ranks) {
-      ParticleInit p;
-      p.id = std::int64_t(q);
-      p.mass = ic.particles.mass[q];
-      for (std::size_t d = 0; d < 3; ++d) {
-        p.position[d] = ic.particles.position[3 * q + d];
-        p.velocity[d] = ic.particles.velocity[3 * q + d];
-      }
-      share_.push_back(p);
+      share_.push_back(particle_of(ic, q));
     }
   }
 
@@ -207,14 +212,7 @@ class EnzoIC final : public Problem {
     cosmology::to_code_units(ic, cosmology::enzo_conversion(cosmo_.model, cosmo_.box_mpc_h, zi_, cosmo_.units, ic.grid.cells()),
                              (omega_m_ - omega_b_) / omega_m_);
     for (std::size_t q = 0; q < ic.particles.size(); ++q) {
-      ParticleInit p;
-      p.id = std::int64_t(q);
-      p.mass = ic.particles.mass[q];
-      for (std::size_t d = 0; d < 3; ++d) {
-        p.position[d] = ic.particles.position[3 * q + d];
-        p.velocity[d] = ic.particles.velocity[3 * q + d];
-      }
-      out.push_back(p);
+      out.push_back(particle_of(ic, q));
     }
   }
 
