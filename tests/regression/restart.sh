@@ -16,9 +16,11 @@ mpirun --oversubscribe -n 2 "$strata" run "$problem" "${common[@]}" --output "$w
   --restart "$(newest "$work/part")"
 same "$work/full/snapshot_0000.h5" "$work/part/snapshot_0000.h5"
 
+# The signalled runs are held to 400 cycles (time.stop_time = 1.0; at its own 0.2 the problem ends
+# after 233 cycles, about 1 s on an idle machine, which a signal sent after the first cycle could miss).
 echo "== SIGTERM writes a checkpoint and stops; the restart finishes identically"
-"$strata" run "$problem" --quiet --output "$work/fullT" --set time.max_cycles=400 &
-mpirun -n 2 "$strata" run "$problem" --output "$work/term" --set time.max_cycles=400 > "$work/term.log" 2>&1 &
+"$strata" run "$problem" --quiet --output "$work/fullT" --set time.max_cycles=400 --set time.stop_time=1.0 &
+mpirun -n 2 "$strata" run "$problem" --output "$work/term" --set time.max_cycles=400 --set time.stop_time=1.0 > "$work/term.log" 2>&1 &
 pid=$!
 # Signal once the run is cycling (on a loaded machine start-up can take seconds).
 for _ in $(seq 300); do grep -q "^cycle " "$work/term.log" 2>/dev/null && break; sleep 0.1; done
@@ -27,7 +29,7 @@ wait "$pid" || true
 wait
 grep -q "stopped at cycle" "$work/term.log" || { echo "no clean stop after SIGTERM"; cat "$work/term.log"; exit 1; }
 test ! -e "$work/term/snapshot_0000.h5" || { echo "a stopped run wrote a final snapshot"; exit 1; }
-mpirun --oversubscribe -n 4 "$strata" run "$problem" --quiet --output "$work/term" --set time.max_cycles=400 \
+mpirun --oversubscribe -n 4 "$strata" run "$problem" --quiet --output "$work/term" --set time.max_cycles=400 --set time.stop_time=1.0 \
   --restart "$(newest "$work/term")"
 same "$work/fullT/snapshot_0000.h5" "$work/term/snapshot_0000.h5"
 
@@ -38,7 +40,7 @@ echo "== SIGKILL inside a checkpoint write leaves the previous ones intact"
 landed=""
 for attempt in 1 2 3 4 5; do
   rm -rf "$work/kill"
-  "$strata" run "$problem" --quiet --output "$work/kill" --set time.max_cycles=400 --set output.checkpoint_interval=1 \
+  "$strata" run "$problem" --quiet --output "$work/kill" --set time.max_cycles=400 --set time.stop_time=1.0 --set output.checkpoint_interval=1 \
     --set output.keep_checkpoints=3 &
   pid=$!
   for _ in $(seq 3000); do [ "$(ls "$work/kill"/checkpoint_[0-9][0-9][0-9][0-9].h5 2>/dev/null | wc -l)" -ge 3 ] && break; sleep 0.01; done
@@ -55,29 +57,29 @@ echo "(attempt $landed: killed inside the write of $(basename "$partial"), $(sta
 if "$strata" info "$partial" > /dev/null 2> "$work/err"; then echo "the interrupted $partial reads as complete"; exit 1; fi
 grep -q "no Strata header" "$work/err" || { cat "$work/err"; exit 1; }
 "$strata" info "$last" > /dev/null
-"$strata" run "$problem" --quiet --output "$work/kill" --set time.max_cycles=400 --restart "$last"
+"$strata" run "$problem" --quiet --output "$work/kill" --set time.max_cycles=400 --set time.stop_time=1.0 --restart "$last"
 same "$work/fullT/snapshot_0000.h5" "$work/kill/snapshot_0000.h5"
 
 echo "== SIGUSR1 (through mpirun) and --walltime stop the same way; the restarts finish identically"
-mpirun -n 2 "$strata" run "$problem" --output "$work/usr1" --set time.max_cycles=400 > "$work/usr1.log" 2>&1 &
+mpirun -n 2 "$strata" run "$problem" --output "$work/usr1" --set time.max_cycles=400 --set time.stop_time=1.0 > "$work/usr1.log" 2>&1 &
 pid=$!
 for _ in $(seq 300); do grep -q "^cycle " "$work/usr1.log" 2>/dev/null && break; sleep 0.1; done
 kill -USR1 "$pid"
 wait "$pid" || { echo "mpirun exited with an error after SIGUSR1"; cat "$work/usr1.log"; exit 1; }
 grep -q "stopped at cycle .* (signal)" "$work/usr1.log" || { echo "no clean stop after SIGUSR1"; cat "$work/usr1.log"; exit 1; }
-"$strata" run "$problem" --quiet --output "$work/usr1" --set time.max_cycles=400 --restart "$(newest "$work/usr1")"
+"$strata" run "$problem" --quiet --output "$work/usr1" --set time.max_cycles=400 --set time.stop_time=1.0 --restart "$(newest "$work/usr1")"
 same "$work/fullT/snapshot_0000.h5" "$work/usr1/snapshot_0000.h5"
 # 6 s of wall time: the run keeps 5 s and three of its slowest cycles for the checkpoint, so it
 # stops after less than 1 s, well before its 400 cycles (3.5 s on an idle core, more when loaded).
 # Checkpoints every 0.3 s of wall time on the way (output.checkpoint_minutes), of which the newest
 # output.keep_checkpoints = 2 are kept.
-"$strata" run "$problem" --walltime 00:00:06 --output "$work/wall" --set time.max_cycles=400 \
+"$strata" run "$problem" --walltime 00:00:06 --output "$work/wall" --set time.max_cycles=400 --set time.stop_time=1.0 \
   --set output.checkpoint_minutes=0.005 > "$work/wall.log" 2>&1
 grep -q "stopped at cycle .* (wall-time limit)" "$work/wall.log" || { echo "no stop at the wall-time limit"; cat "$work/wall.log"; exit 1; }
 last_wall="$(basename "$(newest "$work/wall")" .h5)"
 test "$((10#${last_wall#checkpoint_}))" -ge 1 || { echo "no timed checkpoint before the wall-time one"; ls "$work/wall"; exit 1; }
 test "$(ls "$work"/wall/checkpoint_*.h5 | wc -l)" -eq 2 || { echo "not the newest 2 checkpoints kept"; ls "$work/wall"; exit 1; }
-"$strata" run "$problem" --quiet --output "$work/wall" --set time.max_cycles=400 --restart "$(newest "$work/wall")"
+"$strata" run "$problem" --quiet --output "$work/wall" --set time.max_cycles=400 --set time.stop_time=1.0 --restart "$(newest "$work/wall")"
 same "$work/fullT/snapshot_0000.h5" "$work/wall/snapshot_0000.h5"
 
 echo "== output that cannot be written: one line naming the file; the earlier outputs intact"
