@@ -998,6 +998,7 @@ void Simulation::write_checkpoint() {
                            {"fallback_faces", double(comm_.sum(static_cast<std::int64_t>(scratch_.fallback_faces)))},
                            {"internal_energy_fixes",
                             double(comm_.sum(static_cast<std::int64_t>(scratch_.internal_energy_fixes)))},
+                           {"reflux_moves", double(comm_.sum(static_cast<std::int64_t>(reflux_moves_)))},
                            {"cell_updates", cell_updates_},
                            {"regrids", double(regrids_)},
                            {"mean_density", mean_density_},
@@ -1162,6 +1163,7 @@ void Simulation::restart(const std::string& checkpoint) {
   restore_guard("reflux_reverts", reflux_revert_change_);
   reflux_reverts_ = static_cast<long long>(counter("reflux_reverts"));
   scratch_.internal_energy_fixes = static_cast<long long>(counter("internal_energy_fixes"));
+  reflux_moves_ = static_cast<long long>(counter("reflux_moves"));
   const std::size_t n = static_cast<std::size_t>(num_levels());
   level_time_.assign(n, time_);
   step_start_.assign(n, time_);
@@ -1253,8 +1255,9 @@ std::vector<GuardReport> Simulation::guards() const {
     out.push_back(GuardReport{name, unit, true, count});
   };
   changed("floors", "cell updates", floor_cells_, floor_change_);
-  changed("reflux_reverts", "coarse cell updates", comm_.sum(static_cast<std::int64_t>(reflux_reverts_)),
+  changed("reflux_reverts", "coarse face corrections", comm_.sum(static_cast<std::int64_t>(reflux_reverts_)),
           reflux_revert_change_);
+  conservative("reflux_moves", "coarse cells", comm_.sum(static_cast<std::int64_t>(reflux_moves_)));
   conservative("flux_correction", "faces", comm_.sum(static_cast<std::int64_t>(scratch_.fallback_faces)));
   conservative("prolong_fallbacks", "fine cells", comm_.sum(static_cast<std::int64_t>(prolong_fallbacks_)));
   conservative("internal_energy_fixes", "cell updates",
@@ -1422,6 +1425,9 @@ void Simulation::run() {
           g.name == "flux_correction"
               ? "first-order flux correction replaced %lld face fluxes (HLL or closed, the same on both sides of each "
                 "face: conservative)"
+          : g.name == "reflux_moves"
+              ? "refluxing would have left %lld coarse cells non-positive: each took the largest admissible part of "
+                "its correction and the fine cells behind its faces the rest (conservative)"
           : g.name == "internal_energy_fixes"
               ? "the advected internal energy density would have been non-positive in %lld cell updates; they kept "
                 "their specific internal energy (ρe is not conserved; mass, momentum and energy are untouched)"
@@ -1430,9 +1436,10 @@ void Simulation::run() {
       std::snprintf(buf, sizeof buf, what, g.count);
     } else {
       const double m0 = std::max(std::fabs(start.mass), 1e-300), e0 = std::max(std::fabs(start.energy), 1e-300);
-      std::snprintf(buf, sizeof buf, "%s acted on %lld %s and changed mass by %+.3e, momentum by (%+.3e, %+.3e, %+.3e), "
+      std::snprintf(buf, sizeof buf, "%s %lld %s and changed mass by %+.3e, momentum by (%+.3e, %+.3e, %+.3e), "
                     "energy by %+.3e (mass and momentum relative to the start mass, energy to the start energy)",
-                    g.name == "floors" ? "floors" : "refused refluxes", g.count, g.unit.c_str(), g.mass / m0,
+                    g.name == "floors" ? "floors acted on" : "refluxing dropped what neither side could take of",
+                    g.count, g.unit.c_str(), g.mass / m0,
                     g.momentum[0] / m0, g.momentum[1] / m0, g.momentum[2] / m0, g.energy / e0);
     }
     log::warning(buf);

@@ -219,6 +219,28 @@ double HydroSolver::signal_rate(const FieldSet& u, const std::array<bool, 3>& ac
   return rate;  // +inf when a cell was bad
 }
 
+double admissible_fraction(const double* state, const double* change, const HydroConfig& config, double keep) {
+  const int ie = config.fields.internal_energy();
+  const auto pressure = [&](double a) {
+    const auto at = [&](int f) { return state[f] + a * change[f]; };
+    const double d = at(kDensity);
+    return (config.gamma - 1.0) * d *
+           specific_internal_energy(d, at(kMomentumX), at(kMomentumY), at(kMomentumZ), at(kEnergy), ie >= 0 ? at(ie) : 0.0,
+                                    config.fields.dual_energy, config.dual_energy_eta);
+  };
+  if (state[kDensity] + change[kDensity] > 0.0 && pressure(1.0) > 0.0) return 1.0;
+  const double d0 = state[kDensity], p0 = pressure(0.0);
+  // {ρ ≥ κρ0, ρe(u) ≥ κ ρ0 e0} is convex in u (ρe = E − m²/2ρ is concave), so along the segment the
+  // admissible α form one interval from 0: bisect its end (to 2^-50).
+  double lo = 0.0, hi = 1.0;
+  for (int it = 0; it < 50; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    if (state[kDensity] + mid * change[kDensity] >= keep * d0 && pressure(mid) >= keep * p0) lo = mid;
+    else hi = mid;
+  }
+  return lo;
+}
+
 double pressure_of(const FieldSet& u, const HydroConfig& config, Index n) {
   const double d = u.field(kDensity)[n];
   const int ie = config.fields.internal_energy();

@@ -572,6 +572,27 @@ void FluxRegister::apply(int coarse_patch, FieldSet& coarse, int field_begin) co
   }
 }
 
+double FluxRegister::correction(int n, int m, Index i, Index j, Index k) const {
+  if (n < 0 || at(n) >= interfaces_.size() || coarse_sum_[at(n)].num_fields() == 0)
+    throw std::invalid_argument("FluxRegister::correction: interface not held here");
+  const double sign = interfaces_[at(n)].side == 0 ? 1.0 : -1.0;
+  return sign * (coarse_sum_[at(n)](m, i, j, k) - fine_at_coarse_[at(n)](m, i, j, k)) * inv_volume_;
+}
+
+Box FluxRegister::fine_cells(int n, const IntVect& cell) const {
+  if (n < 0 || at(n) >= interfaces_.size()) throw std::invalid_argument("FluxRegister::fine_cells: no such interface");
+  const Interface& face = interfaces_[at(n)];
+  if (!face.cells.contains(cell)) throw std::invalid_argument("FluxRegister::fine_cells: cell not on the interface");
+  const int dir = face.dir;
+  // The cell's image next to the fine patch's coarsened box, then that coarse cell refined, cut to
+  // the one fine layer across the face: the first fine layer above the cell (side 0), the last
+  // below it (side 1).
+  const IntVect image = cell - face.shift;
+  Box fine = Box{image, image}.refined(ratio_);
+  fine.lo[dir] = fine.hi[dir] = face.side == 0 ? (image[dir] + 1) * ratio_[dir] : image[dir] * ratio_[dir] - 1;
+  return fine;
+}
+
 void FluxRegister::reflux(Level& coarse, int field_begin) {
   if (at(coarse.num_patches()) != by_coarse_.size())
     throw std::invalid_argument("FluxRegister::reflux: not the register's coarse level");

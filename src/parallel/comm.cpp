@@ -67,19 +67,27 @@ void Comm::gather_per_patch(std::vector<double>& values, const std::vector<int>&
     if (owner[p] != me) values[p] = 0.0;
   sum(values);
 }
-std::vector<std::int64_t> Comm::all_gather(const std::vector<std::int64_t>& mine) const {
-  const int n = size();
+namespace {
+template <class T>
+std::vector<T> all_gather_values(const std::vector<T>& mine, MPI_Datatype type, MPI_Comm comm, int n) {
   int count = static_cast<int>(mine.size());
   std::vector<int> counts(static_cast<std::size_t>(n)), offsets(static_cast<std::size_t>(n), 0);
-  MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_);
+  MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
   int total = 0;
   for (int r = 0; r < n; ++r) {
     offsets[static_cast<std::size_t>(r)] = total;
     total += counts[static_cast<std::size_t>(r)];
   }
-  std::vector<std::int64_t> all(static_cast<std::size_t>(total));
-  MPI_Allgatherv(mine.data(), count, MPI_INT64_T, all.data(), counts.data(), offsets.data(), MPI_INT64_T, comm_);
+  std::vector<T> all(static_cast<std::size_t>(total));
+  if (total > 0) MPI_Allgatherv(mine.data(), count, type, all.data(), counts.data(), offsets.data(), type, comm);
   return all;
+}
+}  // namespace
+std::vector<std::int64_t> Comm::all_gather(const std::vector<std::int64_t>& mine) const {
+  return all_gather_values(mine, MPI_INT64_T, comm_, size());
+}
+std::vector<double> Comm::all_gather(const std::vector<double>& mine) const {
+  return all_gather_values(mine, MPI_DOUBLE, comm_, size());
 }
 bool Comm::any(bool v) const {
   int in = v ? 1 : 0, out = 0;

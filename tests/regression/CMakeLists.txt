@@ -182,6 +182,8 @@ set_tests_properties(regression.lcdm_gas32_short PROPERTIES LABELS regression EN
 
 # The Evrard collapse to t = 3 (the problem file: 32^3 root, 4 levels): total energy kept to its
 # measured 2.121e-3 + 3%.
+add_test(NAME slow.cosmology_mass COMMAND regression_conservation --gtest_filter=*Slow*)
+set_tests_properties(slow.cosmology_mass PROPERTIES LABELS slow ENVIRONMENT "${STRATA_MPI_ENV}" TIMEOUT 3600)
 add_test(NAME slow.evrard COMMAND regression_evrard --gtest_filter=*Slow*)
 set_tests_properties(slow.evrard PROPERTIES LABELS slow ENVIRONMENT "${STRATA_MPI_ENV}" TIMEOUT 3600)
 

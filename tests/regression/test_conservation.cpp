@@ -147,7 +147,7 @@ TEST(Conservation, GivenColdGasOnParticlesWithARefinedLevel_WhenTheFluxCorrectio
   ASSERT_EQ(sim->num_levels(), 2);
   const long long faces = guard_count(*sim, "flux_correction");
   const double mass = relative_mass_change(file, sets, *sim);
-  std::printf("with a refined level: flux correction on %lld faces, %lld refused refluxes, mass change %.3e\n", faces,
+  std::printf("with a refined level: flux correction on %lld faces, %lld dropped reflux corrections, mass change %.3e\n", faces,
               guard_count(*sim, "reflux_reverts"), mass);
   EXPECT_GT(faces, 0);
   EXPECT_EQ(guard_count(*sim, "reflux_reverts"), 0);
@@ -171,4 +171,53 @@ TEST(Conservation, GivenAShortenedCosmologicalAmrBox_ThenTheCompositeGasMassIsCo
   EXPECT_LE(mass, 1e-13);
   EXPECT_EQ(guard_count(*sim, "floors"), 0);
   EXPECT_EQ(guard_count(*sim, "reflux_reverts"), 0);
+}
+
+// A blast of pressure ratio 1e8 in a periodic box with two levels, without dual energy: in its
+// first cycles the coarse cells beside the fine level receive the shock through their coarse
+// fluxes while the fine fluxes say it has not arrived, and the split sweeps move gas on through
+// their other faces, so the full reflux would leave them with negative pressure. Each takes the
+// admissible part of its correction and the fine cells behind its faces the rest. Before, the
+// corrections were dropped: 27 refused in 13 cycles, +2.2e-5 of the mass, +8.2e-5 of the energy.
+// Measured now: 31 cells limited, none dropped, mass and energy change 0 (limits 1e-13).
+TEST(Conservation, GivenAnExtremeBlastAcrossTheCoarseFineBoundary_WhenRefluxingWouldLeaveNegativePressure_ThenNothingIsLost) {
+  const std::string file = "problems/hydro/blast3d_amr.toml";
+  const std::vector<std::string> sets = {"domain.root_dims=[16, 16, 16]", "problem.blast.blast_pressure=1e4",
+                                         "problem.blast.pressure=1e-4", "hydro.dual_energy=false",
+                                         "time.stop_time=0.006"};
+  auto sim = test::run_problem(file, sets, "blast_reflux_limited");
+  ASSERT_EQ(sim->num_levels(), 3);
+  const long long limited = guard_count(*sim, "reflux_moves");
+  const double mass = relative_mass_change(file, sets, *sim);
+  std::vector<std::string> fresh_sets = sets;
+  fresh_sets.push_back("output.dir=\"" + test::temp_output("blast_reflux0") + "\"");
+  const Simulation fresh(load_parameters(test::problem_path(file), fresh_sets), Comm::world());
+  const double energy = std::fabs(sim->totals().energy - fresh.totals().energy) / fresh.totals().energy;
+  std::printf("extreme blast, %lld cycles: %lld coarse cells took part of their correction, %lld corrections dropped, "
+              "mass change %.3e, energy change %.3e\n", sim->cycle(), limited, guard_count(*sim, "reflux_reverts"), mass,
+              energy);
+  EXPECT_GT(limited, 0) << "the limiter must act for this test to mean anything";
+  EXPECT_EQ(guard_count(*sim, "reflux_reverts"), 0);
+  EXPECT_LE(mass, 1e-13);
+  EXPECT_LE(energy, 1e-13);
+}
+
+// Slow label: the whole runs of the two cosmological AMR files that fit a test, z = 50 -> 0 (gas,
+// dark matter, gravity on every level, dual energy), on one rank. Measured (2 ranks, the command
+// line's `conservation:` line): 0 for both (before the per-face flux correction: amr_cosmology
+// 2.0e-6, box32 3.5e-10). box64 (47 min) is measured the same way in docs/cosmology-runs.md.
+TEST(Conservation, SlowGivenTheWholeCosmologicalAmrRuns_ThenTheCompositeGasMassIsConservedToRoundOff) {
+  for (const std::string file : {"problems/cosmology/amr_cosmology.toml", "problems/cosmology/box32.toml"}) {
+    const std::vector<std::string> sets = {"output.redshifts=[]"};
+    auto sim = test::run_problem(file, sets, "whole_mass");
+    const double mass = relative_mass_change(file, sets, *sim);
+    std::printf("%s to z = 0: %lld cycles, %d levels, flux correction on %lld faces, %lld coarse cells limited by the "
+                "reflux guard, %lld dropped corrections, mass change %.3e\n", file.c_str(), sim->cycle(),
+                sim->num_levels(), guard_count(*sim, "flux_correction"), guard_count(*sim, "reflux_moves"),
+                guard_count(*sim, "reflux_reverts"), mass);
+    EXPECT_GE(sim->num_levels(), 4);
+    EXPECT_LE(mass, 1e-13);
+    EXPECT_EQ(guard_count(*sim, "reflux_reverts"), 0);
+    EXPECT_EQ(guard_count(*sim, "floors"), 0);
+  }
 }

@@ -104,3 +104,37 @@ TEST(FluxCapture, GivenASweep_WhenFluxesAreCaptured_ThenEachRowChangesByTheDiffe
       }
   }
 }
+
+TEST(AdmissibleFraction, GivenAChangeThatKeepsTheStateAdmissible_ThenAllOfItIsTaken_ElseTheLargestPartKeepingTheFraction) {
+  for (bool dual : {false, true}) {
+    HydroConfig c;
+    c.gamma = 5.0 / 3.0;
+    c.fields.dual_energy = dual;
+    const int nf = c.fields.num_fields();
+    const int ie = c.fields.internal_energy();
+    // ρ = 1, v = 0.5, p = 2: E = 3 + 0.125.
+    std::vector<double> state(static_cast<std::size_t>(nf), 0.0), change(static_cast<std::size_t>(nf), 0.0);
+    state[kDensity] = 1.0;
+    state[kMomentumX] = 0.5;
+    state[kEnergy] = 2.0 / (c.gamma - 1.0) + 0.125;
+    if (ie >= 0) state[static_cast<std::size_t>(ie)] = 2.0 / (c.gamma - 1.0);
+    change[kEnergy] = -1.0;  // p = 2 − 2/3: admissible
+    if (ie >= 0) change[static_cast<std::size_t>(ie)] = -1.0;
+    EXPECT_EQ(admissible_fraction(state.data(), change.data(), c, 1e-3), 1.0);
+    // Remove 4 of the 3 units of thermal energy: p(α) = 2 − (2/3)·4α ≥ 2·10⁻³ at α = 0.74925.
+    change[kEnergy] = -4.0;
+    if (ie >= 0) change[static_cast<std::size_t>(ie)] = -4.0;
+    const double alpha = admissible_fraction(state.data(), change.data(), c, 1e-3);
+    EXPECT_NEAR(alpha, (1.0 - 1e-3) * 0.75, 1e-12);
+    EXPECT_LE(alpha, (1.0 - 1e-3) * 0.75);
+    // The density (gas at rest, so the pressure stays): a change removing twice the mass is taken to
+    // a thousandth of the density left.
+    state[kMomentumX] = 0.0;
+    state[kEnergy] = 2.0 / (c.gamma - 1.0);
+    std::fill(change.begin(), change.end(), 0.0);
+    change[kDensity] = -2.0;
+    const double beta = admissible_fraction(state.data(), change.data(), c, 1e-3);
+    EXPECT_NEAR(1.0 - 2.0 * beta, 1e-3, 1e-12);
+    EXPECT_GE(1.0 - 2.0 * beta, 1e-3 * (1.0 - 1e-12));
+  }
+}

@@ -649,3 +649,38 @@ TEST(AverageDown, GivenFinePatchesOnOtherRanks_WhenAveragedDown_ThenCoveredCoars
     EXPECT_GT(remote, 0);
   }
 }
+
+TEST(FluxRegister, GivenAnInterfaceCell_WhenAskedForTheFineCellsBehindItsFace_ThenTheyAreTheFineLayerAcrossThatFace) {
+  // Periodic 1D: the fine patch over coarse cells 0..3 (fine 0..7) has its low face against coarse
+  // cell 15's periodic image: behind that face is fine cell 0; behind coarse cell 4's face, fine cell 7.
+  Hierarchy h = make_hierarchy(1, 16, 2, Boundary::Periodic, 8, {Box{{0, 0, 0}, {3, 0, 0}}}, 1);
+  const FluxRegister reg(*h.coarse, *h.fine, 1);
+  for (std::size_t n = 0; n < reg.interfaces().size(); ++n) {
+    const FluxRegister::Interface& face = reg.interfaces()[n];
+    const Box behind = reg.fine_cells(static_cast<int>(n), face.cells.lo);
+    EXPECT_EQ(behind, face.side == 0 ? (Box{{0, 0, 0}, {0, 0, 0}}) : (Box{{7, 0, 0}, {7, 0, 0}}));
+  }
+  // 2D L-shaped region, ratios 2 and 4: each face's fine cells are the r cells of one fine layer,
+  // inside the fine patch, whose coarse parent is the cell's neighbour across the face.
+  for (Index r : {Index{2}, Index{4}}) {
+    Hierarchy l = make_hierarchy(2, 16, r, Boundary::Periodic, 8, {Box{{4, 4, 0}, {7, 11, 0}}, Box{{8, 4, 0}, {11, 7, 0}}}, 1);
+    const FluxRegister reg2(*l.coarse, *l.fine, 1);
+    Index checked = 0;
+    for (std::size_t n = 0; n < reg2.interfaces().size(); ++n) {
+      const FluxRegister::Interface& face = reg2.interfaces()[n];
+      for_each_cell(face.cells, [&](Index i, Index j, Index k) {
+        const IntVect cell{i, j, k};
+        const Box behind = reg2.fine_cells(static_cast<int>(n), cell);
+        EXPECT_EQ(behind.cells(), r);
+        EXPECT_EQ(behind.length(face.dir), 1);
+        EXPECT_TRUE(l.fine->box(face.fine_patch).contains(behind));
+        IntVect parent = cell - face.shift;
+        parent[face.dir] += face.side == 0 ? 1 : -1;
+        EXPECT_EQ(behind.coarsened(l.ratio), (Box{parent, parent}));
+        ++checked;
+      });
+    }
+    EXPECT_EQ(checked, reg2.num_faces());
+    EXPECT_THROW(reg2.fine_cells(0, IntVect{15, 15, 0}), std::invalid_argument);
+  }
+}

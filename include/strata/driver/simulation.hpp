@@ -268,6 +268,7 @@ class Simulation {
   long long prolong_fallbacks_ = 0;
   long long reflux_skips_ = 0;
   long long reflux_reverts_ = 0;
+  long long reflux_moves_ = 0;  // refused corrections the fine side took (conservative)
   // What the non-conservative guards changed, this rank's share (see GuardReport).
   struct GuardChange {
     CompensatedSum mass, energy, momentum[3];

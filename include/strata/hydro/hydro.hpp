@@ -106,6 +106,12 @@ struct BadCell {
 };
 BadCell find_bad_cell(const FieldSet& u, const HydroConfig& config);
 
+// A change of one cell's conserved state (every field of config.fields, FieldSet order) that might
+// leave it inadmissible: 1 if state + change has positive density and pressure, else the largest
+// α in [0, 1) found (by bisection) for which state + α·change keeps at least the fraction `keep`
+// of the state's density and pressure. The state must be admissible.
+double admissible_fraction(const double* state, const double* change, const HydroConfig& config, double keep);
+
 // Specific internal energy of a conserved state: from E − ρv²/2, or from the separately evolved ρe
 // where the dual-energy formalism selects it (DESIGN.md §1).
 inline double specific_internal_energy(double density, double mx, double my, double mz, double energy,

@@ -141,6 +141,13 @@ class FluxRegister {
   const FieldSet& coarse_sum(int n) const { return coarse_sum_[static_cast<std::size_t>(n)]; }
   const FieldSet& fine_sum_at_coarse(int n) const { return fine_at_coarse_[static_cast<std::size_t>(n)]; }
   double inverse_coarse_volume() const { return inv_volume_; }
+  // The correction apply() adds to field m of coarse cell (i, j, k) of interface n, on its coarse
+  // owner after communicate(): ±(C − F)/V_c.
+  double correction(int n, int m, Index i, Index j, Index k) const;
+  // The fine cells (in fine patch interfaces()[n].fine_patch's index space) just inside the fine
+  // level behind the face of interface n's coarse cell `cell`: the 1 × r × r layer whose fine
+  // faces make up that coarse face. A conserved amount moved across the face goes to them.
+  Box fine_cells(int n, const IntVect& cell) const;
 
  private:
   void check_patch(const std::vector<std::vector<int>>& by_patch, int patch, int dir, const char* what) const;

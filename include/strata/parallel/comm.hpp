@@ -46,6 +46,7 @@ class Comm {
   void gather_per_patch(std::vector<double>& values, const std::vector<int>& owner) const;
   // Every rank's values, concatenated in rank order, on every rank.
   std::vector<std::int64_t> all_gather(const std::vector<std::int64_t>& mine) const;
+  std::vector<double> all_gather(const std::vector<double>& mine) const;
   bool any(bool v) const;
   void barrier() const;
   std::string broadcast(const std::string& s, int from = 0) const;
