@@ -19,3 +19,9 @@ target_link_libraries(perf_gravity PRIVATE strata_all FFTW::fftw3_mpi)
 
 add_executable(perf_mesh perf_mesh.cpp)
 target_link_libraries(perf_mesh PRIVATE strata_all benchmark::benchmark)
+
+# L1 of the six shock tubes at N = 100 and 200 under given overrides (docs/accuracy.md, ENZO table).
+add_executable(perf_shock_tube_scan shock_tube_scan.cpp)
+target_link_libraries(perf_shock_tube_scan PRIVATE strata_all)
+target_include_directories(perf_shock_tube_scan PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)
+target_compile_definitions(perf_shock_tube_scan PRIVATE STRATA_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
