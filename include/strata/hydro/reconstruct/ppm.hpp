@@ -230,24 +230,18 @@ struct ReconPPM {
       const double y_0 = dtdx * u, y_m = dtdx * (u - c);
       const double d_ref = avg(dhi[k], dd, d6, y_ref), u_ref = avg(uhi[k], du, u6, y_ref),
                    p_ref = avg(phi[k], dp, p6, y_ref);
-      // β− = l−·(W_ref − f(y−)) if u − c > 0 (in pressure units: the acoustic wave's share of the jump).
+      // β− = l−·(W_ref − f(y−)) if u − c > 0; β0 = l0·(W_ref − f(y0)) if u > 0.
       const double inv_c2 = 1.0 / (c * c), rho_over_c = d / c;
       const double beta_m =
           0.5 * ((p_ref - avg(phi[k], dp, p6, y_m)) * inv_c2 - rho_over_c * (u_ref - avg(uhi[k], du, u6, y_m)));
+      const double beta_0 = (d_ref - avg(dhi[k], dd, d6, y_0)) - (p_ref - avg(phi[k], dp, p6, y_0)) * inv_c2;
       const double bm = u - c > 0.0 ? beta_m : 0.0;
-      // u and p: W = W_ref − β− r− (CW84 eqs. 3.10–3.11). The density is corrected in specific
-      // volume τ = 1/ρ, the Lagrangian variable of CW84 §3 (eqs. 3.6–3.7, as ENZO's PPM): the
-      // acoustic wave changes p by Δp = −c² β− and τ by −Δp/(ρc)² = β−/ρ²; the entropy wave, if
-      // u > 0, replaces τ_ref by τ(y0) + (p_ref − p(y0))/(ρc)² (the τ jump at constant p). To first
-      // order this is the density form ρ = ρ_ref − β0 − β−; it differs where ρ varies by large
-      // factors across the domain of dependence (the near-vacuum fans of Toro's test 2).
-      const double inv_rho_c2 = inv_c2 / (d * d);
-      const double tau_acoustic = bm / (d * d);
-      const double tau_entropy = 1.0 / avg(dhi[k], dd, d6, y_0) - (p_ref - avg(phi[k], dp, p6, y_0)) * inv_rho_c2;
-      const double tau = (u > 0.0 ? tau_entropy : 1.0 / d_ref) + tau_acoustic;
-      // A non-positive density or pressure falls back to the cell value.
+      const double b0 = u > 0.0 ? beta_0 : 0.0;
+      // W = W_ref − β− r− − β0 r0 (CW84 eqs. 3.10–3.11); a non-positive density or pressure falls back to the cell
+      // value.
+      const double dl = d_ref - (b0 + bm);
       const double pl = p_ref - (c * c) * bm;
-      ld[m] = tau > 0.0 ? 1.0 / tau : d;
+      ld[m] = dl > 0.0 ? dl : d;
       lu[m] = u_ref + (c / d) * bm;
       lp[m] = pl > 0.0 ? pl : p;
     }
@@ -273,17 +267,16 @@ struct ReconPPM {
       const double y_0 = -(dtdx * u), y_p = -(dtdx * (u + c));
       const double d_ref = avg(dlo[k], dd, d6, y_ref), u_ref = avg(ulo[k], du, u6, y_ref),
                    p_ref = avg(plo[k], dp, p6, y_ref);
-      // β+ = l+·(W_ref − f(y+)) if u + c < 0; the density in specific volume as in trace_high.
+      // β+ = l+·(W_ref − f(y+)) if u + c < 0; β0 = l0·(W_ref − f(y0)) if u < 0.
       const double inv_c2 = 1.0 / (c * c), rho_over_c = d / c;
       const double beta_p =
           0.5 * ((p_ref - avg(plo[k], dp, p6, y_p)) * inv_c2 + rho_over_c * (u_ref - avg(ulo[k], du, u6, y_p)));
+      const double beta_0 = (d_ref - avg(dlo[k], dd, d6, y_0)) - (p_ref - avg(plo[k], dp, p6, y_0)) * inv_c2;
       const double bp = u + c < 0.0 ? beta_p : 0.0;
-      const double inv_rho_c2 = inv_c2 / (d * d);
-      const double tau_acoustic = bp / (d * d);
-      const double tau_entropy = 1.0 / avg(dlo[k], dd, d6, y_0) - (p_ref - avg(plo[k], dp, p6, y_0)) * inv_rho_c2;
-      const double tau = (u < 0.0 ? tau_entropy : 1.0 / d_ref) + tau_acoustic;
+      const double b0 = u < 0.0 ? beta_0 : 0.0;
+      const double dr = d_ref - (b0 + bp);
       const double pr = p_ref - (c * c) * bp;
-      rd[m] = tau > 0.0 ? 1.0 / tau : d;
+      rd[m] = dr > 0.0 ? dr : d;
       ru[m] = u_ref - (c / d) * bp;
       rp[m] = pr > 0.0 ? pr : p;
     }
