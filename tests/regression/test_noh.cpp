@@ -96,8 +96,9 @@ TEST(Noh, Given3DOctant_WhenRunToT2_ThenThePostShockPlateauAndItsWorstCellAreAtT
   auto sim = test::run_problem("problems/hydro/noh3d.toml", {}, "noh3d");
   const Shell s = post_shock(*sim, 3);
   std::printf("Noh 3D 64^3 t=2: post-shock mean density %.4f (exact 64), worst cell %.3f%%\n", s.mean, 100 * s.worst);
-  // measured 62.4326 and 7.1315% (6.8887% before the flux correction was decided per face)
-  check_plateau(s, 64.0, 1.0 - 62.4326 / 64.0, 0.071315);
+  // measured 63.3765 and 9.5985% with ENZO's set-up (no PPM flattening, noh3d.toml); with CW84's
+  // flattening 62.4326 and 7.1315% (6.8887% before the flux correction was decided per face)
+  check_plateau(s, 64.0, 1.0 - 63.3765 / 64.0, 0.095985);
 }
 
 TEST(Noh, GivenAFullBoxCentredOnTheOrigin_ThenMirrorSymmetryHoldsToRoundOff) {

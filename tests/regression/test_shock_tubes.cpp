@@ -105,3 +105,64 @@ TEST(ShockTubes, GivenEveryMethod_WhenRunOnSodAndToro1To5AtN200_ThenPositiveAndW
   // Recording checks nothing: the program then reports "not run", and the next run checks.
   if (record) test::note_not_run("thresholds recorded in shock_tube_l1.csv (STRATA_RECORD_THRESHOLDS), not checked");
 }
+
+// ENZO's PPM (HydroMethod 0, its two-shock solver) on the same six tubes at N = 100, at the output
+// times of PROBLEMS.md (Sod at ENZO's t = 0.25). ENZO's Sod figure is 2.8e-3 (docs/accuracy.md);
+// for Toro 2, 4 and 5 ENZO's L1 is known through issue 20's ratios Strata/ENZO = 1.10, 1.12, 1.19
+// of Strata's figures at the time (4.6847e-3, 0.32968, 2.9262e-2, today's default below); the
+// bound used is the low end of the ratio's rounding, S/(r + 0.005). For Toro 1 and 3 ENZO is only
+// known to lie above Strata's 3.2992e-3 and 9.1790e-2.
+namespace {
+struct EnzoTube {
+  const char* problem;
+  double stop;        // 0: the problem file's
+  double enzo_bound;  // L1 known to be at or below ENZO's; 0: not known
+};
+const EnzoTube kEnzoTubes[] = {{"sod", 0.25, 2.8e-3},          {"toro1", 0.0, 3.2992e-3},
+                               {"toro2", 0.0, 4.6847e-3 / 1.105}, {"toro3", 0.0, 9.1790e-2},
+                               {"toro4", 0.0, 0.32968 / 1.125},  {"toro5", 0.0, 2.9262e-2 / 1.195}};
+
+double tube_l1_n100(const EnzoTube& t, const std::vector<std::string>& extra) {
+  const std::string file = std::string("problems/hydro/") + t.problem + ".toml";
+  const Params base = load_parameters(test::problem_path(file), {"output.dir=\"" + test::temp_output("enzo") + "\""});
+  std::vector<std::string> sets = extra;
+  sets.push_back("hydro.riemann=\"two_shock\"");
+  sets.push_back("domain.root_dims=[100, 1, 1]");
+  if (t.stop > 0) sets.push_back("time.stop_time=" + std::to_string(t.stop));
+  auto sim = test::run_problem(file, sets, "enzo");
+  return test::shock_tube_l1_density(*sim, state_of(base.get_real_list("problem.shock_tube.left")),
+                                     state_of(base.get_real_list("problem.shock_tube.right")),
+                                     base.get_real("hydro.gamma"), base.get_real("problem.shock_tube.interface"));
+}
+
+// Each tube against its measured value + 2% (as shock_tube_l1.csv) and, where `below_enzo`, also
+// against ENZO's bound with no margin.
+void check_against_enzo(const std::vector<std::string>& extra, const double (&measured)[6], const bool (&below_enzo)[6]) {
+  for (int i = 0; i < 6; ++i) {
+    const EnzoTube& t = kEnzoTubes[i];
+    const double e = tube_l1_n100(t, extra);
+    std::printf("%s N=100 PPM+two-shock%s: L1(density) %.4e (measured %.4e, limit %.4e; ENZO %s%.4e, ratio %.3f)\n",
+                t.problem, extra.empty() ? "" : " (ENZO's set-up)", e, measured[i], measured[i] * 1.02,
+                i == 1 || i == 3 ? "above " : "", t.enzo_bound, e / t.enzo_bound);
+    EXPECT_LE(e, measured[i] * 1.02) << t.problem;
+    if (below_enzo[i]) {
+      EXPECT_LE(e, t.enzo_bound) << t.problem << " against ENZO";
+    }
+  }
+}
+}  // namespace
+
+TEST(ShockTubes, GivenPpmTwoShockAtN100_ThenEachTubeIsAtItsMeasuredL1AndSodToro1Toro3AtOrBelowEnzo) {
+  // The default (CW84 flattening on) is above ENZO on Toro 2, 4 and 5 (docs/accuracy.md).
+  const double measured[6] = {2.1974e-3, 3.2992e-3, 4.6847e-3, 9.1790e-2, 0.32968, 2.9262e-2};
+  const bool below[6] = {true, false, false, false, false, false};
+  check_against_enzo({}, measured, below);
+}
+
+TEST(ShockTubes, GivenEnzosSetUpWithoutFlatteningAtN100_ThenSodAndToro1345AreAtOrBelowEnzo) {
+  // ENZO runs these tests with PPMFlatteningParameter = 0 (its default). Toro 2, whose two
+  // rarefactions no flattening touches, stays above ENZO (4.81e-3 against 4.26e-3).
+  const double measured[6] = {2.0721e-3, 2.8238e-3, 4.8117e-3, 7.2150e-2, 0.23652, 2.3390e-2};
+  const bool below[6] = {true, true, false, true, true, true};
+  check_against_enzo({"hydro.ppm_flattening=false"}, measured, below);
+}
