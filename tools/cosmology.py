@@ -13,6 +13,7 @@ Run with Debian's /usr/bin/python3 (numpy, scipy, h5py, matplotlib):
     tools/cosmology.py history out/snapshot_*.h5 -o history.png [--csv history.csv]
     tools/cosmology.py compare-sph out/snapshot_z0.h5 [out/snapshot_*.h5 ...] --reference DIR -o OUTDIR
     tools/cosmology.py compare-enzo --strata out/snapshot_000?.h5 --enzo RD000?/RD000? -o OUTDIR
+    tools/cosmology.py refinement SNAP|RD0003/RD0003 ... [--overdensity 8] [--buffer 1] [--edge 4]
     tools/cosmology.py mainjob OUTDIR          # OUTDIR/projection.png and OUTDIR/power_spectrum.png
 
 Every SNAP argument may also be a GADGET HDF5 snapshot (Header, PartType0 gas, PartType1 dark matter).
@@ -101,6 +102,7 @@ class Data:
     box = 1.0                 # comoving box side in Mpc/h
     mass_msun_h = 1.0         # one mass unit of `dm_mass` / `gas_mass` in Msun/h
     dm_pos = dm_mass = None   # [n, 3], [n]
+    dm_id = None              # [n] particle ids (the same particle has the same id in Strata and ENZO), if known
     gas_pos = gas_mass = gas_temperature = gas_delta = None  # [n, 3], [n], [n] in K, [n] rho / <rho_gas>
 
     @property
@@ -160,6 +162,8 @@ class StrataData(Data):
         if parts and "position" in parts and len(parts["position"]):
             self.dm_pos = np.mod((np.asarray(parts["position"], float).reshape(-1, 3) - lo) / side, 1.0)
             self.dm_mass = np.asarray(parts["mass"], float).reshape(-1)
+            if "id" in parts:
+                self.dm_id = np.asarray(parts["id"], np.int64).reshape(-1)
         self.levels = len(snap.levels)
 
     def _read_gas(self, snap, lo, side, energy_unit):
@@ -285,6 +289,32 @@ def leaf_delta_k(pos, dx, mass, n):
     return delta_k, raw, n // (2 * widest)
 
 
+def enzo_grids(path, root):
+    """The grids of an ENZO output's .hierarchy (beside its parameter file `path`), one dict per grid: its
+    entries as text plus left, right (box units), dims (active cells), dx, level (from dx and the root grid's
+    `root` cells per side) and file (the HDF5 file holding it)."""
+    grids, current = [], None
+    with open(path + ".hierarchy", errors="replace") as f:
+        for line in f:
+            if line.startswith("Grid = "):
+                current = {"id": int(line.split("=")[1])}
+                grids.append(current)
+            elif current is not None and "=" in line and not line.startswith("Pointer"):
+                key, value = line.split("=", 1)
+                current[key.strip()] = value.strip()
+    directory = os.path.dirname(os.path.abspath(path))
+    for g in grids:
+        g["left"] = np.array([float(v) for v in g["GridLeftEdge"].split()])
+        g["right"] = np.array([float(v) for v in g["GridRightEdge"].split()])
+        start = np.array([int(v) for v in g["GridStartIndex"].split()])
+        end = np.array([int(v) for v in g["GridEndIndex"].split()])
+        g["dims"] = end - start + 1
+        g["dx"] = (g["right"] - g["left"]) / g["dims"]
+        g["level"] = int(round(np.log2((1.0 / root) / g["dx"][0])))
+        g["file"] = os.path.join(directory, os.path.basename(g["BaryonFileName"]))
+    return grids
+
+
 class EnzoData(StrataData):
     """An ENZO output (its parameter file, e.g. RD0003/RD0003, with the .hierarchy text file and the .cpuNNNN
     HDF5 grids beside it), read with h5py: the leaf cells of every level (cells not covered by a finer grid)
@@ -339,27 +369,8 @@ class EnzoData(StrataData):
         mass_unit_g = rho_m0 * length**3
         self.mass_msun_h = mass_unit_g * self.hubble / MSUN_G
         self.omega_baryon = None
-        # The hierarchy: one block per grid.
-        grids, current = [], None
-        with open(path + ".hierarchy", errors="replace") as f:
-            for line in f:
-                if line.startswith("Grid = "):
-                    current = {"id": int(line.split("=")[1])}
-                    grids.append(current)
-                elif current is not None and "=" in line and not line.startswith("Pointer"):
-                    key, value = line.split("=", 1)
-                    current[key.strip()] = value.strip()
-        directory = os.path.dirname(os.path.abspath(path))
-        for g in grids:
-            g["left"] = np.array([float(v) for v in g["GridLeftEdge"].split()])
-            g["right"] = np.array([float(v) for v in g["GridRightEdge"].split()])
-            start = np.array([int(v) for v in g["GridStartIndex"].split()])
-            end = np.array([int(v) for v in g["GridEndIndex"].split()])
-            g["dims"] = end - start + 1
-            g["dx"] = (g["right"] - g["left"]) / g["dims"]
-            g["level"] = int(round(np.log2((1.0 / self.root_dims[0]) / g["dx"][0])))
-            g["file"] = os.path.join(directory, os.path.basename(g["BaryonFileName"]))
-        centres, dxs, levels, rho, energy, dm_pos, dm_mass = [], [], [], [], [], [], []
+        grids = self.grids = enzo_grids(path, int(self.root_dims[0]))
+        centres, dxs, levels, rho, energy, dm_pos, dm_mass, dm_id = [], [], [], [], [], [], [], []
         handles = {}
         try:
             for g in grids:
@@ -382,6 +393,8 @@ class EnzoData(StrataData):
                     dm_pos.append(np.stack([group[f"particle_position_{a}"][...] for a in "xyz"], axis=1))
                     # ENZO's particle_mass is a density: the mass over the volume of a cell of the grid holding it.
                     dm_mass.append(np.asarray(group["particle_mass"][...], float) * float(np.prod(g["dx"])))
+                    # particle_index: the particle's place in inits' ParticlePositions, Strata's particle id
+                    dm_id.append(np.asarray(group["particle_index"][...], np.int64))
         finally:
             for f in handles.values():
                 f.close()
@@ -399,6 +412,7 @@ class EnzoData(StrataData):
         if dm_pos:
             self.dm_pos = np.mod(np.concatenate(dm_pos), 1.0)
             self.dm_mass = np.concatenate(dm_mass)
+            self.dm_id = np.concatenate(dm_id)
         self.levels = int(self.gas_level.max()) + 1
         self.cells_per_level = np.bincount(self.gas_level)            # leaf cells
         self.grid_cells_per_level = np.bincount([g["level"] for g in grids],
@@ -725,6 +739,29 @@ def halos_of(data, linking=0.2):
     halos, labels = fof(data.dm_pos, data.dm_mass, linking)
     halos["mass_msun_h"] = halos["mass"] * data.mass_msun_h
     return halos, labels
+
+
+def match_halos(a, b, linking=0.2):
+    """Each FOF halo (>= MIN_HALO particles) of data set `a` against the FOF groups of any size of `b`, the particles
+    matched by id (both need dm_id, the same particles): per halo of a, its particle count n, the particle count
+    n_match of the group of b holding most of its particles, the particles the two share, and the mass ratio
+    (b's group / a's halo). None when the ids are missing or differ."""
+    if a.dm_id is None or b.dm_id is None or a.dm_id.size != b.dm_id.size:
+        return None
+    oa, ob = np.argsort(a.dm_id, kind="stable"), np.argsort(b.dm_id, kind="stable")
+    if not np.array_equal(a.dm_id[oa], b.dm_id[ob]):
+        return None
+    halos_a, labels_a = fof(a.dm_pos, a.dm_mass, linking)
+    groups_b, labels_b = fof(b.dm_pos, b.dm_mass, linking, min_members=1)
+    la, lb = labels_a[oa], labels_b[ob]                   # both in id order
+    out = {"n": halos_a["n"], "mass": halos_a["mass"], "n_match": np.zeros(len(halos_a["n"]), int),
+           "shared": np.zeros(len(halos_a["n"]), int), "ratio": np.zeros(len(halos_a["n"]))}
+    for h in range(len(halos_a["n"])):
+        hit = np.bincount(lb[la == h])
+        g = int(np.argmax(hit))
+        out["shared"][h], out["n_match"][h] = hit[g], groups_b["n"][g]
+        out["ratio"][h] = groups_b["mass"][g] / halos_a["mass"][h]
+    return out
 
 
 def mass_function(masses_msun_h, box):
@@ -1141,6 +1178,154 @@ def cells_per_level(data):
         return np.array([int(levels[str(L)]["offsets"][-1]) for L in range(int(levels.attrs["count"]))])
 
 
+def level_densities(data):
+    """Per level, the gas density of every patch (Strata) or grid (ENZO), covered cells included: a list of
+    (lo, density [nz, ny, nx]) with lo the (i, j, k) of its first cell in the level's index space."""
+    out = []
+    if isinstance(data, EnzoData):
+        handles = {}
+        try:
+            for g in data.grids:
+                f = handles.setdefault(g["file"], h5py.File(g["file"], "r"))
+                while len(out) <= g["level"]:
+                    out.append([])
+                lo = np.rint(g["left"] / g["dx"]).astype(np.int64)
+                out[g["level"]].append((lo, np.asarray(f[f"Grid{g['id']:08d}"]["Density"][...], float)))
+        finally:
+            for f in handles.values():
+                f.close()
+        return out
+    with Snapshot(data.path) as snap:
+        for level in range(len(snap.levels)):
+            out.append([(np.asarray(p.lo, np.int64), np.asarray(p.data, float)) for p in snap.field("density", level)])
+    return out
+
+
+def _cell_keys(lo, shape, n):
+    k, j, i = np.meshgrid(*(np.arange(s) for s in shape), indexing="ij")
+    return (((k + lo[2]) * n + (j + lo[1])) * n + (i + lo[0])).reshape(-1)
+
+
+def _cic_mass_by_key(pos, mass, n):
+    """Cloud-in-cell masses on the periodic n^3 lattice of cells (centres at (i + 1/2)/n): (sorted keys, masses)."""
+    s = np.mod(pos, 1.0) * n - 0.5
+    base = np.floor(s).astype(np.int64)
+    frac = s - base
+    keys, weights = [], []
+    for corner in range(8):
+        off = np.array([(corner >> a) & 1 for a in range(3)])
+        w = np.prod(np.where(off == 1, frac, 1.0 - frac), axis=1)
+        c = np.mod(base + off, n)
+        keys.append((c[:, 2] * n + c[:, 1]) * n + c[:, 0])
+        weights.append(w * mass)
+    keys, inverse = np.unique(np.concatenate(keys), return_inverse=True)
+    return keys, np.bincount(inverse, weights=np.concatenate(weights))
+
+
+def _grow_keys(keys, n, buffer):
+    """The cells within `buffer` cells (a cube) of `keys` on the periodic n^3 lattice."""
+    i, j, k = keys % n, (keys // n) % n, keys // (n * n)
+    out = []
+    r = range(-buffer, buffer + 1)
+    for dk in r:
+        for dj in r:
+            for di in r:
+                out.append(((np.mod(k + dk, n) * n + np.mod(j + dj, n)) * n + np.mod(i + di, n)))
+    return np.unique(np.concatenate(out))
+
+
+def refinement_census(data, overdensity=8.0, buffer=1, edge=4):
+    """ENZO's mass criteria (CellFlaggingMethod 2 and 4, level exponent 0) applied to every level of a Strata
+    snapshot or an ENZO output as it was written: a cell of level l is flagged where its gas mass
+    (density x cell volume) exceeds `overdensity` times the mean gas mass of a root cell, or its dark-matter
+    mass (all particles deposited with CIC onto the level's cells) exceeds `overdensity` times the mean
+    dark-matter mass of a root cell (ENZO's MinimumMassForRefinement: 8 Omega_b/Omega_m and 8 Omega_CDM/Omega_m
+    of the mean matter density times the root cell volume). One row per level: its cells, the flagged cells
+    (gas, dark matter, either), the flagged cells grown by `buffer` (a cube, ENZO's NumberOfBufferZones) within
+    the level, the parent cells the next level covers, and of those the ones outside the grown flags (covered
+    but not flagged), and the grown flags the next level leaves uncovered (of them, those within `edge` cells, a
+    cube, of a cell outside the level: Strata's proper-nesting zone, 3 parent cells with PPM rounded out to its
+    blocks of 2 parent cells)."""
+    levels = level_densities(data)
+    root = int(data.root_dims[0])
+    mean_gas = float(data.gas_mass.sum()) / float(data.gas_volume.sum())
+    mean_dm = float(data.dm_mass.sum())
+    limit_gas = overdensity * mean_gas / root**3
+    limit_dm = overdensity * mean_dm / root**3
+    rows = []
+    cover = None
+    for level in range(len(levels) - 1, -1, -1):
+        n = root << level
+        dm_keys, dm_mass = _cic_mass_by_key(data.dm_pos, data.dm_mass, n)
+        cells, gas_flags = [], []
+        for lo, rho in levels[level]:
+            keys = _cell_keys(lo, rho.shape, n)
+            cells.append(keys)
+            gas_flags.append(keys[rho.reshape(-1) / n**3 > limit_gas])
+        cells = np.unique(np.concatenate(cells))
+        flag_gas = np.unique(np.concatenate(gas_flags))
+        where = np.clip(np.searchsorted(dm_keys, cells), 0, dm_keys.size - 1)
+        dm = np.where(dm_keys[where] == cells, dm_mass[where], 0.0)
+        flag_dm = cells[dm > limit_dm]
+        flagged = np.union1d(flag_gas, flag_dm)
+        grown = np.intersect1d(_grow_keys(flagged, n, buffer), cells) if flagged.size else flagged
+        row = {"level": level, "cells": int(cells.size), "flag_gas": int(flag_gas.size), "flag_dm": int(flag_dm.size),
+               "flagged": int(flagged.size), "grown": int(grown.size), "grown_keys": grown, "n": n}
+        if cover is not None:
+            extra = np.setdiff1d(cover, grown)
+            missed = np.setdiff1d(grown, cover)
+            inside = np.ones(missed.size, bool)
+            i, j, k = missed % n, (missed // n) % n, missed // (n * n)
+            r = range(-edge, edge + 1)
+            for dk in r:
+                for dj in r:
+                    for di in r:
+                        inside &= np.isin((np.mod(k + dk, n) * n + np.mod(j + dj, n)) * n + np.mod(i + di, n), cells)
+            row.update(covered=int(cover.size), covered_unflagged=int(extra.size),
+                       flagged_uncovered=int(missed.size), uncovered_at_edge=int((~inside).sum()))
+        rows.append(row)
+        cover = _coarsened_keys(cells, n)                             # this level's parent cells
+    return rows[::-1]
+
+
+def nested_cover(census, nest, rule):
+    """The fewest cells of each level l + 1 (l = 0 ..) that hold level l's grown flags (refinement_census rows)
+    when, besides, level l + 1 must nest level l + 2 by `nest` of its cells: rule "none" (ENZO: a subgrid may
+    reach its parent's edge), "need" (the level-l + 1 cells within `nest` of level l + 2's footprint: Strata's
+    proper nesting) or "keep" (level l's cells within `nest` of level l + 2's footprint, Strata's regrid
+    keeping the finer levels nested). No box shapes: the cells needed, cell by cell, built from the finest level up."""
+    cover = [None] * len(census)
+    below = None                                     # the footprint of level l + 2 on level l + 1
+    for l in range(len(census) - 2, -1, -1):
+        n = census[l]["n"]
+        need = census[l]["grown_keys"]
+        if below is not None and below.size and rule != "none":
+            extra = (_coarsened_keys(_grow_keys(below, 2 * n, nest), 2 * n) if rule == "need"
+                     else _grow_keys(_coarsened_keys(below, 2 * n), n, nest))
+            need = np.union1d(need, extra)
+        cover[l] = need
+        below = need
+    return [8 * int(c.size) if c is not None else 0 for c in cover]
+
+
+def _coarsened_keys(keys, n):
+    """The cells of the n/2 lattice holding the cells `keys` of the n lattice."""
+    i, j, k = keys % n, (keys // n) % n, keys // (n * n)
+    return np.unique(((k // 2) * (n // 2) + j // 2) * (n // 2) + i // 2)
+
+
+def census_table(census, label):
+    """A Markdown table of refinement_census rows."""
+    out = [f"| {label}: level | cells | flagged gas | flagged DM | flagged | grown by the buffer | parent cells of "
+           "the next level | of them not flagged | flagged, not refined | of those, near the level's edge |",
+           "|" + "---|" * 10]
+    for r in census:
+        nxt = [str(r.get(k, "")) for k in ("covered", "covered_unflagged", "flagged_uncovered", "uncovered_at_edge")]
+        out.append(f"| {r['level']} | {r['cells']} | {r['flag_gas']} | {r['flag_dm']} | {r['flagged']} | {r['grown']} | "
+                   + " | ".join(nxt) + " |")
+    return "\n".join(out)
+
+
 def entropy_profile(prof, data):
     """K = k_B T / n^(2/3) [keV cm^2] per shell, n = rho_gas,proper / (mu m_H), from the shell's gas density and
     mass-weighted T (the Santa Barbara comparison's entropy, Frenk et al. 1999, up to its constant)."""
@@ -1245,6 +1430,25 @@ def compare_enzo(strata_paths, enzo_paths, outdir, linking=0.2, grid=64, strata_
         if len(halos_e["n"]) > i and len(halos_s["n"]) > i:
             row(f"FOF halo {i + 1} by mass [Msun/h]", float(halos_e["mass_msun_h"][i]), float(halos_s["mass_msun_h"][i]),
                 "{:.4g}")
+    matched = match_halos(e0, s0, linking)
+    halo_rows = []
+    if matched is not None:
+        # The same particles in both codes (inits' particle index is Strata's id): each ENZO halo against the
+        # Strata FOF group of any size holding most of its particles.
+        halo_rows = ["| ENZO haloes with | haloes | Strata's match / ENZO's mass, median (16-84 %) | "
+                     f"matched group below {MIN_HALO} particles | particles shared, median fraction |",
+                     "|---|---|---|---|---|"]
+        for lo, hi in ((MIN_HALO, 50), (50, 100), (100, None)):
+            sel = (matched["n"] >= lo) & (matched["n"] < (hi or np.inf))
+            if sel.any():
+                r = matched["ratio"][sel]
+                halo_rows.append(f"| {lo}{'-' + str(hi - 1) if hi else '+'} particles | {int(sel.sum())} | "
+                                 f"{np.median(r):.3f} ({np.percentile(r, 16):.3f}-{np.percentile(r, 84):.3f}) | "
+                                 f"{int((matched['n_match'][sel] < MIN_HALO).sum())} | "
+                                 f"{np.median(matched['shared'][sel] / matched['n'][sel]):.3f} |")
+        n0, m0, sh0 = int(matched["n"][0]), int(matched["n_match"][0]), int(matched["shared"][0])
+        halo_rows.append(f"| the most massive ({n0} particles) | 1 | {matched['ratio'][0]:.3f} | Strata's match: {m0} "
+                         f"particles | {sh0} shared: {n0 - sh0} ENZO's only, {m0 - sh0} Strata's only |")
     for L in range(max(cs.size, ce.size)):
         row(f"cells on level {L} at z = 0", int(ce[L]) if L < ce.size else 0, int(cs[L]) if L < cs.size else 0, "{:d}")
     if strata_time and enzo_time:
@@ -1252,7 +1456,18 @@ def compare_enzo(strata_paths, enzo_paths, outdir, linking=0.2, grid=64, strata_
     pe_, ps_ = profiles["ENZO"], profiles["Strata"]
     text = [f"Strata `{s0.path}` against ENZO `{e0.path}`, measured by tools/cosmology.py (P(k): {grid}^3 grid, "
             f"windows divided out; T with mu = {mu} for both; FOF b = {linking}).", "",
-            "| quantity | ENZO | Strata | Strata / ENZO |", "|---|---|---|---|", *out, "",
+            "| quantity | ENZO | Strata | Strata / ENZO |", "|---|---|---|---|", *out, "", *halo_rows,
+            *([""] if halo_rows else []),
+            "ENZO's mass criteria (MinimumOverDensityForRefinement 8 for gas and dark matter, exponent 0, one buffer "
+            "zone) applied to both z = 0 outputs (tools/cosmology.py refinement):", "",
+            census_table(refinement_census(e0), "ENZO"), "", census_table(refinement_census(s0), "Strata"), "",
+            "Cells each level l + 1 needs at least (cell by cell, no box shapes) to hold level l's grown flags: "
+            "ENZO's rule (none), with Strata's proper nesting of 3 parent cells (need) and with its regrid's "
+            "keeping of level l + 2 grown by 3 cells of level l (keep); nested_cover:", "",
+            "| flags of | rule | " + " | ".join(f"level {L}" for L in range(1, 6)) + " |", "|---|---|" + "---|" * 5,
+            *[f"| {d.source} | {rule} | " + " | ".join(str(v) for v in (nested_cover(refinement_census(d), 3, rule)
+                                                                       + [0] * 5)[:5]) + " |"
+              for d in (e0, s0) for rule in ("none", "need", "keep")], "",
             "| r [Mpc/h] | ENZO rho_gas | Strata rho_gas | ENZO T [K] | Strata T [K] | ENZO K [keV cm^2] | Strata K |",
             "|---|---|---|---|---|---|---|"]
     for i in range(len(pe_["r"])):
@@ -1321,6 +1536,14 @@ def main(argv=None):
     p.add_argument("--linking", type=float, default=0.2)
     p.add_argument("--strata-time", type=float, help="Strata's wall time on 2 ranks [s], for the table")
     p.add_argument("--enzo-time", type=float, help="ENZO's wall time on 2 ranks [s], for the table")
+    p = sub.add_parser("refinement", help="ENZO's mass criteria applied to every level of a snapshot: flagged cells "
+                       "against the cells the next level covers", description="for each Strata snapshot or ENZO output "
+                       "(its parameter file), the cells each level flags by ENZO's gas and dark-matter mass criteria "
+                       "and how the next level covers them (refinement_census), as a Markdown table")
+    p.add_argument("snapshot", nargs="+")
+    p.add_argument("--overdensity", type=float, default=8.0, help="MinimumOverDensityForRefinement (both species)")
+    p.add_argument("--buffer", type=int, default=1, help="NumberOfBufferZones")
+    p.add_argument("--edge", type=int, default=4, help="the distance from a level's edge the last column counts")
     p = sub.add_parser("mainjob", help="OUTDIR/projection.png and OUTDIR/power_spectrum.png from the last snapshot",
                        description="from the last snapshot_NNNN.h5 in OUTDIR, write projection.png and "
                                    "power_spectrum.png there")
@@ -1396,6 +1619,11 @@ def run(args):
                              enzo_time=args.enzo_time)
         for path in files.values():
             print(path)
+    elif c == "refinement":
+        for path in args.snapshot:
+            data = load(path)
+            print(f"{path} ({data.source}, z = {data.redshift:.3f})\n")
+            print(census_table(refinement_census(data, args.overdensity, args.buffer, args.edge), data.source) + "\n")
     elif c == "mainjob":
         snap = latest_snapshot(args.outdir)
         data = load(snap)

@@ -15,7 +15,9 @@
   the uniform array, and by the tool on a uniform snapshot of it.
 - ENZO outputs (EnzoData, on ENZO's reference run when present): the leaves tile the box, the gas holds
   Omega_b/Omega_m and the particles Omega_CDM/Omega_m of the box's mass, and the temperature from GasEnergy
-  agrees with ENZO's own Temperature field.
+  agrees with ENZO's own Temperature field; ENZO's mass criteria applied by refinement_census to its own
+  z = 0 output give its MinimumMassForRefinement and flag cells its hierarchy refines; match_halos pairs
+  haloes by particle id.
 
 Shared helpers (the Strata and ENZO snapshot writers) live here, not in tools/test_tools.py.
 """
@@ -283,6 +285,51 @@ class EnzoOutput(unittest.TestCase):
                                     / cosmology.K_B))
         print(f"\nENZO Temperature / T(GasEnergy, Mu): median {ratio:.6f}")
         self.assertAlmostEqual(ratio, 1.0, delta=1e-3)
+
+    def test_refinement_census_reproduces_enzos_hierarchy(self):
+        if not ENZO_PRESENT:
+            raise AssertionError(f"ENZO's reference run {ENZO_RD} is absent")
+        data = cosmology.load(ENZO_RD)
+        # The thresholds are ENZO's own MinimumMassForRefinement (its parameter file, in its mass unit, the
+        # box's matter): 8 Omega_b/Omega_m / 32^3 and 8 Omega_CDM/Omega_m / 32^3; the gas's to ENZO's 5e-4 mass drift.
+        written = [float(v) for v in cosmology.EnzoData._parameters(ENZO_RD)["MinimumMassForRefinement"].split()[:2]]
+        self.assertAlmostEqual(8 * data.gas_mass.sum() / 32**3 / written[0], 1.0, delta=1e-3)
+        self.assertAlmostEqual(8 * data.dm_mass.sum() / 32**3 / written[1], 1.0, delta=1e-8)
+        # ENZO's criteria applied to its own z = 0 output: its hierarchy (rebuilt at its last step) refines all but
+        # 0.3, 3.1, 2.8, 1.8 and 0 % of the grown flags of levels 0-4 (measured); limit 5 %. The census with
+        # overdensity 7 instead leaves up to 31 % unrefined (measured), so the limit tells the two apart.
+        for overdensity, limit in ((8.0, 0.05), (7.0, None)):
+            rows = cosmology.refinement_census(data, overdensity)
+            self.assertEqual([r["cells"] for r in rows], [32768, 83440, 40208, 14608, 5552, 648])
+            worst = max(r["flagged_uncovered"] / r["grown"] for r in rows[:-1] if r["grown"])
+            print(f"\nENZO z = 0, overdensity {overdensity}: at most {worst:.4f} of a level's grown flags unrefined")
+            if limit is None:
+                self.assertGreater(worst, 0.2)
+            else:
+                self.assertLess(worst, limit)
+
+    def test_match_halos(self):
+        if not ENZO_PRESENT:
+            raise AssertionError(f"ENZO's reference run {ENZO_RD} is absent")
+        data = cosmology.load(ENZO_RD)
+        # The same particles in another order: every halo is its own match.
+        other = cosmology.Data()
+        order = np.random.default_rng(3).permutation(data.dm_id.size)
+        other.dm_pos, other.dm_mass, other.dm_id = data.dm_pos[order], data.dm_mass[order], data.dm_id[order]
+        m = cosmology.match_halos(data, other)
+        self.assertEqual(len(m["n"]), 51)
+        np.testing.assert_array_equal(m["shared"], m["n"])
+        np.testing.assert_array_equal(m["n_match"], m["n"])
+        np.testing.assert_allclose(m["ratio"], 1.0, rtol=1e-12)
+        # Half the particles of the most massive halo moved away: its match keeps the other half.
+        members = np.flatnonzero(cosmology.fof(other.dm_pos, other.dm_mass)[1] == 0)
+        other.dm_pos = other.dm_pos.copy()
+        other.dm_pos[members[::2]] = np.mod(other.dm_pos[members[::2]] + 0.5, 1.0)
+        m = cosmology.match_halos(data, other)
+        self.assertLessEqual(m["shared"][0], (m["n"][0] + 1) // 2)
+        self.assertLess(m["ratio"][0], 0.6)
+        other.dm_id = other.dm_id + 1                                  # different particles: no match
+        self.assertIsNone(cosmology.match_halos(data, other))
 
 
 if __name__ == "__main__":
