@@ -286,17 +286,24 @@ Hierarchy::CoarseFinePlan Hierarchy::build_plan(const Level& fine, const Level& 
   CoarseFinePlan plan;
   plan.gather_box.resize(fine.local_patches().size());
   plan.regions.resize(fine.local_patches().size());
+  const BoxIndex keep_index(interior ? keep : std::vector<Box>{});
   for (int p = 0; p < fine.num_patches(); ++p) {
     std::vector<Box> regions;
     if (interior) {
-      regions = subtract_boxes(fine.box(p), keep);  // the cells no old patch of the level holds
+      std::vector<Box> kept;
+      for (int q : keep_index.query(fine.box(p))) kept.push_back(keep[static_cast<std::size_t>(q)]);
+      regions = subtract_boxes(fine.box(p), kept);  // the cells no old patch of the level holds
     } else {
       // The ghost cells no sibling (nor an image of one, nor of the patch itself) covers, inside the
       // domain or across a periodic face. Every rank computes them for every patch, since the owners
       // of the coarse data need the copies too.
       const Box grown = fine.box(p).grown(g);
+      std::vector<Box> images;
+      for (const IntVect& shift : fine_shifts) images.push_back(grown.shifted(IntVect{0, 0, 0} - shift));
+      std::vector<int> near;
+      fine.box_index().query_any(images, near);
       std::vector<Box> siblings;
-      for (int q = 0; q < fine.num_patches(); ++q)
+      for (int q : near)
         for (const IntVect& shift : fine_shifts) {
           const Box image = fine.box(q).shifted(shift);
           if (image.intersects(grown)) siblings.push_back(image);
@@ -320,7 +327,11 @@ Hierarchy::CoarseFinePlan Hierarchy::build_plan(const Level& fine, const Level& 
       // interior cells of coarse patches or of their periodic images.
       const Box inside = intersect(cells, coarse_ext);
       Index found = 0;
-      for (int q = 0; q < coarse.num_patches(); ++q) {
+      std::vector<Box> images;
+      for (const IntVect& shift : coarse_shifts) images.push_back(inside.shifted(IntVect{0, 0, 0} - shift));
+      std::vector<int> near;
+      coarse.box_index().query_any(images, near);
+      for (int q : near) {
         const bool here = fine_here || coarse.owner()[at(q)] == me;
         for (const IntVect& shift : coarse_shifts) {
           const Box region = intersect(inside, coarse.box(q).shifted(shift));
@@ -463,13 +474,16 @@ void Hierarchy::regrid(int l, std::vector<Box> boxes, const InflowFill& coarse_i
         }
     std::vector<CopyOp> ops;
     const int me = comm_.rank();
-    for (int p = 0; p < target.num_patches(); ++p)
-      for (int q = 0; q < old.num_patches(); ++q) {
+    std::vector<int> near;
+    for (int p = 0; p < target.num_patches(); ++p) {
+      old.box_index().query(target.box(p), near);
+      for (int q : near) {
         if (target.owner()[at(p)] != me && old.owner()[at(q)] != me) continue;
         if (reused[at(p)]) continue;  // local on both ends, so only this rank drops the copy
         const Box overlap = intersect(target.box(p), old.box(q));
         if (!overlap.empty()) ops.push_back({q, p, overlap, IntVect{0, 0, 0}});
       }
+    }
     Level& old_mut = level(l);
     const PatchLookup src_local = [&](int q) -> FieldSet* { return old_mut.is_local(q) ? &old_mut.data(q) : nullptr; };
     const PatchLookup dst_local = [&](int p) -> FieldSet* { return target.is_local(p) ? &target.data(p) : nullptr; };

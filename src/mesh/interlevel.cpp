@@ -2,6 +2,8 @@
 // interpolation and the refluxing flux register (Berger & Colella 1989, J. Comput. Phys. 82, 64).
 #include "strata/mesh/interlevel.hpp"
 
+#include "strata/core/box_index.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <memory>
@@ -353,9 +355,11 @@ void average_down(const Level& fine, Level& coarse, int field_begin, int field_e
     restrict_average(fine.data(p), averaged[at(p)], cbox, ratio, field_begin, field_end);
   }
   std::vector<CopyOp> ops;
+  std::vector<int> near;
   for (int p = 0; p < fine.num_patches(); ++p) {
     const Box cbox = fine.box(p).coarsened(ratio);
-    for (int q = 0; q < coarse.num_patches(); ++q) {
+    coarse.box_index().query(cbox, near);
+    for (int q : near) {
       const Box region = intersect(cbox, coarse.box(q));
       if (!region.empty()) ops.push_back({p, q, region, {0, 0, 0}});
     }
@@ -398,6 +402,9 @@ FluxRegister::FluxRegister(const std::vector<Box>& coarse_boxes, const std::vect
   }
   // Periodic images: shifts by the domain length in the periodic dimensions.
   const std::vector<IntVect> shifts = periodic_shifts(periodic, coarse_domain);
+  const BoxIndex coarse_index(coarse_boxes), covered_index(covered);
+  std::vector<int> near;
+  std::vector<Box> nearby;
 
   // The interface: for each fine patch and side, the layer of coarse cells just outside its
   // coarsened box, taken into the domain (periodic image or dropped), minus the covered cells, cut
@@ -412,9 +419,14 @@ FluxRegister::FluxRegister(const std::vector<Box>& coarse_boxes, const std::vect
         for (const IntVect& shift : shifts) {
           const Box inside = intersect(layer.shifted(shift), coarse_domain);
           if (inside.empty()) continue;
-          for (const Box& uncovered : subtract_boxes(inside, covered)) {
+          covered_index.query(inside, near);
+          nearby.clear();
+          for (int q : near) nearby.push_back(covered[static_cast<std::size_t>(q)]);
+          for (const Box& uncovered : subtract_boxes(inside, nearby)) {
             Index found = 0;
-            for (std::size_t q = 0; q < coarse_boxes.size(); ++q) {
+            coarse_index.query(uncovered, near);
+            for (int qi : near) {
+              const std::size_t q = static_cast<std::size_t>(qi);
               const Box cells = intersect(uncovered, coarse_boxes[q]);
               if (cells.empty()) continue;
               found += cells.cells();

@@ -57,7 +57,7 @@ Level::Level(const Geometry& geometry, int index, const IntVect& ratio_to_root, 
              MemoryLedger* ledger)
     : geometry_(geometry), index_(index), ratio_(ratio_to_root), domain_(geometry.domain_box(ratio_to_root)),
       ghosts_(ghosts), fields_(std::move(fields)), comm_(comm), boxes_(std::move(boxes)), owner_(std::move(owner)),
-      memory_(ledger) {
+      box_index_(boxes_), memory_(ledger) {
   for (int d = 0; d < 3; ++d) dx_[static_cast<std::size_t>(d)] = geometry.root_dx(d) / double(ratio_[d]);
   const int me = comm_.rank();
   slot_.assign(boxes_.size(), -1);
@@ -93,9 +93,24 @@ std::vector<CopyOp> Level::ghost_plan(const IntVect& ghosts) const {
   // Periodic images of the whole level: shifts by the domain length in periodic dimensions.
   const std::vector<IntVect> shifts = periodic_shifts(geometry_, domain_);
   const int me = comm_.rank();
-  for (int dst = 0; dst < num_patches(); ++dst) {
+  // The copies this rank takes part in: into its patches, and out of them into the patches whose
+  // ghost zones they reach (src + shift meets grown(dst) exactly when dst meets grown(src) − shift).
+  std::vector<Box> reach;
+  for (int src : local_)
+    for (const IntVect& shift : shifts) reach.push_back(box(src).grown(ghosts).shifted(IntVect{0, 0, 0} - shift));
+  std::vector<int> dsts;
+  box_index_.query_any(reach, dsts);
+  dsts.insert(dsts.end(), local_.begin(), local_.end());
+  std::sort(dsts.begin(), dsts.end());
+  dsts.erase(std::unique(dsts.begin(), dsts.end()), dsts.end());
+  std::vector<Box> images;
+  std::vector<int> srcs;
+  for (int dst : dsts) {
     const Box grown = box(dst).grown(ghosts);
-    for (int src = 0; src < num_patches(); ++src) {
+    images.clear();
+    for (const IntVect& shift : shifts) images.push_back(grown.shifted(IntVect{0, 0, 0} - shift));
+    box_index_.query_any(images, srcs);
+    for (int src : srcs) {
       if (owner_[static_cast<std::size_t>(dst)] != me && owner_[static_cast<std::size_t>(src)] != me) continue;
       for (const IntVect& shift : shifts) {
         if (src == dst && shift == IntVect{0, 0, 0}) continue;

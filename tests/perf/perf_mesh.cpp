@@ -1,12 +1,18 @@
 // Cost of the limited conservative prolongation (the fine ghost fill from the parent and the fill
 // of a new level's cells): fine cells filled per second, for a refined patch's ghost slabs and for
-// a whole patch, 3D, ratio 2, six fields (no MPI, no I/O).
+// a whole patch, 3D, ratio 2, six fields (no MPI, no I/O). And the cost of the replicated
+// hierarchy's plans against the number of patches (`hierarchy_plans`): one rank of a run on 4096
+// ranks, which holds every box but the data of its share only.
 #include <benchmark/benchmark.h>
+
+#include <malloc.h>
+#include <mpi.h>
 
 #include <cmath>
 #include <vector>
 
 #include "strata/mesh/interlevel.hpp"
+#include "strata/mesh/level.hpp"
 
 using namespace strata;
 
@@ -69,8 +75,54 @@ void prolong_patch(benchmark::State& state) {
       benchmark::Counter(double(fine.interior().cells()) * double(state.iterations()), benchmark::Counter::kIsRate);
 }
 
+// A periodic 3D root grid of n³ cells in patches of 16³ and, refined by 2, a level over its central
+// half per dimension, also in patches of 16³; patches dealt round-robin to 4096 ranks, of which
+// this process is rank 0. Times the level's ghost-exchange plan (in the Level constructor) and the
+// flux register's interface, the two plans every regrid rebuilds; reports the patches.
+void hierarchy_plans(benchmark::State& state) {
+  const Index n = state.range(0);
+  Geometry g;
+  g.root_dims = {n, n, n};
+  for (auto& face : g.boundary) face = {Boundary::Periodic, Boundary::Periodic};
+  const std::vector<FieldInfo> fields{{"density", -1}};
+  const auto owners = [](std::size_t count) {
+    std::vector<int> o(count);
+    for (std::size_t p = 0; p < count; ++p) o[p] = p % 4096 == 0 ? 0 : 1 + int(p % 4095);
+    return o;
+  };
+  const std::vector<Box> root = tile_box(g.root_box(), 16, 16);
+  const Box centre{{n / 2, n / 2, n / 2}, {3 * n / 2 - 1, 3 * n / 2 - 1, 3 * n / 2 - 1}};  // level-1 index space
+  const std::vector<Box> fine = tile_box(centre, 16, 16);
+  const Comm comm = Comm::world();
+  for (auto _ : state) {
+    const Level coarse(g, 0, {1, 1, 1}, root, owners(root.size()), g.ghosts(4), fields, comm);
+    const Level refined(g, 1, {2, 2, 2}, fine, owners(fine.size()), g.ghosts(4), fields, comm);
+    const FluxRegister reg(coarse, refined, 1);
+    benchmark::DoNotOptimize(reg.num_faces());
+  }
+  state.counters["root_patches"] = double(root.size());
+  state.counters["fine_patches"] = double(fine.size());
+  // Heap bytes the root level holds per patch (its boxes, owners, index and this rank's plan; the
+  // data of its own 1/4096 share subtracted), from glibc's allocator statistics.
+  const auto heap = [] { return static_cast<double>(mallinfo2().uordblks); };
+  const double before = heap();
+  {
+    const Level coarse(g, 0, {1, 1, 1}, root, owners(root.size()), g.ghosts(4), fields, comm);
+    state.counters["metadata_bytes_per_patch"] =
+        (heap() - before - double(coarse.local_bytes())) / double(root.size());
+  }
+}
+
 }  // namespace
 
+BENCHMARK(hierarchy_plans)->Arg(64)->Arg(128)->Arg(256)->Arg(512)->Unit(benchmark::kMillisecond);
 BENCHMARK(prolong_ghosts)->Arg(8)->Arg(16)->Arg(32);
 BENCHMARK(prolong_patch)->Arg(8)->Arg(16)->Arg(32);
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  MPI_Init(&argc, &argv);  // the levels' communicator (one rank: the others are only owners' numbers)
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  MPI_Finalize();
+  return 0;
+}

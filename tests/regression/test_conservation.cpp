@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "run_problem.hpp"
 
@@ -204,10 +207,14 @@ TEST(Conservation, GivenAnExtremeBlastAcrossTheCoarseFineBoundary_WhenRefluxingW
 
 // Slow label: the whole runs of the two cosmological AMR files that fit a test, z = 50 -> 0 (gas,
 // dark matter, gravity on every level, dual energy), on one rank. Measured (2 ranks, the command
-// line's `conservation:` line): 0 for both (before the per-face flux correction: amr_cosmology
-// 2.0e-6, box32 3.5e-10). box64 (47 min) is measured the same way in docs/cosmology-runs.md.
+// line's `conservation:` line) and here (1 rank): 0 for both (before the per-face flux correction:
+// amr_cosmology 2.0e-6, box32 3.5e-10). box64 (47 min) is measured the same way in
+// docs/cosmology-runs.md.
 TEST(Conservation, SlowGivenTheWholeCosmologicalAmrRuns_ThenTheCompositeGasMassIsConservedToRoundOff) {
-  for (const std::string file : {"problems/cosmology/amr_cosmology.toml", "problems/cosmology/box32.toml"}) {
+  // The levels at z = 0 (measured: amr_cosmology 6, box32 3, its max_level + 1).
+  const std::vector<std::pair<std::string, int>> runs = {{"problems/cosmology/amr_cosmology.toml", 6},
+                                                         {"problems/cosmology/box32.toml", 3}};
+  for (const auto& [file, levels] : runs) {
     const std::vector<std::string> sets = {"output.redshifts=[]"};
     auto sim = test::run_problem(file, sets, "whole_mass");
     const double mass = relative_mass_change(file, sets, *sim);
@@ -215,7 +222,7 @@ TEST(Conservation, SlowGivenTheWholeCosmologicalAmrRuns_ThenTheCompositeGasMassI
                 "reflux guard, %lld dropped corrections, mass change %.3e\n", file.c_str(), sim->cycle(),
                 sim->num_levels(), guard_count(*sim, "flux_correction"), guard_count(*sim, "reflux_moves"),
                 guard_count(*sim, "reflux_reverts"), mass);
-    EXPECT_GE(sim->num_levels(), 4);
+    EXPECT_EQ(sim->num_levels(), levels);
     EXPECT_LE(mass, 1e-13);
     EXPECT_EQ(guard_count(*sim, "reflux_reverts"), 0);
     EXPECT_EQ(guard_count(*sim, "floors"), 0);

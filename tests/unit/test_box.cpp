@@ -1,7 +1,11 @@
 // Index boxes and field-array layout: intersection, growth, refinement, coarsening, iteration.
 #include <gtest/gtest.h>
 
+#include <random>
+#include <vector>
+
 #include "strata/core/box.hpp"
+#include "strata/core/box_index.hpp"
 #include "strata/core/field.hpp"
 
 using namespace strata;
@@ -65,4 +69,37 @@ TEST(FieldSet, GivenAOneDimensionalPatch_ThenThereAreNoGhostsInYOrZ) {
   EXPECT_EQ(f.layout().ny, 1);
   EXPECT_EQ(f.layout().nz, 1);
   EXPECT_EQ(f.field_size(), 22);
+}
+
+TEST(BoxIndex, GivenRandomBoxesOfMixedSizes_WhenQueried_ThenItFindsExactlyTheBoxesABruteForceScanFinds) {
+  // Boxes from 1 to 24 cells per side anywhere in [-40, 120)³ (negative indices as periodic images
+  // and ghost zones have), some empty; regions from a single cell to wider than the whole list.
+  std::mt19937 rng(12345);
+  std::uniform_int_distribution<Index> corner(-40, 119), side(1, 24), wide(1, 200);
+  std::vector<Box> boxes;
+  for (int n = 0; n < 400; ++n) {
+    const IntVect lo{corner(rng), corner(rng), corner(rng)};
+    boxes.push_back(Box{lo, lo + IntVect{side(rng) - 1, side(rng) - 1, side(rng) - 1}});
+  }
+  boxes.push_back(Box{});  // empty: never found
+  const BoxIndex index(boxes);
+  std::vector<int> found;
+  for (int q = 0; q < 500; ++q) {
+    const IntVect lo{corner(rng), corner(rng), corner(rng)};
+    const Index s = q % 5 == 0 ? wide(rng) : side(rng);
+    const Box region{lo, lo + IntVect{s - 1, s - 1, s - 1}};
+    std::vector<int> expect;
+    for (std::size_t n = 0; n < boxes.size(); ++n)
+      if (boxes[n].intersects(region)) expect.push_back(static_cast<int>(n));
+    index.query(region, found);
+    EXPECT_EQ(found, expect) << "region " << region;
+  }
+  // Several regions at once: each box once, ascending.
+  const std::vector<Box> regions{Box{{0, 0, 0}, {30, 30, 30}}, Box{{20, 20, 20}, {50, 50, 50}}};
+  std::vector<int> expect;
+  for (std::size_t n = 0; n < boxes.size(); ++n)
+    if (boxes[n].intersects(regions[0]) || boxes[n].intersects(regions[1])) expect.push_back(static_cast<int>(n));
+  index.query_any(regions, found);
+  EXPECT_EQ(found, expect);
+  EXPECT_TRUE(BoxIndex{}.query(regions[0]).empty());
 }

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "strata/core/box.hpp"
+#include "strata/core/box_index.hpp"
 #include "strata/core/field.hpp"
 #include "strata/core/memory.hpp"
 #include "strata/mesh/geometry.hpp"
@@ -62,6 +63,7 @@ class Level {
   const std::vector<Box>& boxes() const { return boxes_; }
   const Box& box(int p) const { return boxes_[static_cast<std::size_t>(p)]; }
   const std::vector<int>& owner() const { return owner_; }
+  const BoxIndex& box_index() const { return box_index_; }  // the boxes' spatial index
   bool is_local(int p) const { return slot_[static_cast<std::size_t>(p)] >= 0; }
   const std::vector<int>& local_patches() const { return local_; }
   FieldSet& data(int p) { return data_[static_cast<std::size_t>(slot_[static_cast<std::size_t>(p)])]; }
@@ -103,6 +105,7 @@ class Level {
   Comm comm_;
   std::vector<Box> boxes_;
   std::vector<int> owner_;
+  BoxIndex box_index_;
   std::vector<int> slot_;
   std::vector<int> local_;
   std::vector<FieldSet> data_;
