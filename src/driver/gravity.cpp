@@ -126,7 +126,7 @@ void Simulation::setup_gravity() {
   }
   memory_.set("gravity.fft", poisson_->bytes());
   if (particles_) deposit_plan_ = std::make_unique<gravity::DepositPlan>(gravity_->level(0), deposit_kernel_);
-  if (particles_) particle_time_.assign(static_cast<std::size_t>(max_level_ + 1), time_);
+  if (particles_) particle_time_.assign(static_cast<std::size_t>(regridder_.max_level() + 1), time_);
   update_gravity(0, 1.0, scale_factor(time_));
   sync_gravity_levels(1);
   if (particles_) particle_accelerations(0, true);
@@ -182,7 +182,7 @@ void Simulation::sync_gravity_levels(int from) {
       ScopedTimer t(timers_, "gravity_setup");
       level_poisson_[static_cast<std::size_t>(l)] = std::make_unique<PoissonMG>(gravity_->level(l), mg_options_);
     }
-    const double t = level_time_[static_cast<std::size_t>(l)];
+    const double t = clock_.time(l);
     update_gravity(l, 1.0, scale_factor(t), t);
   }
 }
@@ -250,7 +250,7 @@ void Simulation::update_gravity(int l, double alpha, double a, double t_solve) {
         std::span<double> x = particles_->position(d);
         std::copy(kept[static_cast<std::size_t>(d)].begin(), kept[static_cast<std::size_t>(d)].end(), x.begin());
       }
-    if (l == 0 && !isolated && max_level_ > 0) {
+    if (l == 0 && !isolated && regridder_.max_level() > 0) {
       // The mean in a fixed order (per patch, gathered in patch order): the same on any rank count.
       std::vector<double> per(static_cast<std::size_t>(glevel.num_patches()), 0.0);
       for (int p : local) {
@@ -703,7 +703,7 @@ double Simulation::gravity_timestep(int l) const {
   for (int d = 0; d < 3; ++d)
     if (geometry_.active(d)) h = std::min(h, glevel.dx(d));
   // Comoving: dx/dt = v/a and dv/dt = g/a, so a cell is crossed from rest in ~ a sqrt(Δx / |g|).
-  const double a = scale_factor(level_time_.empty() ? time_ : level_time_[static_cast<std::size_t>(l)]);
+  const double a = scale_factor(clock_.size() == 0 ? time_ : clock_.time(l));
   double dt = g2 > 0.0 ? gravity_courant_ * a * std::sqrt(h / std::sqrt(g2)) : std::numeric_limits<double>::infinity();
   // Each level's particles take that level's steps. A step of level l also keeps the particles of
   // its finer levels within the limits: its solve deposits them at positions extrapolated over its
@@ -757,7 +757,7 @@ void Simulation::restore_gravity(const io::SnapshotData& data, const std::string
                       {data.particle_velocity[3 * i], data.particle_velocity[3 * i + 1], data.particle_velocity[3 * i + 2]});
   particles_->assign_to_hierarchy(*hierarchy_);
   memory_.set("particles", particles_->bytes());
-  particle_time_.assign(static_cast<std::size_t>(max_level_ + 1), time_);
+  particle_time_.assign(static_cast<std::size_t>(regridder_.max_level() + 1), time_);
   particle_accelerations(0, true);
 }
 

@@ -1,5 +1,8 @@
 // The simulation: owns the parameters, the mesh and the operators a problem enables, and runs
-// the evolution loop of DESIGN.md §3 with progress lines, outputs and the timing table.
+// the evolution loop of DESIGN.md §3 with progress lines, outputs and the timing table. Its parts:
+// the level stepper (level_step.hpp: the level clock and the gas sweeps; the W-cycle members in
+// src/driver/level_step.cpp), the regrid (regrid.hpp), the files (output.hpp), the end-of-run
+// report (report.hpp), gravity (src/driver/gravity.cpp) and refluxing (src/driver/reflux.cpp).
 #pragma once
 
 #include <array>
@@ -13,7 +16,10 @@
 #include "strata/core/params.hpp"
 #include "strata/core/sum.hpp"
 #include "strata/core/timer.hpp"
+#include "strata/driver/level_step.hpp"
+#include "strata/driver/output.hpp"
 #include "strata/driver/refine.hpp"
+#include "strata/driver/regrid.hpp"
 #include "strata/gravity/accel.hpp"
 #include "strata/gravity/deposit.hpp"
 #include "strata/gravity/poisson_fft.hpp"
@@ -110,8 +116,8 @@ class Simulation {
   const Problem& problem() const { return *problem_; }
   bool hydro_enabled() const { return hydro_ != nullptr; }  // false: particles only, no gas fields
   const Geometry& geometry() const { return geometry_; }
-  const std::string& last_output() const { return last_output_; }
-  const std::string& last_checkpoint() const { return last_checkpoint_; }
+  const std::string& last_output() const { return outputs_.last_output(); }
+  const std::string& last_checkpoint() const { return outputs_.last_checkpoint(); }
   std::string timing_table() const;
   double wall_seconds_so_far() const { return wall_seconds() - start_wall_; }  // since construction
   std::vector<const Level*> levels() const;  // every level, root first
@@ -132,20 +138,17 @@ class Simulation {
   double scale_factor() const { return scale_factor(time_); }
 
  private:
-  double compute_dt();
-  std::size_t upcoming_output() const;  // index of the first output time after time_
-  double level_rate(int l);  // max signal rate of level l (checks the state when it is not finite)
+  // Set-up, the state check and the bookkeeping (src/driver/simulation.cpp).
   void initialise();
   void set_initial_state(Level& level);
-  // The background over one step of a level from t to t + dt: a at the middle of the opening half
-  // (t + dt/4), of the whole step (t + dt/2) and of the closing half (t + 3dt/4), where each split
-  // piece of the step takes it (second order), and the mean expansion rates H of the two halves
-  // (all 1 and 0 without cosmology).
-  struct StepBackground {
-    double a_open = 1, a_mid = 1, a_close = 1, h_open = 0, h_close = 0;
-  };
-  StepBackground step_background(double t, double dt) const;
-  void expand(int l, double dt, double hubble, bool old_state = false);  // expansion sources of level l
+  void create_particles();  // the problem's particles, assigned to the hierarchy
+  void check_state();
+  void rebuild_registers(int from);  // the flux registers of levels from, from+1, ...
+  // Hierarchy::ProlongFix: coarse values where prolongation left a fine cell unphysical; returns
+  // how many fine cells were replaced.
+  long long keep_positive(const FieldSet& coarse, FieldSet& fine, const Box& region, const IntVect& ratio) const;
+  void fill_inflow(const Level& level, double t, FieldSet& u, int dim, int side, const Box& region) const;
+  void set_conserved(FieldSet& u, Index n, const GasState& s) const;  // primitive state -> conserved cell
   // Per cell of patch p of level l: 1 where the next finer level covers it (such a cell's value is
   // replaced by the restriction), 0 elsewhere (its leaf cells).
   std::vector<std::uint8_t> covered_cells(int l, int p) const;
@@ -155,46 +158,50 @@ class Simulation {
   void tally_internal_energy(int l, const FieldSet& u, const std::vector<std::uint8_t>& covered,
                              const std::vector<double>& before, int dir = -1, const Box* faces = nullptr,
                              const double* flux = nullptr, double dt_dx = 0.0);
-  // Runs `change` (a piece of the step that is no face flux: expansion, floors) on patch p of
-  // level l; with hydro.internal_energy_budget, tallies what it did to ρe.
-  template <class Change>
-  void with_internal_energy_tally(int l, int p, Change&& change);
-  void create_particles();  // the problem's particles, assigned to the hierarchy
-  void check_state();
-  // One step of level l by dt to t_new, then (W-cycle) the finer levels up to t_new, restriction
-  // and refluxing, and a regrid of the finer levels when due.
-  void level_step(int l, double dt, double t_new);
-  void evolve_level(int l, double t_end);  // sub-steps of level l >= 1 until it reaches t_end
-  // Ghost cells of level l within `width` of its patches (all of them by default).
-  void fill_level_ghosts(int l, Index width = std::numeric_limits<Index>::max());
-  double time_fraction(int l) const;       // where level l's time lies in its parent's step
-  void regrid(int base);                   // rebuild levels base+1 ... from the flags
-  std::vector<Box> refined_boxes(int k);   // the new level-(k+1) boxes from level k's flags
-  // Per level k, the input of its last clustering (the grown flags and level k's boxes, which the
-  // nesting reads) and the boxes it gave: a regrid whose flags did not change reuses them.
-  struct ClusterMemo {
-    bool valid = false;
-    FlagField flags;
-    std::vector<Box> parent_boxes, boxes;
-  };
-  std::vector<ClusterMemo> cluster_memo_;
-  // The particles' CIC density on level k's patches (a scratch level of one field, no ghosts):
-  // what the particle overdensity criterion and its mean read.
-  std::unique_ptr<Level> particle_density(int k) const;
-  void rebuild_registers(int from);
   // The fluxes of patch p of level l through non-periodic domain faces, into outflow_ (dt_flux is
   // the sweep's Δt/a); none when no face of the patch is such a face.
   bool touches_open_face(int l, int p) const;
   void count_outflow(int l, int p, int dir, const Box& faces, const std::vector<double>& flux, double dt_flux);
-  void note_sweep_scratch();  // the sweep scratch's bytes into the ledger
-  void reflux(int l);  // level l from the register of level l+1 (ρe guarded, see the definition)
-  // Hierarchy::ProlongFix: coarse values where prolongation left a fine cell unphysical; returns
-  // how many fine cells were replaced.
-  long long keep_positive(const FieldSet& coarse, FieldSet& fine, const Box& region, const IntVect& ratio) const;  // the flux registers of levels from, from+1, ...
+
+  // The level stepper (src/driver/level_step.cpp).
+  double compute_dt();
+  double level_rate(int l);  // max signal rate of level l (checks the state when it is not finite)
+  // The background over one step of a level from t to t + dt: a at the middle of the opening half
+  // (t + dt/4), of the whole step (t + dt/2) and of the closing half (t + 3dt/4), where each split
+  // piece of the step takes it (second order), and the mean expansion rates H of the two halves
+  // (all 1 and 0 without cosmology).
+  struct StepBackground {
+    double a_open = 1, a_mid = 1, a_close = 1, h_open = 0, h_close = 0;
+  };
+  StepBackground step_background(double t, double dt) const;
+  void expand(int l, double dt, double hubble, bool old_state = false);  // expansion sources of level l
+  // Runs `change` (a piece of the step that is no face flux: expansion, floors) on patch p of
+  // level l; with hydro.internal_energy_budget, tallies what it did to ρe.
+  template <class Change>
+  void with_internal_energy_tally(int l, int p, Change&& change);
+  // One step of level l by dt to t_new, then (W-cycle) the finer levels up to t_new, restriction
+  // and refluxing, and a regrid of the finer levels when due.
+  void level_step(int l, double dt, double t_new);
+  void evolve_level(int l, double t_end);  // sub-steps of level l >= 1 until it reaches t_end
+  void sweep_gas(int l, double dt_flux);   // the gas sweeps of level l's step, fluxes to their sinks
+  void apply_level_floors(int l);          // hydro.density_floor / pressure_floor, counted as a guard
+  // Ghost cells of level l within `width` of its patches (all of them by default).
+  void fill_level_ghosts(int l, Index width = std::numeric_limits<Index>::max());
+  // The inflow boundary of level l at its own time, and of level k at time t (none without inflow).
   InflowFill inflow_of(int l);
-  void fill_inflow(const Level& level, double t, FieldSet& u, int dim, int side, const Box& region) const;
-  void set_conserved(FieldSet& u, Index n, const GasState& s) const;  // primitive state -> conserved cell
-  std::vector<io::OutputVariable> output_variables() const;
+  InflowFill parent_inflow(int k, double t);
+
+  // The regrid (src/driver/regrid.cpp): the Regridder's boxes, then what lives on them.
+  void regrid(int base);  // rebuild levels base+1 ... from the flags
+  Regridder::Hooks regrid_hooks();  // what the regrid reads of the run
+
+  // The files (src/driver/output.cpp).
+  io::SnapshotInfo snapshot_info() const;  // the attributes of a snapshot of the current state
+  std::vector<io::OutputVariable> output_variables() const;  // snapshot_variables of this run
+
+  // Refluxing (src/driver/reflux.cpp).
+  void reflux(int l);  // level l from the register of level l+1 (ρe guarded, see the definition)
+
   // Gravity and particles (src/driver/gravity.cpp).
   void setup_gravity();                 // the fields, solvers and particles, then update_gravity
   void sync_gravity_levels(int from);   // gravity levels from, from+1, ... on the hydro levels' boxes
@@ -238,7 +245,6 @@ class Simulation {
   void migrate_particles(int min_level, Particles::Search search);
   double gravity_timestep(int l = 0) const;  // gravity and particle limits of a step of level l
   void restore_gravity(const io::SnapshotData& data, const std::string& checkpoint);
-  io::SnapshotInfo snapshot_info() const;  // the attributes of a snapshot of the current state
 
   mutable MemoryLedger memory_;  // bookkeeping, also of const methods' scratch; first: destroyed after everything that claims bytes in it
   Params params_;
@@ -253,18 +259,9 @@ class Simulation {
   std::unique_ptr<Hierarchy> hierarchy_;
   std::vector<std::unique_ptr<FluxRegister>> registers_;  // [l]: between levels l-1 and l (l >= 1)
   hydro::SweepScratch scratch_;
-  // AMR: per level, its time, the start and end of its current step, its step count.
-  std::vector<double> level_time_, step_start_, step_end_;
-  std::vector<long long> level_steps_;
-  int max_level_ = 0;
-  long long regrid_interval_ = 4;
-  Index flag_buffer_ = 2;
-  Index nest_buffer_ = 3;
-  double efficiency_ = 0.7;
-  RefineCriteria criteria_;
-  double mean_density_ = 1.0;
-  double mean_particle_density_ = 1.0;  // the particle overdensity criterion's mean (total mass / volume)
-  long long regrids_ = 0;
+  LevelClock clock_;     // AMR: per level, its time, the start and end of its current step, its steps
+  Regridder regridder_;  // amr.max_level, the criteria and their means, the clustering memo
+  Outputs outputs_;      // the output schedule, counters and file names
   long long prolong_fallbacks_ = 0;
   long long reflux_skips_ = 0;
   long long reflux_reverts_ = 0;
@@ -319,23 +316,12 @@ class Simulation {
   double stop_time_ = 0.0;
   long long max_cycles_ = 0;
   double cfl_ = 0.8;
-  std::vector<double> output_times_;
-  std::size_t next_output_time_ = 0;
-  long long output_interval_ = 0;
   long long progress_interval_ = 1;
-  int output_count_ = 0;
-  std::string output_dir_;
-  std::string last_output_;
   double start_wall_ = 0.0;
   double cell_updates_ = 0.0;
   long long floor_cells_ = 0;
-  int checkpoint_count_ = 0;
-  long long checkpoint_interval_ = 0;
-  double checkpoint_seconds_ = 0.0;
-  double last_checkpoint_wall_ = 0.0;
   double walltime_ = 0.0;
   bool stopped_early_ = false;
-  std::string last_checkpoint_;
 };
 
 }  // namespace strata
