@@ -114,12 +114,15 @@ void Simulation::setup_gravity() {
                                          root().boxes(), comm_, &memory_);
   if (gravity_->level(0).owner() != root().owner()) throw std::logic_error("gravity: root patches distributed differently");
   try {
-    const bool deconvolved = params_.get_string("gravity.green_function") == "deconvolved";
+    const std::string& green = params_.get_string("gravity.green_function");
+    const bool deconvolved = green == "deconvolved";
     // The kernel's window enters twice (deposit and interpolation): sinc^3 per axis for TSC, ^2 for CIC.
     const int window_power = deposit_kernel_ == gravity::DepositKernel::TSC ? 6 : 4;
     poisson_ = std::make_unique<PoissonFFT>(
         gravity_->level(0), bc == "isolated" ? PoissonFFT::Boundaries::Isolated : PoissonFFT::Boundaries::Periodic,
-        deconvolved ? PoissonFFT::Green::Deconvolved : PoissonFFT::Green::DiscreteLaplacian,
+        deconvolved              ? PoissonFFT::Green::Deconvolved
+        : green == "continuous" ? PoissonFFT::Green::Continuous
+                                 : PoissonFFT::Green::DiscreteLaplacian,
         deconvolved ? window_power : 0);
   } catch (const std::invalid_argument& e) {
     params_.fail("gravity.boundary", e.what());

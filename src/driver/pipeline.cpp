@@ -111,8 +111,10 @@ Pipeline describe_pipeline(const Params& params) {
   if (gravity) {
     const bool gas = params.get_bool("gravity.gas");
     const bool pm = params.get_string("gravity.green_function") == "deconvolved";
+    const bool continuous = params.get_string("gravity.green_function") == "continuous";
     p.runs.push_back("gravity: " + params.get_string("gravity.boundary") + " FFT Poisson solve on the root level" +
                      (pm ? " (particle-mesh Green's function, the kernel's window divided out)" : "") +
+                     (continuous ? " (continuous Green's function -1/k^2)" : "") +
                      (max_level > 0 ? ", hypre multigrid on refined levels" : "") + ", accelerations of order " +
                      std::to_string(params.get_int("gravity.gradient_order")) +
                      (gas ? ", gas sources (half kicks around the sweeps)"

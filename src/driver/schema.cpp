@@ -123,9 +123,11 @@ ParamSchema build_schema() {
                  {"periodic", "isolated"}));
   s.declare(spec("gravity.green_function", T::String, V{std::string("discrete")},
                  "periodic root solve: discrete (inverse of the finite-difference Laplacian, the operator of the "
-                 "multigrid levels) or deconvolved (-1/k^2 divided by the particle kernel's window squared, the "
+                 "multigrid levels), continuous (-1/k^2, nothing divided out, ENZO's root choice; with gas and "
+                 "refined levels the root's operator then differs from the multigrid levels' 7-point one, as in "
+                 "ENZO) or deconvolved (-1/k^2 divided by the particle kernel's window squared, the "
                  "particle-mesh choice; particles only: gravity.gas = false, uniform grid)", -1,
-                 {"discrete", "deconvolved"}));
+                 {"discrete", "continuous", "deconvolved"}));
   s.declare(spec("gravity.gradient_order", T::Int, V{std::int64_t{2}},
                  "order of the finite-difference acceleration g = -grad(phi) (2 or 4)", -1, {},
                  [](const ParamValue& v) -> std::string {
@@ -288,6 +290,8 @@ Params load_parameters(const std::string& path, const std::vector<std::string>& 
       params.fail("amr.criteria.overdensity.particles", "needs particles.enabled = true");
     if (!params.get_bool("gravity.gas") && !params.get_bool("particles.enabled"))
       params.fail("gravity.gas", "with gravity.gas = false only particles gravitate: set particles.enabled = true");
+    if (params.get_string("gravity.green_function") == "continuous" && gb != "periodic")
+      params.fail("gravity.green_function", "continuous needs gravity.boundary = \"periodic\"");
     if (params.get_string("gravity.green_function") == "deconvolved") {
       if (gb != "periodic")
         params.fail("gravity.green_function", "deconvolved needs gravity.boundary = \"periodic\"");

@@ -32,6 +32,8 @@ PoissonFFT::PoissonFFT(const Level& root, Boundaries boundaries, Green green, in
       domain_(root.domain()) {
   if (green == Green::Deconvolved && boundaries != Boundaries::Periodic)
     throw std::invalid_argument("PoissonFFT: the deconvolved Green's function is for periodic boundaries");
+  if (green == Green::Continuous && boundaries != Boundaries::Periodic)
+    throw std::invalid_argument("PoissonFFT: the continuous Green's function is for periodic boundaries");
   if (window_power < 0 || window_power > 8)
     throw std::invalid_argument("PoissonFFT: the window power must lie in [0, 8]");
   init_fftw_mpi();
@@ -141,11 +143,12 @@ void PoissonFFT::for_each_mode(F&& f) const {
 
 void PoissonFFT::build_green_periodic() {
   // Discrete: G(k) = 1/λ(k) with λ the eigenvalue of the discrete Laplacian on mode m.
-  // Deconvolved: G(k) = −1/(|k|² W(k)), W = Π_d sinc(k_d Δx_d / 2)^p, with k_d the signed wave
-  // number of mode m (|m| ≤ N/2). Unused dimensions (one cell, m = 0) contribute nothing. The 1/N
+  // Continuous: G(k) = −1/|k|², with k_d the signed wave number of mode m (|m| ≤ N/2).
+  // Deconvolved: G(k) = −1/(|k|² W(k)), W = Π_d sinc(k_d Δx_d / 2)^p. Unused dimensions (one cell, m = 0) contribute nothing. The 1/N
   // of FFTW's unnormalised inverse is folded in.
   const double total = double(dims_[0]) * double(dims_[1]) * double(dims_[2]);
   const bool deconvolved = green_kind_ == Green::Deconvolved;
+  const bool spectral = deconvolved || green_kind_ == Green::Continuous;  // −|k|² rather than λ(k)
   std::array<std::vector<double>, 3> part, window;
   for (int d = 0; d < 3; ++d) {
     auto& v = part[static_cast<std::size_t>(d)];
@@ -159,7 +162,7 @@ void PoissonFFT::build_green_periodic() {
       const double sinc = signed_m == 0 ? 1.0 : std::sin(theta) / theta;
       const double k = 2.0 * theta / h;
       v[static_cast<std::size_t>(m)] =
-          deconvolved ? -k * k : -(2.0 - 2.0 * std::cos(2.0 * std::numbers::pi * double(m) / double(dims_[d]))) / (h * h);
+          spectral ? -k * k : -(2.0 - 2.0 * std::cos(2.0 * std::numbers::pi * double(m) / double(dims_[d]))) / (h * h);
       w[static_cast<std::size_t>(m)] = std::pow(sinc, window_power_);
     }
   }

@@ -208,6 +208,12 @@ TEST_F(BadInput, DeconvolvedGreensFunctionWithIsolatedGravity) {
             "--set gravity.green_function: deconvolved needs gravity.boundary = \"periodic\"");
 }
 
+TEST_F(BadInput, ContinuousGreensFunctionWithIsolatedGravity) {
+  EXPECT_EQ(error_of(kGood, {"gravity.enabled=true", "gravity.boundary=\"isolated\"",
+                             "gravity.green_function=\"continuous\""}),
+            "--set gravity.green_function: continuous needs gravity.boundary = \"periodic\"");
+}
+
 // A checkpoint restarted with other physics in the parameter file gets one line naming the
 // checkpoint and what differs; it never continues silently with the other physics.
 TEST_F(BadInput, CheckpointRestartedWithOtherPhysics) {

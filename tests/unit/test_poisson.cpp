@@ -218,6 +218,72 @@ TEST(PeriodicFFT, GivenTheDeconvolvedGreensFunction_WhenAModeIsSolved_ThenItIsMi
                std::invalid_argument);
 }
 
+// The continuous Green's function (ENZO's root choice): a single Fourier mode ρ = A cos(k·x + ψ)
+// on a periodic 16³ grid, f = 4πG ρ (G = 1), comes back as φ = −4πG A cos(k·x + ψ)/|k|² at every
+// cell to round-off, for any mode: low, mixed-sign, Nyquist-adjacent (m_d = ±7) and the Nyquist
+// itself (m = 8, which the phase ψ makes non-zero at the cell centres). The discrete Green's
+// function gives the 7-point operator's answer 4πG A cos(k·x + ψ)/λ(k) for the same modes, which
+// differs from the continuous one by up to a factor 1/sinc² (2.47 at the Nyquist along an axis).
+struct GreenModeErrors {
+  double continuous = 0.0;  // max |φ − φ_continuous| / max |φ_continuous|, Green::Continuous
+  double discrete = 0.0;    // max |φ − φ_7-point| / max |φ_7-point|, Green::DiscreteLaplacian
+  double apart = 0.0;       // max |φ_7-point − φ_continuous| / max |φ_continuous| (the answers differ)
+};
+
+GreenModeErrors single_mode(const std::array<int, 3>& m) {
+  const Index n = 16;
+  auto h = make_hierarchy(make_geometry(3, n, Boundary::Periodic), 8);
+  Level& root = h->level(0);
+  const double amplitude = 2.5, phase = 0.3, four_pi_g = 4.0 * kPi;
+  const double dx = root.dx(0);
+  double k2 = 0.0, lambda = 0.0;
+  std::array<double, 3> k{};
+  for (std::size_t d = 0; d < 3; ++d) {
+    k[d] = 2.0 * kPi * m[d];
+    k2 += k[d] * k[d];
+    lambda -= (2.0 - 2.0 * std::cos(k[d] * dx)) / (dx * dx);
+  }
+  auto wave = [&](const std::array<double, 3>& x) { return std::cos(k[0] * x[0] + k[1] * x[1] + k[2] * x[2] + phase); };
+  auto phi_of = [&](PoissonFFT::Green green) {
+    set_field(root, kRhs, [&](const std::array<double, 3>& x) { return four_pi_g * amplitude * wave(x); });
+    PoissonFFT fft(root, PoissonFFT::Boundaries::Periodic, green);
+    fft.solve(const_sets(root), kRhs, sets(root), kPhi);
+  };
+  auto error_against = [&](double factor) {
+    return max_difference(
+               root, [&](const FieldSet& u, Index i, Index j, Index kk) { return u(kPhi, i, j, kk); },
+               [&](const std::array<double, 3>& x, const FieldSet&, Index, Index, Index) { return factor * wave(x); })
+        .relative();
+  };
+  const double continuous = -four_pi_g * amplitude / k2, discrete = four_pi_g * amplitude / lambda;
+  GreenModeErrors e;
+  phi_of(PoissonFFT::Green::Continuous);
+  e.continuous = error_against(continuous);
+  phi_of(PoissonFFT::Green::DiscreteLaplacian);
+  e.discrete = error_against(discrete);
+  e.apart = std::abs(discrete - continuous) / std::abs(continuous);
+  return e;
+}
+
+TEST(PeriodicFFT, GivenTheContinuousGreensFunction_WhenASingleModeIsSolved_ThenItIsMinusFOverKSquaredAtEveryCell) {
+  const std::array<std::array<int, 3>, 6> modes = {
+      {{1, 0, 0}, {1, 2, 3}, {3, -7, 5}, {7, 7, 7}, {-7, 0, 7}, {8, 0, 0}}};
+  for (const auto& m : modes) {
+    const GreenModeErrors e = single_mode(m);
+    report("continuous Green's function, mode (%d, %d, %d): relative error %.2e; discrete against the 7-point answer "
+           "%.2e; the two answers %.3f apart\n",
+           m[0], m[1], m[2], e.continuous, e.discrete, e.apart);
+    EXPECT_LE(e.continuous, 1e-13) << "mode " << m[0] << " " << m[1] << " " << m[2];
+    EXPECT_LE(e.discrete, 1e-13) << "mode " << m[0] << " " << m[1] << " " << m[2];
+    // Even the lowest mode's answers differ by (kΔx)²/12 = 0.013: far above round-off, so the two
+    // checks above tell the Green's functions apart.
+    EXPECT_GE(e.apart, 0.01) << "mode " << m[0] << " " << m[1] << " " << m[2];
+  }
+  auto open = make_hierarchy(make_geometry(3, 8, Boundary::Outflow), 8);
+  EXPECT_THROW(PoissonFFT(open->level(0), PoissonFFT::Boundaries::Isolated, PoissonFFT::Green::Continuous),
+               std::invalid_argument);
+}
+
 TEST(PoissonFFTSetup, GivenBoundariesThatDoNotMatch_WhenConstructed_ThenItThrows) {
   auto periodic = make_hierarchy(make_geometry(3, 8, Boundary::Periodic), 8);
   EXPECT_THROW(PoissonFFT(periodic->level(0), PoissonFFT::Boundaries::Isolated), std::invalid_argument);

@@ -21,6 +21,12 @@
 //    finite-difference acceleration are consistent across coarse–fine boundaries and a level
 //    covering the whole root reproduces the root solution. The price is the usual second-order
 //    error, ≈ (kΔx)²/12 relative for a single mode, instead of the spectral answer.
+//  - Periodic, continuous (Green::Continuous, ENZO's root choice): G(k) = −1/|k|², k_d the signed
+//    wave number of mode m (|m_d| ≤ N_d/2), nothing divided out. A single Fourier mode of f is
+//    solved exactly (the spectral answer, to round-off) at every wave number up to the Nyquist;
+//    it is not the multigrid levels' operator, so with refined levels the root and the levels see
+//    different discrete operators at the cell scale (as in ENZO, whose refined levels also use a
+//    7-point multigrid); the driver allows it with gas and refined levels (gravity.green_function).
 //  - Periodic, deconvolved (Green::Deconvolved, the particle-mesh choice of GADGET's PM part and
 //    of Hockney & Eastwood's PM codes): G(k) = −1/(|k|² W(k)), W(k) = Π_d sinc(k_d Δx_d/2)^p.
 //    With p = 6 for TSC (p = 4 for CIC) it divides out the kernel's window twice, once for the
@@ -62,7 +68,7 @@ class SlabTransfer;
 class PoissonFFT {
  public:
   enum class Boundaries { Periodic, Isolated };
-  enum class Green { DiscreteLaplacian, Deconvolved };
+  enum class Green { DiscreteLaplacian, Continuous, Deconvolved };
 
   // `root` is a level whose patches tile the whole domain (the root level); only its boxes,
   // owners, cell sizes and communicator are read (and kept: the solver does not hold the level).
@@ -70,8 +76,8 @@ class PoissonFFT {
   // of a domain with a non-periodic active face (or `Isolated` of one with a periodic active
   // face), or when isolated cells are not cubic. Collective: builds the FFTW plans (and, for
   // isolated boundaries, the transformed Green's function).
-  // `green` and `window_power` (p above) choose the periodic Green's function; Deconvolved with
-  // isolated boundaries throws std::invalid_argument, as does p outside [0, 8].
+  // `green` and `window_power` (p above) choose the periodic Green's function (p is read only by
+  // Deconvolved); Continuous or Deconvolved with isolated boundaries throws std::invalid_argument, as does p outside [0, 8].
   PoissonFFT(const Level& root, Boundaries boundaries, Green green = Green::DiscreteLaplacian, int window_power = 0);
   ~PoissonFFT();
   PoissonFFT(const PoissonFFT&) = delete;
