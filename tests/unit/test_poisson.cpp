@@ -273,8 +273,10 @@ TEST(PeriodicFFT, GivenTheContinuousGreensFunction_WhenASingleModeIsSolved_ThenI
     report("continuous Green's function, mode (%d, %d, %d): relative error %.2e; discrete against the 7-point answer "
            "%.2e; the two answers %.3f apart\n",
            m[0], m[1], m[2], e.continuous, e.discrete, e.apart);
-    EXPECT_LE(e.continuous, 1e-13) << "mode " << m[0] << " " << m[1] << " " << m[2];
-    EXPECT_LE(e.discrete, 1e-13) << "mode " << m[0] << " " << m[1] << " " << m[2];
+    // Round-off: measured up to 1.6e-13 (the Nyquist mode, whose largest cell value is |sin ψ| = 0.30
+    // of the amplitude while k·x reaches 50 rad in the reference's cosine); limit 1e-12, 6× that.
+    EXPECT_LE(e.continuous, 1e-12) << "mode " << m[0] << " " << m[1] << " " << m[2];
+    EXPECT_LE(e.discrete, 1e-12) << "mode " << m[0] << " " << m[1] << " " << m[2];
     // Even the lowest mode's answers differ by (kΔx)²/12 = 0.013: far above round-off, so the two
     // checks above tell the Green's functions apart.
     EXPECT_GE(e.apart, 0.01) << "mode " << m[0] << " " << m[1] << " " << m[2];
