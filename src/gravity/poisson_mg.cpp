@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "strata/core/exact_sum.hpp"
 #include "strata/mesh/geometry.hpp"
 #include "strata/mesh/interlevel.hpp"
 #include "strata/mesh/level.hpp"
@@ -81,13 +82,10 @@ PoissonMG::PoissonMG(const Level& level, PoissonMGOptions options) : options_(op
       image_shift.push_back(s);
     }
   std::array<bool, 3> wraps{false, false, false};
-  owner_ = level.owner();
-  patch_sums_.assign(owner_.size(), 0.0);
   Index offset = 0;
   for (int p : level.local_patches()) {
     const Box& box = level.box(p);
     local_boxes_.push_back(box);
-    local_ids_.push_back(p);
     local_offsets_.push_back(offset);
     offset += box.cells();
     std::vector<DirichletFace> faces;
@@ -232,8 +230,11 @@ PoissonMG::~PoissonMG() {
 
 double PoissonMG::dot(const std::vector<double>& a, const std::vector<double>& b) const {
   // Per patch in cell order (four interleaved partial sums, combined in a fixed order, so that it
-  // vectorises), then the patch sums in patch order: the same bits on any rank count.
-  std::fill(patch_sums_.begin(), patch_sums_.end(), 0.0);
+  // vectorises), then the exact sum of the patch sums over the ranks: a patch's sum does not
+  // depend on where it lives and the exact sum not on the order, so every rank count gives the
+  // same bits, in one reduction of a few hundred bytes whatever the number of patches
+  // (docs/scaling.md; before, a vector of one double per patch of the level was reduced).
+  ExactSum total;
   for (std::size_t s = 0; s < local_boxes_.size(); ++s) {
     const double* x = a.data() + local_offsets_[s];
     const double* y = b.data() + local_offsets_[s];
@@ -243,12 +244,10 @@ double PoissonMG::dot(const std::vector<double>& a, const std::vector<double>& b
     for (; c + 4 <= n; c += 4)
       for (int t = 0; t < 4; ++t) q[t] += x[c + t] * y[c + t];
     for (int t = 0; c < n; ++c, ++t) q[t] += x[c] * y[c];
-    patch_sums_[static_cast<std::size_t>(local_ids_[s])] = (q[0] + q[1]) + (q[2] + q[3]);
+    total.add((q[0] + q[1]) + (q[2] + q[3]));
   }
-  comm_.gather_per_patch(patch_sums_, owner_);
-  double total = 0.0;
-  for (double v : patch_sums_) total += v;
-  return total;
+  comm_.sum(total);
+  return total.value();
 }
 
 void PoissonMG::to_hypre_vector(const std::vector<double>& v, void* h) const {

@@ -1,6 +1,8 @@
 // MPI start-up and collectives (see comm.hpp).
 #include "strata/parallel/comm.hpp"
 
+#include "strata/core/exact_sum.hpp"
+
 namespace strata {
 
 MpiSession::MpiSession(int* argc, char*** argv) {
@@ -60,6 +62,22 @@ void Comm::sum(std::vector<std::int64_t>& values) const {
   if (values.empty()) return;
   MPI_Allreduce(MPI_IN_PLACE, values.data(), static_cast<int>(values.size()), MPI_INT64_T, MPI_SUM, comm_);
 }
+namespace {
+void add_exact_sums(void* in, void* inout, int* len, MPI_Datatype*) {
+  ExactSum::add_words(static_cast<const std::int64_t*>(in), static_cast<std::int64_t*>(inout), *len / ExactSum::kWords);
+}
+}  // namespace
+
+void Comm::sum(ExactSum& value) const {
+  static const MPI_Op op = [] {
+    MPI_Op o;
+    MPI_Op_create(&add_exact_sums, 1, &o);  // integer additions: commutative and associative
+    return o;
+  }();
+  value.normalise();
+  MPI_Allreduce(MPI_IN_PLACE, value.words(), ExactSum::kWords, MPI_INT64_T, op, comm_);
+}
+
 void Comm::gather_per_patch(std::vector<double>& values, const std::vector<int>& owner) const {
   // Each slot is non-zero on its owner only, so the sum is exact whatever the order.
   const int me = rank();

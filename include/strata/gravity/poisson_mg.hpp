@@ -103,10 +103,7 @@ class PoissonMG {
   Index cells_ = 0;
   std::vector<Box> local_boxes_;                   // local_patches order
   std::vector<Index> local_offsets_;               // start of each local box in the local vectors
-  std::vector<int> local_ids_;                     // the global patch index of each local box
-  std::vector<int> owner_;                         // owner rank of every patch of the level
   std::vector<double> b_local_, x_local_, r_local_, p_local_, w_local_;  // the Krylov vectors
-  mutable std::vector<double> patch_sums_;         // one partial sum per patch of the level
   std::vector<std::vector<DirichletFace>> faces_;  // per local patch
   std::vector<double> buffer_;
   void* grid_ = nullptr;  // hypre handles (opaque here so the header needs no hypre)

@@ -10,6 +10,8 @@
 
 namespace strata {
 
+class ExactSum;
+
 // Initialises MPI (if nobody has) for the lifetime of the object.
 class MpiSession {
  public:
@@ -42,6 +44,9 @@ class Comm {
   // callers that need decomposition-independent sums reduce per-patch values in patch order.
   void sum(std::vector<double>& values) const;
   void sum(std::vector<std::int64_t>& values) const;
+  // The exact sum over ranks of every rank's accumulator, in place: the same bits on any number of
+  // ranks and any order of reduction (one reduction of ExactSum::kWords words).
+  void sum(ExactSum& value) const;
   // Gather one double per patch owned here into the global per-patch array (owner fills its slots).
   void gather_per_patch(std::vector<double>& values, const std::vector<int>& owner) const;
   // Every rank's values, concatenated in rank order, on every rank.
