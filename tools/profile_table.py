@@ -4,7 +4,12 @@ per problem, the share of the evolution time of each operator it runs, the bytes
 allocated, and what its pipeline skips (from `strata check`). Used for docs/performance.md
 ("What each problem runs").
 
-usage: /usr/bin/python3 tools/profile_table.py [--cycles N] [--strata build/bin/strata] [PROBLEM.toml ...]
+usage: /usr/bin/python3 tools/profile_table.py [--cycles N] [--ranks R] [--bench] [--strata build/bin/strata]
+                                               [PROBLEM.toml ...]
+
+--cycles 0 runs each problem to its end; --ranks R runs it under mpirun; --bench adds the wall time
+and the whole-run cell updates per second (profile.json's cell_updates over wall_seconds) as the
+first columns (tools/bench_cosmology.sh).
 
 Shares are of the evolution: the sum of the timed operators less set-up (`initialise`) and
 snapshots (`output`), each operator counted once (hydro_sweep_x/y/z are parts of hydro_sweeps
@@ -64,17 +69,23 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("problems", nargs="*")
     ap.add_argument("--cycles", type=int, default=10)
+    ap.add_argument("--ranks", type=int, default=1)
+    ap.add_argument("--bench", action="store_true", help="add wall time and whole-run cell updates/s")
     ap.add_argument("--keep", help="copy each profile.json here (as <group>_<problem>.json)")
     ap.add_argument("--strata", default=os.path.join(os.path.dirname(__file__), "..", "build", "bin", "strata"))
     a = ap.parse_args(argv)
     problems = a.problems or sorted(glob.glob(os.path.join(os.path.dirname(__file__), "..", "problems", "*", "*.toml")))
-    header = [g for g, _ in GROUPS] + ["bytes/cell"]
+    header = (["wall s", "cell updates/s"] if a.bench else []) + [g for g, _ in GROUPS] + ["bytes/cell"]
     print("| problem | cycles | " + " | ".join(header) + " | skips |")
     print("|" + " --- |" * (len(header) + 3))
     for path in problems:
         with tempfile.TemporaryDirectory() as out:
-            run = subprocess.run([a.strata, "run", path, "--quiet", "--profile", "--output", out,
-                                  "--set", "time.max_cycles=%d" % a.cycles], capture_output=True, text=True)
+            cmd = [a.strata, "run", path, "--quiet", "--profile", "--output", out]
+            if a.cycles > 0:
+                cmd += ["--set", "time.max_cycles=%d" % a.cycles]
+            if a.ranks > 1:
+                cmd = ["mpirun", "-n", str(a.ranks)] + (["--oversubscribe"] if a.ranks > (os.cpu_count() or 1) else []) + cmd
+            run = subprocess.run(cmd, capture_output=True, text=True)
             if run.returncode != 0:
                 print("| %s | failed: %s |" % (path, (run.stderr.strip().splitlines() or ["?"])[-1]), flush=True)
                 continue
@@ -90,6 +101,8 @@ def main(argv=None):
                   "regrid_reuse", "regrid_rebuild", "dual_energy", "gravity_poisson_fft", "gravity_poisson_mg")
         evolve = sum(v["max_seconds"] for k, v in ops.items() if k not in nested)
         cells = []
+        if a.bench:
+            cells += ["%.1f" % prof["wall_seconds"], "%.3g" % (prof["cell_updates"] / max(prof["wall_seconds"], 1e-30))]
         for group, names in GROUPS:
             if names is None:
                 cells.append("/".join(share(ops, ["hydro_sweep_" + d], evolve) for d in "xyz"))
