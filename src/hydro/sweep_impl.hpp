@@ -2,6 +2,7 @@
 // compiled per combination with no branches on options (DESIGN.md §2, §5).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 
 #include "strata/core/box.hpp"
@@ -29,19 +30,55 @@ inline bool flux_part_admissible(double d0, double vn, double v1, double v2, dou
   return (d > 0.0) & energy_ok & (thermal_d < HUGE_VAL);
 }
 
-// ok[m] for faces m0 … m1: both parts through face m, of cells m − 1 (step −s) and m (step +s).
+// ok[m] for faces m0 … m1: both parts through face m, of cell m − 1 at step −up[m − 1] and of cell
+// m at step +down[m].
 template <bool Dual>
 void flux_first_test(const double* __restrict wr, const double* __restrict wv, const double* __restrict w1,
                      const double* __restrict w2, const double* __restrict wp, const double* __restrict ep,
                      const double* __restrict fr, const double* __restrict fv, const double* __restrict f1,
-                     const double* __restrict f2, const double* __restrict fe, int m0, int m1, double s,
-                     unsigned char* __restrict ok) {
+                     const double* __restrict f2, const double* __restrict fe, int m0, int m1,
+                     const double* __restrict up, const double* __restrict down, unsigned char* __restrict ok) {
   for (int m = m0; m <= m1; ++m) {
     const bool below = flux_part_admissible<Dual>(wr[m - 1], wv[m - 1], w1[m - 1], w2[m - 1], wp[m - 1], ep[m - 1], fr[m],
-                                                  fv[m], f1[m], f2[m], fe[m], -s);
-    const bool above =
-        flux_part_admissible<Dual>(wr[m], wv[m], w1[m], w2[m], wp[m], ep[m], fr[m], fv[m], f1[m], f2[m], fe[m], s);
+                                                  fv[m], f1[m], f2[m], fe[m], -up[m - 1]);
+    const bool above = flux_part_admissible<Dual>(wr[m], wv[m], w1[m], w2[m], wp[m], ep[m], fr[m], fv[m], f1[m], f2[m],
+                                                  fe[m], down[m]);
     ok[m] = static_cast<unsigned char>(below & above);
+  }
+}
+
+// A cell's weight where no weight keeps both of its no-flux half states admissible (a + b ≥ 1,
+// a step beyond the CFL limit): shared in proportion to the two bounds.
+inline double flux_forced_weight(double a, double b) {
+  constexpr double kEdge = 0.05;
+  const double sum = a + b;
+  const double share = a / (sum > 1e-300 ? sum : 1.0);  // (a cold cell at rest: a = b = 0, feasible)
+  return share < kEdge ? kEdge : share > 1.0 - kEdge ? 1.0 - kEdge : share;
+}
+
+// The bounds a cell's weight must keep (see sweep) and the widest steps its two parts can take,
+// for cells c0 … c1: a[c] ≤ w_c ≤ 1 − b[c] with a = λ(βc_s − v)⁺/(1 − δ), b = λ(v + βc_s)⁺/(1 − δ),
+// β = √((γ − 1)/2γ), so βc_s = √((γ − 1)p/2ρ); up[c] and down[c] are λ over the least w_c and
+// 1 − w_c that the weight can take. Branch-free, so that the loop vectorises.
+inline void flux_weight_bounds(const double* __restrict wr, const double* __restrict wv, const double* __restrict wp,
+                               int c0, int c1, double dtdx, double gamma, double least, double* __restrict a,
+                               double* __restrict b, double* __restrict up, double* __restrict down) {
+  constexpr double kMargin = 0.99;  // 1 − δ
+  const double half_gm1 = 0.5 * (gamma - 1.0);
+  for (int c = c0; c <= c1; ++c) {
+    const double q = std::sqrt(half_gm1 * std::fabs(wp[c]) / wr[c]);
+    const double lo = dtdx * (q - wv[c] > 0.0 ? q - wv[c] : 0.0) / kMargin;
+    const double hi = dtdx * (wv[c] + q > 0.0 ? wv[c] + q : 0.0) / kMargin;
+    const double al = lo < HUGE_VAL ? lo : 0.0;  // a bad state (NaN) bounds nothing
+    const double bh = hi < HUGE_VAL ? hi : 0.0;
+    a[c] = al;
+    b[c] = bh;
+    const bool feasible = al + bh < 1.0;
+    const double forced = flux_forced_weight(al, bh);
+    const double w_least = feasible ? (1.0 - bh < least ? 1.0 - bh : least) : forced;
+    const double v_least = feasible ? (1.0 - al < least ? 1.0 - al : least) : 1.0 - forced;
+    up[c] = dtdx / w_least;
+    down[c] = dtdx / v_least;
   }
 }
 
@@ -153,27 +190,49 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
     // (after Hu, Adams & Shu 2013; F_i cancels, and measuring each face's flux against it keeps
     // the half states of a uniform flow equal to the cell's whatever its speed). The admissible
     // states (ρ > 0 and a positive, finite thermal energy; with dual energy ρ > 0 and E > 0, the
-    // pressure then coming from ρe where E's thermal part is small) form a convex set, so the
-    // update of a cell is admissible when both of its half states are. The weight w_i gives most
-    // of the cell's update to the face with the larger jump (relative jumps of ρ, p and v_n
-    // between the two cells), from 0.2 to 0.8, ½ where
-    // neither face has one, so that a cell emptying through one face (a rarefaction into near
-    // vacuum) is judged by that face alone, as its whole update would be.
+    // pressure then coming from ρe where E's thermal part is small) form a convex cone, so the
+    // update of a cell is admissible when both of its half states are.
+    // The weight w_i gives most of the cell's update to the face with the larger jump (relative
+    // jumps of ρ, p and v_n between the two cells), from 0.2 to 0.8, ½ where neither face has
+    // one, so that a cell emptying through one face (a rarefaction into near vacuum) is judged by
+    // that face alone, as its whole update would be. It is then held within a_i ≤ w_i ≤ 1 − b_i,
+    // a_i = λ(βc_i − v_i)⁺/(1 − δ), b_i = λ(v_i + βc_i)⁺/(1 − δ), β = √((γ − 1)/2γ), δ = 0.01:
+    // the half state with no flux through its face, U_i ± (λ/w)F_i, is admissible exactly when
+    // 1 ∓ (λ/w)(βc_i ∓ v_i) > 0 (its thermal energy is ρe (1 + sv)² − s²p²/2 for U + sF), so
+    // within the bounds each cell's half states can always be made admissible from the face's
+    // side, whatever the other face does. The bounds leave room whenever λ(|v| + c) < 1 (γ < 2).
+    // Without them a cell moving at λ|v| = 0.7 could be given half its update for the face it
+    // moves away from, whose half state then empties unless that face brings in enough: no
+    // flux through the face could do (the random Riemann problems of the stress suite that
+    // failed, docs/accuracy.md).
     // Face m, between cells m−1 and m, keeps its high-order flux when A_{m−1}^+ and A_m^− are
-    // admissible; otherwise it takes the HLL flux of the two cell averages, and where even that
-    // fails the face is closed for this sweep (zero flux). The decision reads only the face's flux
-    // and cells m−2 … m+1, which both patches that share a face hold (the first ghost cells are
-    // the neighbour's edge cells), so both take the same flux: the update is conservative across
-    // patches, whatever the tiling or the rank count. One pass, no cascade. Replaced faces of
-    // interior rows are counted once each (by the cell above them). The advected ρe, which is
-    // not conserved (its p dV source is no flux), does not decide fluxes: where its update alone
-    // would leave it non-positive, the cell keeps its specific internal energy instead (below).
-    // Most faces pass a cheaper test first: each part at the largest step the weights allow,
-    // λ/0.2. The admissible set is convex and holds the cell's own state, so a part admissible at
-    // that step is admissible at every smaller one, whatever the weight; only a face that fails
-    // it has the weights of its two cells computed.
+    // admissible; otherwise it takes the HLL flux of the two cell averages; where even that
+    // fails, the mixing flux F* = (s⁻F_{m−1} + s⁺F_m + U_{m−1} − U_m)/(s⁻ + s⁺), s⁻ = λ/w_{m−1},
+    // s⁺ = λ/(1 − w_m), which makes both half states the same multiple of the one state
+    // Z = (U_{m−1}/s⁻ + F_{m−1}) + (U_m/s⁺ − F_m), the two half cells around the face after their
+    // cells' own fluxes. (A flux F that makes both admissible exists exactly when Z is: the half
+    // states are s⁻(X − F) and s⁺(F − Y) with Z = X − Y, and the cone holds sums; Z is the sum of
+    // the two no-flux half states, admissible within the bounds above.) The face is closed for
+    // the sweep (zero flux) only where even that fails, which the bounds leave to a step beyond
+    // the CFL limit. The decision reads only the face's flux and cells m−2 … m+1, which both
+    // patches that share a face hold (the first ghost cells are the neighbour's edge cells), so
+    // both take the same flux: the update is conservative across patches, whatever the tiling or
+    // the rank count. One pass, no cascade. Replaced faces of interior rows are counted once each
+    // (by the cell above them). The advected ρe, which is not conserved (its p dV source is no
+    // flux), does not decide fluxes: where its update alone would leave it non-positive, the cell
+    // keeps its specific internal energy instead (below).
+    // Most faces pass a cheaper test first: each part at the largest step its cell's weight can
+    // take (λ/0.2 unless the bounds allow less). The admissible set is convex and holds the
+    // cell's own state, so a part admissible at that step is admissible at every smaller one,
+    // whatever the weight; only a face that fails it has the weights of its two cells computed.
     static_assert(ng >= 2, "the flux correction's weights read two cells beyond the interior");
-    constexpr double kLeast = 0.2;  // the weights run from kLeast to 1 − kLeast
+    constexpr double kLeast = 0.2;  // the jump weights run from kLeast to 1 − kLeast
+    scratch.weight_bounds.resize(static_cast<std::size_t>(4 * (plen + 1)));
+    double* drain_a = scratch.weight_bounds.data();
+    double* drain_b = drain_a + (plen + 1);
+    double* step_up = drain_b + (plen + 1);
+    double* step_down = step_up + (plen + 1);
+    flux_weight_bounds(wr, wv, wp, ng - 1, ng + len, dtdx, gamma, kLeast, drain_a, drain_b, step_up, step_down);
     const auto jump = [&](int m) {  // between cells m − 1 and m
       const double dr = std::fabs(wr[m] - wr[m - 1]) / (std::fabs(wr[m]) + std::fabs(wr[m - 1]));
       const double dp = std::fabs(wp[m] - wp[m - 1]) / (std::fabs(wp[m]) + std::fabs(wp[m - 1]));
@@ -184,7 +243,10 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
     };
     const auto weight = [&](int c) {  // w_c: the share of cell c's update given to its upper face
       const double below = jump(c), above = jump(c + 1), sum = below + above;
-      return sum > 0.0 ? kLeast + (1.0 - 2.0 * kLeast) * above / sum : 0.5;
+      const double by_jumps = sum > 0.0 ? kLeast + (1.0 - 2.0 * kLeast) * above / sum : 0.5;
+      const double a = drain_a[c], b = drain_b[c];
+      if (a + b < 1.0) return std::min(std::max(by_jumps, a), 1.0 - b);
+      return flux_forced_weight(a, b);
     };
     // The part of the cell at pencil index c through face m at the signed step s (s < 0: its
     // upper face, m = c + 1; s > 0: its lower face, m = c): the cell's state from the pencil (ρ,
@@ -196,36 +258,56 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
     std::vector<unsigned char>& first = scratch.face_ok;
     first.resize(static_cast<std::size_t>(plen + 1));
     unsigned char* ok = first.data();
-    const double widest = dtdx / kLeast;
     if (dual)
-      flux_first_test<true>(wr, wv, w1, w2, wp, ep, fr, fv, f1, f2, fe, ng, ng + len, widest, ok);
+      flux_first_test<true>(wr, wv, w1, w2, wp, ep, fr, fv, f1, f2, fe, ng, ng + len, step_up, step_down, ok);
     else
-      flux_first_test<false>(wr, wv, w1, w2, wp, ep, fr, fv, f1, f2, fe, ng, ng + len, widest, ok);
-    const auto weighed_ok = [&](int m) {
-      return part_ok(m - 1, m, -dtdx / weight(m - 1)) && part_ok(m, m, dtdx / (1.0 - weight(m)));
-    };
+      flux_first_test<false>(wr, wv, w1, w2, wp, ep, fr, fv, f1, f2, fe, ng, ng + len, step_up, step_down, ok);
     bool interior_row = true;
     {
       const IntVect at{i, j, k};
       for (int d = 0; d < 3; ++d)
         if (d != dir && (at[d] < u.interior().lo[d] || at[d] > u.interior().hi[d])) interior_row = false;
     }
-    for (int m = ng; m <= ng + len; ++m) {
-      if (ok[m] || weighed_ok(m)) continue;
-      if (interior_row && m < ng + len) ++scratch.fallback_faces;
-      const Prim l{wr[m - 1], wv[m - 1], w1[m - 1], w2[m - 1], wp[m - 1]};
-      const Prim r{wr[m], wv[m], w1[m], w2[m], wp[m]};
-      const Flux f = RiemannHLL::flux(l, r, gamma);
-      fr[m] = f.mass;
-      fv[m] = f.momentum;
-      f1[m] = f.momentum_t1;
-      f2[m] = f.momentum_t2;
-      fe[m] = f.energy;
+    const auto set_flux = [&](int m, const double* f) {
+      fr[m] = f[0];
+      fv[m] = f[1];
+      f1[m] = f[2];
+      f2[m] = f[3];
+      fe[m] = f[4];
       for (int q = 0; q < num_extra; ++q)
-        flux.var[kPencilBase + q][m] = f.mass * (f.mass >= 0.0 ? w.var[kPencilBase + q][m - 1] : w.var[kPencilBase + q][m]);
-      if (weighed_ok(m)) continue;
-      fr[m] = fv[m] = f1[m] = f2[m] = fe[m] = 0.0;
-      for (int q = 0; q < num_extra; ++q) flux.var[kPencilBase + q][m] = 0.0;
+        flux.var[kPencilBase + q][m] = f[0] * (f[0] >= 0.0 ? w.var[kPencilBase + q][m - 1] : w.var[kPencilBase + q][m]);
+    };
+    for (int m = ng; m <= ng + len; ++m) {
+      if (ok[m]) continue;
+      const double w_below = weight(m - 1), w_above = weight(m);
+      const double s_below = dtdx / w_below, s_above = dtdx / (1.0 - w_above);
+      const auto parts_ok = [&] { return part_ok(m - 1, m, -s_below) && part_ok(m, m, s_above); };
+      if (parts_ok()) continue;
+      if (interior_row && m < ng + len) ++scratch.fallback_faces;
+      {
+        const Prim l{wr[m - 1], wv[m - 1], w1[m - 1], w2[m - 1], wp[m - 1]};
+        const Prim r{wr[m], wv[m], w1[m], w2[m], wp[m]};
+        const Flux f = RiemannHLL::flux(l, r, gamma);
+        const double hll[5] = {f.mass, f.momentum, f.momentum_t1, f.momentum_t2, f.energy};
+        set_flux(m, hll);
+      }
+      if (parts_ok()) continue;
+      {
+        // The mixing flux: both parts become the same multiple of one state, the two half cells
+        // around the face after their cells' own fluxes F_{m−1}, F_m (admissible whenever any
+        // flux can make both parts so; see above).
+        double mix[5];
+        const double ul[5] = {wr[m - 1], wr[m - 1] * wv[m - 1], wr[m - 1] * w1[m - 1], wr[m - 1] * w2[m - 1], ep[m - 1]};
+        const double ur[5] = {wr[m], wr[m] * wv[m], wr[m] * w1[m], wr[m] * w2[m], ep[m]};
+        const double fl[5] = {ul[1], ul[1] * wv[m - 1] + wp[m - 1], ul[1] * w1[m - 1], ul[1] * w2[m - 1],
+                              (ep[m - 1] + wp[m - 1]) * wv[m - 1]};
+        const double fq[5] = {ur[1], ur[1] * wv[m] + wp[m], ur[1] * w1[m], ur[1] * w2[m], (ep[m] + wp[m]) * wv[m]};
+        for (int q = 0; q < 5; ++q) mix[q] = (s_below * fl[q] + s_above * fq[q] + ul[q] - ur[q]) / (s_below + s_above);
+        set_flux(m, mix);
+      }
+      if (parts_ok()) continue;
+      const double closed[5] = {0.0, 0.0, 0.0, 0.0, 0.0};
+      set_flux(m, closed);
     }
 
     // Face fluxes of interior rows for the flux registers (refluxing at coarse-fine faces).

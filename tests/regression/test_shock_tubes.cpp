@@ -154,15 +154,15 @@ void check_against_enzo(const std::vector<std::string>& extra, const double (&me
 
 TEST(ShockTubes, GivenPpmTwoShockAtN100_ThenEachTubeIsAtItsMeasuredL1AndSodToro1Toro3AtOrBelowEnzo) {
   // The default (CW84 flattening on) is above ENZO on Toro 2, 4 and 5 (docs/accuracy.md).
-  const double measured[6] = {2.1974e-3, 3.2992e-3, 4.6847e-3, 9.1790e-2, 0.32968, 2.9262e-2};
+  const double measured[6] = {2.1974e-3, 3.2992e-3, 4.6653e-3, 9.1790e-2, 0.32968, 2.9262e-2};
   const bool below[6] = {true, false, false, false, false, false};
   check_against_enzo({}, measured, below);
 }
 
 TEST(ShockTubes, GivenEnzosSetUpWithoutFlatteningAtN100_ThenSodAndToro1345AreAtOrBelowEnzo) {
   // ENZO runs these tests with PPMFlatteningParameter = 0 (its default). Toro 2, whose two
-  // rarefactions no flattening touches, stays above ENZO (4.81e-3 against 4.26e-3).
-  const double measured[6] = {2.0721e-3, 2.8238e-3, 4.8117e-3, 7.2150e-2, 0.23652, 2.3390e-2};
+  // rarefactions no flattening touches, stays above ENZO (4.79e-3 against 4.26e-3).
+  const double measured[6] = {2.0721e-3, 2.8238e-3, 4.7917e-3, 7.2150e-2, 0.23652, 2.3390e-2};
   const bool below[6] = {true, true, false, true, true, true};
   check_against_enzo({"hydro.ppm_flattening=false"}, measured, below);
 }

@@ -19,12 +19,14 @@ namespace {
 const char* kRecon[] = {"pcm", "plm", "ppm"};
 const char* kSolver[] = {"hll", "hllc", "two_shock", "exact"};
 
-// Runs a problem; true when it reaches its end with every cell positive and finite.
-bool survives(const std::string& file, std::vector<std::string> sets) {
+// Runs a problem; true when it reaches its end with every cell positive and finite. The failure's
+// message (the bad cell and its state) goes to *why when given.
+bool survives(const std::string& file, std::vector<std::string> sets, std::string* why = nullptr) {
   try {
     test::run_problem(file, std::move(sets), "stress");
     return true;
-  } catch (const RuntimeFailure&) {
+  } catch (const RuntimeFailure& e) {
+    if (why) *why = e.what();
     return false;
   }
 }
@@ -71,12 +73,19 @@ TEST(Stress, EveryMethodOnTheHardCases) {
         const double scale = std::sqrt(std::max(pl / dl, pr / dr));
         const double ul = scale * (20 * unit(rng) - 10), ur = scale * (20 * unit(rng) - 10);
         const double stop = 0.1 / (scale * 11.0);
-        random_ok += survives(sod, with(m, {"problem.shock_tube.left=" + triplet(dl, ul, pl),
-                                            "problem.shock_tube.right=" + triplet(dr, ur, pr),
-                                            "domain.root_dims=[100, 1, 1]", "hydro.gamma=1.4",
-                                            "time.stop_time=" + std::to_string(stop)}))
-                         ? 1
-                         : 0;
+        std::string why;
+        const std::vector<std::string> case_sets{"problem.shock_tube.left=" + triplet(dl, ul, pl),
+                                                 "problem.shock_tube.right=" + triplet(dr, ur, pr),
+                                                 "domain.root_dims=[100, 1, 1]", "hydro.gamma=1.4",
+                                                 "time.stop_time=" + std::to_string(stop)};
+        if (survives(sod, with(m, case_sets), &why)) {
+          ++random_ok;
+        } else {
+          // Each failure with what reproduces it: strata run problems/hydro/sod.toml --set ... (each override).
+          std::string line = std::string(kRecon[r]) + "+" + kSolver[s] + " random problem " + std::to_string(trial) + ":";
+          for (const auto& c : case_sets) line += " --set '" + c + "'";
+          std::printf("%s\n    %s\n", line.c_str(), why.c_str());
+        }
       }
       // Largest CFL at which Sod, Toro 3 and the 2D blast all stay positive and finite.
       double best = 0.0;

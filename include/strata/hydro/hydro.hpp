@@ -57,6 +57,7 @@ struct SweepScratch {
   bool eta2_step = false;         // begin_step filled neighbour_energy for this step
   std::vector<double> pencil_energy;      // E along the pencil (the flux correction's test reads it contiguously)
   std::vector<unsigned char> face_ok;    // the flux correction's first test, per face
+  std::vector<double> weight_bounds;     // the flux correction's weight bounds and widest steps, per cell
   std::vector<double> neighbour_energy;  // dual energy: max E over each cell and its neighbours
   long long internal_energy_fixes = 0;  // dual energy: cells whose advected ρe kept its specific value
   long long fallback_faces = 0;  // faces of interior rows whose flux fell back to HLL or zero (reported, never silent)
