@@ -95,7 +95,7 @@ void log_run_summary(const RunSummary& r) {
     if (g.conservative) {
       const char* what =
           g.name == "flux_correction"
-              ? "first-order flux correction replaced %lld face fluxes (HLL or closed, the same on both sides of each "
+              ? "first-order flux correction replaced %lld face fluxes (HLL, the mixing flux or closed, the same on both sides of each "
                 "face: conservative)"
           : g.name == "reflux_moves"
               ? "refluxing would have left %lld coarse cells non-positive: each took the largest admissible part of "
