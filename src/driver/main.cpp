@@ -284,7 +284,9 @@ int cmd_doc(const Args& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  MpiSession mpi(&argc, &argv);
+  // A serial run without a launcher starts MPI only if something needs it (gravity, particles):
+  // a hydro run then costs no Open MPI start-up.
+  MpiSession mpi(&argc, &argv, MpiSession::Start::when_needed);
   // STRATA_FPE=1 traps invalid operations and divisions by zero (for a debugger's backtrace).
   if (const char* fpe = std::getenv("STRATA_FPE"); fpe && std::string(fpe) == "1") feenableexcept(FE_INVALID | FE_DIVBYZERO);
   const Comm comm = Comm::world();
@@ -315,9 +317,7 @@ int main(int argc, char** argv) {
   // Every rank reaches the same validation errors, so exit together; a failure on one rank
   // only (e.g. during a run) aborts the job.
   if (status == 3 || status == 4) {
-    int size = 1;
-    MPI_Comm_size(MPI_COMM_WORLD, &size);
-    if (size > 1) MPI_Abort(MPI_COMM_WORLD, status);
+    if (comm.size() > 1) MPI_Abort(comm.raw(), status);
   }
   return status;
 }

@@ -165,9 +165,9 @@ std::string profile_json(const Simulation& sim) {
   Index cells = 0;
   for (int l = 0; l < sim.num_levels(); ++l) cells += sim.hierarchy().level(l).cells();
   std::snprintf(buf, sizeof buf,
-                "  \"ranks\": %d,\n  \"cycles\": %lld,\n  \"levels\": %d,\n  \"cells\": %lld,\n  \"cell_updates\": %.17g,\n"
+                "  \"ranks\": %d,\n  \"mpi_started\": %s,\n  \"cycles\": %lld,\n  \"levels\": %d,\n  \"cells\": %lld,\n  \"cell_updates\": %.17g,\n"
                 "  \"wall_seconds\": %.6g,\n",
-                comm.size(), sim.cycle(), sim.num_levels(), (long long)cells, sim.cell_updates(),
+                comm.size(), MpiSession::running() ? "true" : "false", sim.cycle(), sim.num_levels(), (long long)cells, sim.cell_updates(),
                 comm.max(sim.wall_seconds_so_far()));
   s += buf;
   s += "  \"operators\": {\n";

@@ -22,7 +22,10 @@ fftw_plan as_plan(void* p) { return static_cast<fftw_plan>(p); }
 
 void init_fftw_mpi() {
   static std::once_flag once;
-  std::call_once(once, [] { fftw_mpi_init(); });
+  std::call_once(once, [] {
+    MpiSession::ensure();  // FFTW's MPI interface needs MPI running
+    fftw_mpi_init();
+  });
 }
 
 }  // namespace

@@ -23,7 +23,10 @@ namespace {
 // the device); once per process, never finalised (hypre objects may outlive any one owner).
 void init_hypre() {
   static std::once_flag once;
-  std::call_once(once, [] { HYPRE_Init(); });
+  std::call_once(once, [] {
+    MpiSession::ensure();  // hypre runs on MPI: start a deferred MPI first
+    HYPRE_Init();
+  });
 }
 
 void check(HYPRE_Int code, const char* what) {

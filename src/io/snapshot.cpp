@@ -255,8 +255,11 @@ void write_snapshot(const std::string& path, const SnapshotInfo& info, const std
   const bool root = comm.root();
   check_space(path, levels, variables.size(), particles ? comm.sum(static_cast<std::int64_t>(particles->size())) : 0,
               info.parameters, comm);
+  // One rank writes through the POSIX driver (no MPI-IO, and no MPI start-up in a serial run);
+  // several write collectively through MPI-IO. The files are the same to a reader.
+  const bool parallel = comm.size() > 1;
   H5Id fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
-  H5Pset_fapl_mpio(fapl, comm.raw(), MPI_INFO_NULL);
+  if (parallel) H5Pset_fapl_mpio(fapl, comm.raw(), MPI_INFO_NULL);
   hid_t fid = -1;
   H5Id fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
   H5Pset_userblock(fcpl, kHeaderBytes);
@@ -269,7 +272,7 @@ void write_snapshot(const std::string& path, const SnapshotInfo& info, const std
   {
     H5Id file(fid, H5Fclose);
     H5Id xfer(H5Pcreate(H5P_DATASET_XFER), H5Pclose);
-    H5Pset_dxpl_mpio(xfer, H5FD_MPIO_COLLECTIVE);
+    if (parallel) H5Pset_dxpl_mpio(xfer, H5FD_MPIO_COLLECTIVE);
 
     const Geometry& g = info.geometry;
     attr_string(file, "code", "strata");

@@ -142,7 +142,7 @@ void Hierarchy::set_level(int l, std::unique_ptr<Level> level) {
     if (a.name != b.name || a.vector_component != b.vector_component)
       throw std::invalid_argument("Hierarchy::set_level: the level has other fields");
   }
-  if (level->comm().raw() != comm_.raw())
+  if (!level->comm().same_as(comm_))
     throw std::invalid_argument("Hierarchy::set_level: the level has another communicator");
   check_boxes(l, level->boxes());
 

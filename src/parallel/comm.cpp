@@ -3,62 +3,111 @@
 
 #include "strata/core/exact_sum.hpp"
 
+#include <cstdlib>
+
 namespace strata {
 
-MpiSession::MpiSession(int* argc, char*** argv) {
-  int initialised = 0;
+namespace {
+bool g_deferred = false;  // a when_needed session has not started MPI yet
+bool g_owned = false;     // a session started MPI (it finalises it)
+bool g_running = false;   // cached: MPI initialised and not finalised
+
+bool query_running() {
+  int initialised = 0, finalised = 0;
   MPI_Initialized(&initialised);
-  if (!initialised) {
-    MPI_Init(argc, argv);
-    owns_ = true;
+  MPI_Finalized(&finalised);
+  return initialised && !finalised;
+}
+}  // namespace
+
+bool MpiSession::launched() {
+  // Open MPI (mpirun, and srun through PMIx), MPICH/Hydra and Intel MPI (PMI).
+  for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE"})
+    if (std::getenv(name)) return true;
+  return false;
+}
+
+MpiSession::MpiSession(int* argc, char*** argv, Start start) {
+  if (query_running()) {
+    g_running = true;
+    return;
   }
+  if (start == Start::when_needed && !launched()) {
+    g_deferred = true;
+    return;
+  }
+  MPI_Init(argc, argv);
+  g_owned = g_running = true;
 }
 MpiSession::~MpiSession() {
-  int finalised = 0;
-  MPI_Finalized(&finalised);
-  if (owns_ && !finalised) MPI_Finalize();
+  g_deferred = false;
+  if (g_owned && query_running()) MPI_Finalize();
+  g_owned = g_running = false;
+}
+
+bool MpiSession::running() {
+  if (g_running) return true;
+  if (g_deferred) return false;  // nobody else starts MPI in a process whose session deferred it
+  return g_running = query_running();
+}
+
+void MpiSession::ensure() {
+  if (!g_deferred || running()) return;
+  g_deferred = false;
+  ::setenv("OMPI_MCA_ess_singleton_isolated", "1", 0);  // no orted daemon for a singleton (a user's setting wins)
+  MPI_Init(nullptr, nullptr);
+  g_owned = g_running = true;
 }
 
 int Comm::rank() const {
+  if (!MpiSession::running()) return 0;
   int r = 0;
   MPI_Comm_rank(comm_, &r);
   return r;
 }
 int Comm::size() const {
+  if (!MpiSession::running()) return 1;
   int s = 1;
   MPI_Comm_size(comm_, &s);
   return s;
 }
 double Comm::min(double v) const {
+  if (!MpiSession::running()) return v;
   double r = v;
   MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_MIN, comm_);
   return r;
 }
 double Comm::max(double v) const {
+  if (!MpiSession::running()) return v;
   double r = v;
   MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_MAX, comm_);
   return r;
 }
 double Comm::sum(double v) const {
+  if (!MpiSession::running()) return v;
   double r = v;
   MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_SUM, comm_);
   return r;
 }
 std::int64_t Comm::sum(std::int64_t v) const {
+  if (!MpiSession::running()) return v;
   std::int64_t r = v;
   MPI_Allreduce(&v, &r, 1, MPI_INT64_T, MPI_SUM, comm_);
   return r;
 }
 std::int64_t Comm::max(std::int64_t v) const {
+  if (!MpiSession::running()) return v;
   std::int64_t r = v;
   MPI_Allreduce(&v, &r, 1, MPI_INT64_T, MPI_MAX, comm_);
   return r;
 }
 void Comm::sum(std::vector<double>& values) const {
+  if (!MpiSession::running()) return;
   if (values.empty()) return;
   MPI_Allreduce(MPI_IN_PLACE, values.data(), static_cast<int>(values.size()), MPI_DOUBLE, MPI_SUM, comm_);
 }
 void Comm::sum(std::vector<std::int64_t>& values) const {
+  if (!MpiSession::running()) return;
   if (values.empty()) return;
   MPI_Allreduce(MPI_IN_PLACE, values.data(), static_cast<int>(values.size()), MPI_INT64_T, MPI_SUM, comm_);
 }
@@ -75,6 +124,7 @@ void Comm::sum(ExactSum& value) const {
     return o;
   }();
   value.normalise();
+  if (!MpiSession::running()) return;
   MPI_Allreduce(MPI_IN_PLACE, value.words(), ExactSum::kWords, MPI_INT64_T, op, comm_);
 }
 
@@ -102,18 +152,24 @@ std::vector<T> all_gather_values(const std::vector<T>& mine, MPI_Datatype type, 
 }
 }  // namespace
 std::vector<std::int64_t> Comm::all_gather(const std::vector<std::int64_t>& mine) const {
+  if (!MpiSession::running()) return mine;
   return all_gather_values(mine, MPI_INT64_T, comm_, size());
 }
 std::vector<double> Comm::all_gather(const std::vector<double>& mine) const {
+  if (!MpiSession::running()) return mine;
   return all_gather_values(mine, MPI_DOUBLE, comm_, size());
 }
 bool Comm::any(bool v) const {
+  if (!MpiSession::running()) return v;
   int in = v ? 1 : 0, out = 0;
   MPI_Allreduce(&in, &out, 1, MPI_INT, MPI_LOR, comm_);
   return out != 0;
 }
-void Comm::barrier() const { MPI_Barrier(comm_); }
+void Comm::barrier() const {
+  if (MpiSession::running()) MPI_Barrier(comm_);
+}
 std::string Comm::broadcast(const std::string& s, int from) const {
+  if (!MpiSession::running()) return s;
   long long n = static_cast<long long>(s.size());
   MPI_Bcast(&n, 1, MPI_LONG_LONG, from, comm_);
   std::string r = s;

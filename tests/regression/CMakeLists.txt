@@ -146,6 +146,11 @@ add_test(NAME mpi.evrard_ranks
 set_tests_properties(mpi.evrard_ranks PROPERTIES LABELS "mpi;regression" ENVIRONMENT
                      "${STRATA_MPI_ENV};STRATA_BITWISE_RANKS_ONLY=1;STRATA_BITWISE_CYCLES=5"
                      PROCESSORS 2 TIMEOUT ${timeout_600})
+# A serial run starts MPI only when the problem needs it (hydro: never), with mpirun -n 1's bits.
+add_test(NAME regression.serial_start
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/serial_start.sh $<TARGET_FILE:strata> ${PROJECT_SOURCE_DIR}/problems
+                 ${CMAKE_CURRENT_BINARY_DIR}/serial_start)
+set_tests_properties(regression.serial_start PROPERTIES LABELS "mpi;regression" ENVIRONMENT "${STRATA_MPI_ENV}")
 # Every problem file, two cycles on 1, 2 and 4 ranks (oversubscribed): identical snapshots, tolerance 0.
 add_test(NAME mpi.all_problems_ranks
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/all_problems_ranks.sh $<TARGET_FILE:strata> ${PROJECT_SOURCE_DIR}/problems

@@ -12,16 +12,28 @@ namespace strata {
 
 class ExactSum;
 
-// Initialises MPI (if nobody has) for the lifetime of the object.
+// Initialises MPI (if nobody has) for the lifetime of the object, and finalises what it started.
+//   Start::now          MPI_Init at once (tests, tools).
+//   Start::when_needed  for a process started by a launcher (mpirun, srun: PMIx/PMI variables in the
+//                       environment), at once; otherwise (a serial `strata run`) only when a
+//                       communicator is first handed to MPI or a library (Comm::raw(): FFTW, hypre,
+//                       MPI-IO, messages). Until then a Comm is one rank and its collectives are the
+//                       identity, so a serial hydro run never pays Open MPI's start-up; when MPI does
+//                       start, it starts as an isolated singleton (no daemon).
 class MpiSession {
  public:
-  MpiSession(int* argc, char*** argv);
+  enum class Start { now, when_needed };
+  MpiSession(int* argc, char*** argv, Start start = Start::now);
   ~MpiSession();
   MpiSession(const MpiSession&) = delete;
   MpiSession& operator=(const MpiSession&) = delete;
 
- private:
-  bool owns_ = false;
+  // Whether MPI is running (initialised and not finalised).
+  static bool running();
+  // Starts MPI now if a when_needed session deferred it (no-op otherwise).
+  static void ensure();
+  // Whether this process was started by an MPI launcher (its environment says so).
+  static bool launched();
 };
 
 class Comm {
@@ -30,7 +42,13 @@ class Comm {
   explicit Comm(MPI_Comm c) : comm_(c) {}
   static Comm world() { return Comm(MPI_COMM_WORLD); }
 
-  MPI_Comm raw() const { return comm_; }
+  // The communicator for a call into MPI or an MPI library: starts a deferred MPI first.
+  MPI_Comm raw() const {
+    MpiSession::ensure();
+    return comm_;
+  }
+  // Whether two wrappers name the same communicator (never starts MPI).
+  bool same_as(const Comm& other) const { return comm_ == other.comm_; }
   int rank() const;
   int size() const;
   bool root() const { return rank() == 0; }
