@@ -18,7 +18,9 @@ struct ReconPPM {
   // Flattening of cell j reads p and u at j ± 2 for itself and its upwind neighbour: j ± 3, and the
   // first interface needs cell first − 1.
   static constexpr int ghosts = 4;
-  static constexpr int kChunk = 64;
+  // A pencil of 64 cells has 65 interfaces: one chunk. (With 64 the 65th interface was a chunk of
+  // its own, every loop of it a scalar remainder.)
+  static constexpr int kChunk = 72;
 
   // CW84's parameters for a γ-law gas: contact steepening (eqs. 1.16–1.17, and the pressure test
   // with K0) and flattening (Appendix: ω1, ω2, ε).
@@ -28,7 +30,11 @@ struct ReconPPM {
   // Interface m lies between cells m−1 and m; fills left/right states for m in [first, last].
   static inline void reconstruct(const PencilView& w, int first, int last, const ReconContext& ctx, PencilView& left,
                                  PencilView& right) {
-    for (int m0 = first; m0 <= last; m0 += kChunk) chunk(w, m0, std::min(m0 + kChunk, last + 1), ctx, left, right);
+    // Chunks of equal length (each interface's states depend on its stencil alone, not on the chunking).
+    const int count = last - first + 1;
+    const int chunks = (count + kChunk - 1) / kChunk;
+    const int size = (count + chunks - 1) / chunks;
+    for (int m0 = first; m0 <= last; m0 += size) chunk(w, m0, std::min(m0 + size, last + 1), ctx, left, right);
   }
 
  private:
