@@ -82,6 +82,43 @@ inline void flux_weight_bounds(const double* __restrict wr, const double* __rest
   }
 }
 
+// Conserved -> primitive along one pencil of plen cells from n0 (ghosts included), and E. The
+// pencil buffers never alias the fields (restrict); with Unit (an x pencil) the loop is a vector loop.
+template <bool Unit>
+inline void pencil_primitives(const double* __restrict rho, const double* __restrict mn, const double* __restrict m1,
+                              const double* __restrict m2, const double* __restrict en, Index n0, Index stride, int plen,
+                              double gm1, double* __restrict wr, double* __restrict wv, double* __restrict w1,
+                              double* __restrict w2, double* __restrict wp, double* __restrict ep) {
+  for (int m = 0; m < plen; ++m) {
+    const Index n = n0 + m * (Unit ? 1 : stride);
+    const double d = rho[n];
+    const double inv = 1.0 / d;
+    const double vn = mn[n] * inv, v1 = m1[n] * inv, v2 = m2[n] * inv;
+    wr[m] = d;
+    wv[m] = vn;
+    w1[m] = v1;
+    w2[m] = v2;
+    wp[m] = gm1 * (en[n] - 0.5 * d * (vn * vn + v1 * v1 + v2 * v2));
+    ep[m] = en[n];
+  }
+}
+
+// Conservative update U_i -= Δt/Δx (F_{i+1/2} − F_{i−1/2}) of cells m0 … m1−1 of one pencil.
+template <bool Unit>
+inline void pencil_update(double* __restrict rho, double* __restrict mn, double* __restrict m1, double* __restrict m2,
+                          double* __restrict en, Index n0, Index stride, int m0, int m1_end, double dtdx,
+                          const double* __restrict fr, const double* __restrict fv, const double* __restrict f1,
+                          const double* __restrict f2, const double* __restrict fe) {
+  for (int m = m0; m < m1_end; ++m) {
+    const Index n = n0 + m * (Unit ? 1 : stride);
+    rho[n] -= dtdx * (fr[m + 1] - fr[m]);
+    mn[n] -= dtdx * (fv[m + 1] - fv[m]);
+    m1[n] -= dtdx * (f1[m + 1] - f1[m]);
+    m2[n] -= dtdx * (f2[m + 1] - f2[m]);
+    en[n] -= dtdx * (fe[m + 1] - fe[m]);
+  }
+}
+
 template <class Recon, class Solver>
 void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConfig& config, SweepScratch& scratch) {
   const ArrayLayout& layout = u.layout();
@@ -126,18 +163,10 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
     double* wp = w.var[kP];
     scratch.pencil_energy.resize(static_cast<std::size_t>(plen));
     double* ep = scratch.pencil_energy.data();
-    for (int m = 0; m < plen; ++m) {
-      const Index n = n0 + m * stride;
-      const double d = rho[n];
-      const double inv = 1.0 / d;
-      const double vn = mn[n] * inv, v1 = m1[n] * inv, v2 = m2[n] * inv;
-      wr[m] = d;
-      wv[m] = vn;
-      w1[m] = v1;
-      w2[m] = v2;
-      wp[m] = gm1 * (en[n] - 0.5 * d * (vn * vn + v1 * v1 + v2 * v2));
-      ep[m] = en[n];
-    }
+    if (stride == 1)
+      pencil_primitives<true>(rho, mn, m1, m2, en, n0, stride, plen, gm1, wr, wv, w1, w2, wp, ep);
+    else
+      pencil_primitives<false>(rho, mn, m1, m2, en, n0, stride, plen, gm1, wr, wv, w1, w2, wp, ep);
     if (dual) {
       // Where E − ρv²/2 is a small fraction of E, the pressure comes from ρe (Bryan et al. 1995).
       const double* ei = u.field(kNumBaseFields);
@@ -334,14 +363,10 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
     }
 
     // Conservative update U_i -= Δt/Δx (F_{i+1/2} − F_{i−1/2}).
-    for (int m = ng; m < ng + len; ++m) {
-      const Index n = n0 + m * stride;
-      rho[n] -= dtdx * (fr[m + 1] - fr[m]);
-      mn[n] -= dtdx * (fv[m + 1] - fv[m]);
-      m1[n] -= dtdx * (f1[m + 1] - f1[m]);
-      m2[n] -= dtdx * (f2[m + 1] - f2[m]);
-      en[n] -= dtdx * (fe[m + 1] - fe[m]);
-    }
+    if (stride == 1)
+      pencil_update<true>(rho, mn, m1, m2, en, n0, stride, ng, ng + len, dtdx, fr, fv, f1, f2, fe);
+    else
+      pencil_update<false>(rho, mn, m1, m2, en, n0, stride, ng, ng + len, dtdx, fr, fv, f1, f2, fe);
     for (int q = 0; q < num_extra; ++q) {
       double* a = u.field(first_extra + q);
       const double* f = flux.var[kPencilBase + q];
