@@ -44,6 +44,46 @@ HYPRE_StructSolver solver_of(void* p) { return static_cast<HYPRE_StructSolver>(p
 // Stencil entry of the neighbour in direction (hypre dimension q, side): 0 is the centre.
 int entry_of(int q, int side) { return 1 + 2 * q + side; }
 
+// The boxes of hypre's grid: the rank's patch boxes with every two whose union is a box joined
+// (faces that abut with the same cross-section), repeatedly, so hypre sees fewer, larger boxes.
+// hypre's costs grow with the number of grid boxes (each level of a PFMG hierarchy loops over
+// them, their neighbour lists and communication packages are built per box, and setting a box of
+// values searches the grid's boxes): with the level unions of cosmological runs (hundreds of
+// patches of a few hundred cells) the set-up and every cycle cost much more than with the joined
+// boxes. The grid's cells are the same. `members[g]`: the patch slots (into `boxes`) of grid box g.
+std::vector<Box> joined_boxes(const std::vector<Box>& patches, std::vector<std::vector<std::size_t>>& members) {
+  std::vector<Box> boxes = patches;
+  members.assign(boxes.size(), {});
+  for (std::size_t s = 0; s < boxes.size(); ++s) members[s] = {s};
+  // The index of a box whose lower face in d abuts the upper face of box a exactly, or npos.
+  const auto partner = [&](std::size_t a, int d) {
+    const Box& lower = boxes[a];
+    for (std::size_t b = 0; b < boxes.size(); ++b) {
+      const Box& upper = boxes[b];
+      bool same = b != a && lower.hi[d] + 1 == upper.lo[d];
+      for (int e = 0; e < 3 && same; ++e)
+        if (e != d) same = lower.lo[e] == upper.lo[e] && lower.hi[e] == upper.hi[e];
+      if (same) return b;
+    }
+    return std::string::npos;
+  };
+  bool joined = true;
+  while (joined) {
+    joined = false;
+    for (int d = 0; d < 3; ++d)
+      for (std::size_t a = 0; a < boxes.size(); ++a)
+        for (std::size_t b = partner(a, d); b != std::string::npos; b = partner(a, d)) {
+          boxes[a].hi[d] = boxes[b].hi[d];
+          members[a].insert(members[a].end(), members[b].begin(), members[b].end());
+          boxes.erase(boxes.begin() + static_cast<std::ptrdiff_t>(b));
+          members.erase(members.begin() + static_cast<std::ptrdiff_t>(b));
+          if (b < a) --a;
+          joined = true;
+        }
+  }
+  return boxes;
+}
+
 }  // namespace
 
 void PoissonMG::to_hypre(const Box& b, int* lower, int* upper) const {
@@ -74,14 +114,8 @@ PoissonMG::PoissonMG(const Level& level, PoissonMGOptions options) : options_(op
   // found only through a non-zero periodic shift makes the hypre grid periodic in that dimension.
   const Box& domain = level.domain();
   const std::vector<IntVect> shifts = periodic_shifts(g, domain);
-  std::vector<Box> images;
-  std::vector<IntVect> image_shift;
-  for (const Box& b : level.boxes())
-    for (const IntVect& s : shifts) {
-      images.push_back(b.shifted(s));
-      image_shift.push_back(s);
-    }
   std::array<bool, 3> wraps{false, false, false};
+  std::vector<int> near;
   Index offset = 0;
   for (int p : level.local_patches()) {
     const Box& box = level.box(p);
@@ -94,13 +128,17 @@ PoissonMG::PoissonMG(const Level& level, PoissonMGOptions options) : options_(op
       for (int side = 0; side < 2; ++side) {
         Box layer = box;
         layer.lo[d] = layer.hi[d] = side == 0 ? box.lo[d] - 1 : box.hi[d] + 1;
+        // The patches and images meeting the layer, through the level's box index (a search of
+        // every image of every patch was O(P²) per level, a tenth of the set-up at 250 patches).
         std::vector<Box> cover;
-        for (std::size_t n = 0; n < images.size(); ++n)
-          if (images[n].intersects(layer)) {
-            cover.push_back(images[n]);
+        for (const IntVect& s : shifts) {
+          level.box_index().query(layer.shifted(IntVect{0, 0, 0} - s), near);
+          for (int q : near) {
+            cover.push_back(level.box(q).shifted(s));
             for (int e = 0; e < 3; ++e)
-              if (image_shift[n][e] != 0) wraps[static_cast<std::size_t>(e)] = true;
+              if (s[e] != 0) wraps[static_cast<std::size_t>(e)] = true;
           }
+        }
         IntVect back{0, 0, 0};
         back[d] = side == 0 ? 1 : -1;
         for (const Box& open : subtract_boxes(layer, cover)) faces.push_back({q, side, open.shifted(back)});
@@ -120,7 +158,8 @@ PoissonMG::PoissonMG(const Level& level, PoissonMGOptions options) : options_(op
   check(HYPRE_StructGridCreate(mpi, ndim_, &grid), "GridCreate");
   grid_ = grid;
   int lower[3], upper[3];
-  for (const Box& b : local_boxes_) {
+  grid_boxes_ = joined_boxes(local_boxes_, grid_members_);
+  for (const Box& b : grid_boxes_) {
     to_hypre(b, lower, upper);
     check(HYPRE_StructGridSetExtents(grid, lower, upper), "GridSetExtents");
   }
@@ -250,20 +289,63 @@ double PoissonMG::dot(const std::vector<double>& a, const std::vector<double>& b
   return total.value();
 }
 
+void PoissonMG::pack(const std::vector<double>& v, std::size_t g) const {
+  // The member patches' segments of v (each its box x fastest) into grid box g's order.
+  const Box& box = grid_boxes_[g];
+  pack_.resize(static_cast<std::size_t>(box.cells()));
+  const Index gy = box.length(0), gz = box.length(0) * box.length(1);
+  for (std::size_t s : grid_members_[g]) {
+    const Box& b = local_boxes_[s];
+    const double* from = v.data() + local_offsets_[s];
+    const auto row = static_cast<std::size_t>(b.length(0));
+    for (Index k = b.lo[2]; k <= b.hi[2]; ++k)
+      for (Index j = b.lo[1]; j <= b.hi[1]; ++j, from += row)
+        std::copy(from, from + row, pack_.begin() + ((b.lo[0] - box.lo[0]) + gy * (j - box.lo[1]) + gz * (k - box.lo[2])));
+  }
+}
+
+void PoissonMG::unpack(std::size_t g, std::vector<double>& v) const {
+  const Box& box = grid_boxes_[g];
+  const Index gy = box.length(0), gz = box.length(0) * box.length(1);
+  for (std::size_t s : grid_members_[g]) {
+    const Box& b = local_boxes_[s];
+    double* to = v.data() + local_offsets_[s];
+    const auto row = static_cast<std::size_t>(b.length(0));
+    for (Index k = b.lo[2]; k <= b.hi[2]; ++k)
+      for (Index j = b.lo[1]; j <= b.hi[1]; ++j, to += row) {
+        const auto at = pack_.begin() + ((b.lo[0] - box.lo[0]) + gy * (j - box.lo[1]) + gz * (k - box.lo[2]));
+        std::copy(at, at + static_cast<std::ptrdiff_t>(row), to);
+      }
+  }
+}
+
 void PoissonMG::to_hypre_vector(const std::vector<double>& v, void* h) const {
   int lower[3], upper[3];
-  for (std::size_t s = 0; s < local_boxes_.size(); ++s) {
-    to_hypre(local_boxes_[s], lower, upper);
-    HYPRE_StructVectorSetBoxValues(vector_of(h), lower, upper, const_cast<double*>(v.data() + local_offsets_[s]));
+  for (std::size_t g = 0; g < grid_boxes_.size(); ++g) {
+    to_hypre(grid_boxes_[g], lower, upper);
+    const std::vector<std::size_t>& members = grid_members_[g];
+    if (members.size() == 1) {
+      HYPRE_StructVectorSetBoxValues(vector_of(h), lower, upper, const_cast<double*>(v.data() + local_offsets_[members[0]]));
+      continue;
+    }
+    pack(v, g);
+    HYPRE_StructVectorSetBoxValues(vector_of(h), lower, upper, pack_.data());
   }
   HYPRE_StructVectorAssemble(vector_of(h));
 }
 
 void PoissonMG::from_hypre_vector(void* h, std::vector<double>& v) const {
   int lower[3], upper[3];
-  for (std::size_t s = 0; s < local_boxes_.size(); ++s) {
-    to_hypre(local_boxes_[s], lower, upper);
-    HYPRE_StructVectorGetBoxValues(vector_of(h), lower, upper, v.data() + local_offsets_[s]);
+  for (std::size_t g = 0; g < grid_boxes_.size(); ++g) {
+    to_hypre(grid_boxes_[g], lower, upper);
+    const std::vector<std::size_t>& members = grid_members_[g];
+    if (members.size() == 1) {
+      HYPRE_StructVectorGetBoxValues(vector_of(h), lower, upper, v.data() + local_offsets_[members[0]]);
+      continue;
+    }
+    pack_.resize(static_cast<std::size_t>(grid_boxes_[g].cells()));
+    HYPRE_StructVectorGetBoxValues(vector_of(h), lower, upper, pack_.data());
+    unpack(g, v);
   }
 }
 

@@ -90,6 +90,8 @@ class PoissonMG {
   // order of hypre's box values), in local_boxes_ order.
   double dot(const std::vector<double>& a, const std::vector<double>& b) const;  // reproducible, collective
   void to_hypre_vector(const std::vector<double>& v, void* h) const;
+  void pack(const std::vector<double>& v, std::size_t g) const;    // v's cells of grid box g into pack_
+  void unpack(std::size_t g, std::vector<double>& v) const;        // and back
   void from_hypre_vector(void* h, std::vector<double>& v) const;
   void apply(const std::vector<double>& in, std::vector<double>& out);     // out = A in
   void precondition(const std::vector<double>& in, std::vector<double>& out);  // out = one V-cycle on A out = in
@@ -106,6 +108,11 @@ class PoissonMG {
   std::vector<double> b_local_, x_local_, r_local_, p_local_, w_local_;  // the Krylov vectors
   std::vector<std::vector<DirichletFace>> faces_;  // per local patch
   std::vector<double> buffer_;
+  // hypre's grid boxes: the local patch boxes joined where two make a box (see joined_boxes), and
+  // the patch slots each is made of; the vectors go to and from hypre per grid box.
+  std::vector<Box> grid_boxes_;
+  std::vector<std::vector<std::size_t>> grid_members_;
+  mutable std::vector<double> pack_;
   void* grid_ = nullptr;  // hypre handles (opaque here so the header needs no hypre)
   void* stencil_ = nullptr;
   void* matrix_ = nullptr;
