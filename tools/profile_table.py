@@ -9,7 +9,10 @@ usage: /usr/bin/python3 tools/profile_table.py [--cycles N] [--ranks R] [--bench
 
 --cycles 0 runs each problem to its end; --ranks R runs it under mpirun; --bench adds the wall time
 and the whole-run cell updates per second (profile.json's cell_updates over wall_seconds) as the
-first columns (tools/bench_cosmology.sh).
+first columns, and after the shares the counts that do not depend on the machine's load: the
+refined-level multigrid solves and their mean iterations (the run's "multigrid:" summary line),
+the hypre set-ups (calls of gravity_setup) and the level rebuilds (calls of regrid_rebuild)
+(tools/bench_cosmology.sh).
 
 Shares are of the evolution: the sum of the timed operators less set-up (`initialise`) and
 snapshots (`output`), each operator counted once (hydro_sweep_x/y/z are parts of hydro_sweeps
@@ -76,11 +79,14 @@ def main(argv=None):
     a = ap.parse_args(argv)
     problems = a.problems or sorted(glob.glob(os.path.join(os.path.dirname(__file__), "..", "problems", "*", "*.toml")))
     header = (["wall s", "cell updates/s"] if a.bench else []) + [g for g, _ in GROUPS] + ["bytes/cell"]
+    if a.bench:
+        header += ["MG solves", "MG its/solve", "hypre set-ups", "rebuilds"]
     print("| problem | cycles | " + " | ".join(header) + " | skips |")
     print("|" + " --- |" * (len(header) + 3))
     for path in problems:
         with tempfile.TemporaryDirectory() as out:
-            cmd = [a.strata, "run", path, "--quiet", "--profile", "--output", out]
+            # --bench reads the run's summary (the multigrid line), so it is not quiet.
+            cmd = [a.strata, "run", path] + ([] if a.bench else ["--quiet"]) + ["--profile", "--output", out]
             if a.cycles > 0:
                 cmd += ["--set", "time.max_cycles=%d" % a.cycles]
             if a.ranks > 1:
@@ -111,6 +117,14 @@ def main(argv=None):
         mem = prof["memory"]
         # (the busiest rank's peak times the ranks: exact on 1 rank, an upper bound on more)
         cells.append("%.0f" % (mem["peak_bytes"] * prof["ranks"] / max(prof["cells"], 1)))
+        if a.bench:
+            solves, its = "0", "—"
+            for line in run.stdout.splitlines():
+                if line.startswith("multigrid:"):  # "multigrid: N level solves, X iterations on average, ..."
+                    words = line.split()
+                    solves, its = words[1], words[4]
+            calls = lambda n: str(ops[n]["calls"]) if n in ops else "0"
+            cells += [solves, its, calls("gravity_setup"), calls("regrid_rebuild")]
         skips, _ = check_of(a.strata, path)
         name = os.path.relpath(path, os.path.join(os.path.dirname(__file__), "..", "problems"))
         print("| %s | %d | %s | %s |" % (name, prof["cycles"], " | ".join(cells), ", ".join(skips)), flush=True)
