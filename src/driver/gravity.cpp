@@ -247,7 +247,14 @@ void Simulation::update_gravity(int l, double alpha, double a, double t_solve) {
       }
     }
     if (particles_ && l == 0) deposit_plan_->deposit(glevel, kPoissonSource, *particles_, gravity::DepositMode::Add);
-    else if (particles_) gravity::deposit(glevel, kPoissonSource, *particles_, deposit_kernel_, gravity::DepositMode::Add);
+    else if (particles_) {
+      // The plan (patch look-ups, halo, fold) depends on the patches alone: kept while they stay.
+      const auto ul = static_cast<std::size_t>(l);
+      if (level_deposit_plans_.size() <= ul) level_deposit_plans_.resize(ul + 1);
+      std::unique_ptr<gravity::DepositPlan>& plan = level_deposit_plans_[ul];
+      if (!plan || !plan->matches(glevel)) plan = std::make_unique<gravity::DepositPlan>(glevel, deposit_kernel_);
+      plan->deposit(glevel, kPoissonSource, *particles_, gravity::DepositMode::Add);
+    }
     if (shifted)
       for (int d = 0; d < 3; ++d) {
         std::span<double> x = particles_->position(d);

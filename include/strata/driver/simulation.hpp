@@ -286,9 +286,11 @@ class Simulation {
   std::unique_ptr<PoissonFFT> poisson_;
   std::vector<std::unique_ptr<PoissonMG>> level_poisson_;  // [l], l >= 1
   PoissonMGOptions mg_options_;
-  bool mg_warm_start_ = true;  // gravity.multigrid_guess = "previous"
+  bool mg_warm_start_ = true;  // gravity.multigrid_guess = "previous" or "extrapolated"
   double mean_source_ = 0.0;  // periodic: the root's mean density, removed on refined levels too
   std::unique_ptr<gravity::DepositPlan> deposit_plan_;
+  // [l], l >= 1: each refined level's deposit plan, built again only when its patches change.
+  std::vector<std::unique_ptr<gravity::DepositPlan>> level_deposit_plans_;
   std::unique_ptr<Particles> particles_;  // null without particles
   std::array<std::vector<double>, 3> particle_accel_;  // g per particle (its level's field at its time)
   std::array<int, 3> accel_attribute_{-1, -1, -1};      // the attributes g travels in through migration
