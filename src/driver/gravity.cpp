@@ -90,6 +90,11 @@ namespace strata {
 
 using namespace hydro;
 
+namespace {
+// The gravity field after the accelerations: ∂φ/∂t of the last step (multigrid_guess = "extrapolated").
+constexpr int kPotentialRate = Simulation::kAcceleration + 3;
+}  // namespace
+
 void Simulation::setup_gravity() {
   const std::string bc = params_.get_string("gravity.boundary");
   // Cosmological code units have 4πG = 1 (cosmology/units.hpp).
@@ -100,7 +105,8 @@ void Simulation::setup_gravity() {
   rebuild_energy_registers(1);
   gradient_order_ = params_.get_int("gravity.gradient_order") == 4 ? GradientOrder::Fourth : GradientOrder::Second;
   mg_options_.tolerance = params_.get_real("gravity.multigrid_tolerance");
-  mg_warm_start_ = params_.get_string("gravity.multigrid_guess") == "previous";
+  const std::string& guess = params_.get_string("gravity.multigrid_guess");
+  mg_warm_start_ = guess != "zero";
   // Across inflow faces (whose rule is the problem's gas state) the potential's ghosts are copies.
   Geometry g = geometry_;
   for (auto& faces : g.boundary)
@@ -110,6 +116,10 @@ void Simulation::setup_gravity() {
   std::vector<FieldInfo> fields = {{"potential", -1, "gravity.potential"}, {"poisson_source", -1, "gravity.density"},
                                    {"acceleration_x", 0, "gravity.acceleration"}, {"acceleration_y", 1, "gravity.acceleration"},
                                    {"acceleration_z", 2, "gravity.acceleration"}};
+  // With multigrid_guess = "extrapolated", each level's ∂φ/∂t over its last step (kPotentialRate):
+  // a field, so a rebuilt level takes it from the old level and the parent like φ itself, and
+  // checkpoints carry it (a restart extrapolates as the run would have).
+  if (guess == "extrapolated") fields.push_back({"potential_rate", -1, "gravity.potential"});
   gravity_ = std::make_unique<Hierarchy>(g, params_.get_int("amr.refinement_ratio"), std::move(fields), width,
                                          root().boxes(), comm_, &memory_);
   if (gravity_->level(0).owner() != root().owner()) throw std::logic_error("gravity: root patches distributed differently");
@@ -288,8 +298,19 @@ void Simulation::update_gravity(int l, double alpha, double a, double t_solve) {
       rhs.push_back(&w);
       phi.push_back(&w);
     }
+    // Extrapolation in time of the refined levels' first guesses (gravity.multigrid_guess =
+    // "extrapolated"): over a step of level l, t_n → t_n+1 = t_solve, φ(t_n+1) ≈ φ(t_n) +
+    // Δt ∂φ/∂t with the rate of the level's last step, (φ(t_n) − φ(t_n−1)) / Δt_n−1, an O(Δt²)
+    // guess where φ itself is O(Δt). The root keeps its rate too (a new level's is interpolated
+    // from its parent's). A solve at the level's own time (a rebuilt level's first) leaves it.
+    const double span = gravity_->num_fields() > kPotentialRate && std::isfinite(t_solve) && clock_.size() > static_cast<std::size_t>(l)
+                            ? t_solve - clock_.time(l)
+                            : 0.0;
     if (l == 0) {
       ScopedTimer fft(timers_, "gravity_poisson_fft");
+      if (span > 0.0)
+        for (FieldSet* w : phi)
+          for_each_cell(w->interior(), [&](Index i, Index j, Index k) { (*w)(kPotentialRate, i, j, k) = (*w)(kPotential, i, j, k); });
       poisson_->solve(rhs, kPoissonSource, phi, kPotential);
     } else {
       ScopedTimer mg(timers_, "gravity_poisson_mg");
@@ -300,6 +321,18 @@ void Simulation::update_gravity(int l, double alpha, double a, double t_solve) {
       if (!mg_warm_start_)
         for (FieldSet* w : phi)
           for_each_cell(w->interior(), [&](Index i, Index j, Index k) { (*w)(kPotential, i, j, k) = 0.0; });
+      if (span > 0.0)
+        // The guess φ + span ∂φ/∂t; the rate field keeps φ of the last solve meanwhile.
+        for (FieldSet* w : phi) {
+          double* f = w->field(kPotential);
+          double* rate = w->field(kPotentialRate);
+          for_each_cell(w->interior(), [&](Index i, Index j, Index k) {
+            const Index n = w->layout().index(i, j, k);
+            const double last = f[n];
+            f[n] = last + span * rate[n];
+            rate[n] = last;
+          });
+        }
       const PoissonMGResult r = level_poisson_[static_cast<std::size_t>(l)]->solve(rhs, kPoissonSource, phi, kPotential);
       ++mg_solves_;
       mg_iterations_ += r.iterations;
@@ -307,6 +340,17 @@ void Simulation::update_gravity(int l, double alpha, double a, double t_solve) {
       if (!r.converged)
         log::warning(log::format("gravity: level ", l, " multigrid stopped at relative residual ", r.relative_residual,
                                  " after ", r.iterations, " iterations"));
+    }
+    if (span > 0.0) {
+      const double inv_span = 1.0 / span;
+      for (FieldSet* w : phi) {
+        const double* f = w->field(kPotential);
+        double* rate = w->field(kPotentialRate);
+        for_each_cell(w->interior(), [&](Index i, Index j, Index k) {
+          const Index n = w->layout().index(i, j, k);
+          rate[n] = (f[n] - rate[n]) * inv_span;
+        });
+      }
     }
   }
   {
@@ -742,6 +786,14 @@ void Simulation::restore_gravity(const io::SnapshotData& data, const std::string
     for (int f = 0; f < gravity_->num_fields(); ++f) {
       const std::string name = "gravity_" + gravity_->fields()[static_cast<std::size_t>(f)].name;
       auto it = level.fields.find(name);
+      if (it == level.fields.end() && f == kPotentialRate) {
+        // A checkpoint of a run without the extrapolated guess: the first steps start from φ.
+        for (int p : target.local_patches()) {
+          FieldSet& w = target.data(p);
+          std::fill(w.field(f), w.field(f) + w.field_size(), 0.0);
+        }
+        continue;
+      }
       if (it == level.fields.end()) throw InputError(checkpoint + ": has no dataset " + name + " (a run without gravity?)");
       for (int p : target.local_patches()) io::copy_dataset(level, it->second, target.box(p), target.data(p), f);
     }

@@ -141,7 +141,8 @@ ParamSchema build_schema() {
                  check_range(1e-14, 1e-2)));
   s.declare(spec("gravity.multigrid_guess", T::String, V{std::string("previous")},
                  "refined levels: the solve's first guess, the level's last potential (a rebuilt level's from the old "
-                 "level and its parent) or zero (a cold start)", -1, {"previous", "zero"}));
+                 "level and its parent), that potential extrapolated in time with its rate over the level's last step, "
+                 "or zero (a cold start)", -1, {"previous", "extrapolated", "zero"}));
   s.declare(spec("gravity.energy_source", T::String, V{std::string("kinetic")},
                  "gas energy source of gravity: kinetic (E changes by the kick's kinetic energy change, rho v.g at "
                  "cell centres) or mass_flux (-F.grad(phi) at the faces with the hydro mass fluxes F and phi averaged "
