@@ -11,6 +11,7 @@
 #include <string>
 
 #include "strata/core/error.hpp"
+#include "strata/parallel/comm.hpp"
 
 namespace strata::cosmology {
 
@@ -124,6 +125,7 @@ class SlabFft {
     for (int r = 1; r < ranks_; ++r)
       rd[static_cast<std::size_t>(r)] = rd[static_cast<std::size_t>(r) - 1] + rc[static_cast<std::size_t>(r) - 1];
     std::vector<cplx> recv(in.size());
+    Comm(comm_).count_all_to_all(sc.data(), sizeof(double));
     MPI_Alltoallv(send.data(), sc.data(), sd.data(), MPI_DOUBLE, recv.data(), rc.data(), rd.data(), MPI_DOUBLE, comm_);
     pos = 0;
     for (int r = 0; r < ranks_; ++r) {

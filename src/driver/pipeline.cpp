@@ -1,6 +1,8 @@
 // The operator pipeline of a run, from its parameters, and the profile of a finished run.
 #include "strata/driver/pipeline.hpp"
 
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <cstdio>
 
@@ -170,6 +172,29 @@ std::string profile_json(const Simulation& sim) {
                 comm.size(), MpiSession::running() ? "true" : "false", sim.cycle(), sim.num_levels(), (long long)cells, sim.cell_updates(),
                 comm.max(sim.wall_seconds_so_far()));
   s += buf;
+  {
+    // Traffic, read before the reductions below add their own collectives; the replicated hierarchy's
+    // metadata; the resident peak (getrusage).
+    const Traffic t = traffic();
+    long long patches = 0;
+    for (int l = 0; l < sim.num_levels(); ++l) patches += sim.hierarchy().level(l).num_patches();
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    const double resident = 1024.0 * static_cast<double>(usage.ru_maxrss);
+    const double n = comm.size();
+    std::snprintf(buf, sizeof buf,
+                  "  \"traffic\": {\"messages_max\": %.17g, \"messages_mean\": %.17g, \"bytes_max\": %.17g, "
+                  "\"bytes_mean\": %.17g, \"collectives\": %lld},\n",
+                  comm.max(double(t.messages)), comm.sum(double(t.messages)) / n, comm.max(double(t.bytes)),
+                  comm.sum(double(t.bytes)) / n, static_cast<long long>(t.collectives));
+    s += buf;
+    std::snprintf(buf, sizeof buf,
+                  "  \"patches\": %lld,\n  \"metadata_bytes_per_rank\": %.17g,\n  \"resident_peak_bytes_max\": %.17g,\n"
+                  "  \"resident_peak_bytes_mean\": %.17g,\n",
+                  patches, double(patches) * double(Hierarchy::metadata_bytes_per_patch()), comm.max(resident),
+                  comm.sum(resident) / n);
+    s += buf;
+  }
   s += "  \"operators\": {\n";
   const auto& ops = known_operators();
   for (std::size_t n = 0; n < ops.size(); ++n) {

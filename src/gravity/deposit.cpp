@@ -262,6 +262,7 @@ void DepositPlan::deposit(Level& level, int field, const Particles& particles, D
     for (int r = 0; r < nranks; ++r)
       send_count[static_cast<std::size_t>(r)] = static_cast<int>(outgoing[static_cast<std::size_t>(r)].size());
     MPI_Alltoall(send_count.data(), 1, MPI_INT, recv_count.data(), 1, MPI_INT, comm.raw());
+    comm.count_all_to_all(send_count.data(), sizeof(double));
     std::vector<int> send_offset(static_cast<std::size_t>(nranks) + 1, 0), recv_offset(static_cast<std::size_t>(nranks) + 1, 0);
     std::partial_sum(send_count.begin(), send_count.end(), send_offset.begin() + 1);
     std::partial_sum(recv_count.begin(), recv_count.end(), recv_offset.begin() + 1);

@@ -114,6 +114,7 @@ void SlabTransfer::to_slab(const std::vector<ConstPatchArray>& patches, const Sl
     const ConstPatchArray& f = patches[static_cast<std::size_t>(piece.slot)];
     pack_region(*f.layout, f.data, piece.region, send_buf_.data() + piece.offset);
   }
+  Comm(comm_).count_all_to_all(send_counts_.data(), sizeof(double));
   MPI_Alltoallv(send_buf_.data(), send_counts_.data(), send_displs_.data(), MPI_DOUBLE, recv_buf_.data(),
                 recv_counts_.data(), recv_displs_.data(), MPI_DOUBLE, comm_);
   for (const Piece& piece : recv_) slab_rows(slab, piece.region, recv_buf_.data() + piece.offset, false);
@@ -131,6 +132,7 @@ void SlabTransfer::to_patches(const SlabView& slab, const std::vector<PatchArray
   if (patches.size() != local_boxes_.size())
     throw std::invalid_argument("SlabTransfer::to_patches: one array per local patch");
   for (const Piece& piece : recv_) slab_rows(slab, piece.region, recv_buf_.data() + piece.offset, true);
+  Comm(comm_).count_all_to_all(recv_counts_.data(), sizeof(double));
   MPI_Alltoallv(recv_buf_.data(), recv_counts_.data(), recv_displs_.data(), MPI_DOUBLE, send_buf_.data(),
                 send_counts_.data(), send_displs_.data(), MPI_DOUBLE, comm_);
   for (const Piece& piece : send_) {

@@ -59,6 +59,22 @@ void MpiSession::ensure() {
   g_owned = g_running = true;
 }
 
+Traffic& traffic() {
+  static Traffic t;
+  return t;
+}
+
+void Comm::count_all_to_all(const int* counts, std::size_t bytes_each) const {
+  const int me = rank(), n = size();
+  Traffic& t = traffic();
+  ++t.collectives;
+  for (int r = 0; r < n; ++r)
+    if (r != me && counts[r] > 0) {
+      ++t.messages;
+      t.bytes += static_cast<std::int64_t>(counts[r]) * static_cast<std::int64_t>(bytes_each);
+    }
+}
+
 int Comm::rank() const {
   if (!MpiSession::running()) return 0;
   int r = 0;
@@ -73,41 +89,48 @@ int Comm::size() const {
 }
 double Comm::min(double v) const {
   if (!MpiSession::running()) return v;
+  ++traffic().collectives;
   double r = v;
   MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_MIN, comm_);
   return r;
 }
 double Comm::max(double v) const {
   if (!MpiSession::running()) return v;
+  ++traffic().collectives;
   double r = v;
   MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_MAX, comm_);
   return r;
 }
 double Comm::sum(double v) const {
   if (!MpiSession::running()) return v;
+  ++traffic().collectives;
   double r = v;
   MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_SUM, comm_);
   return r;
 }
 std::int64_t Comm::sum(std::int64_t v) const {
   if (!MpiSession::running()) return v;
+  ++traffic().collectives;
   std::int64_t r = v;
   MPI_Allreduce(&v, &r, 1, MPI_INT64_T, MPI_SUM, comm_);
   return r;
 }
 std::int64_t Comm::max(std::int64_t v) const {
   if (!MpiSession::running()) return v;
+  ++traffic().collectives;
   std::int64_t r = v;
   MPI_Allreduce(&v, &r, 1, MPI_INT64_T, MPI_MAX, comm_);
   return r;
 }
 void Comm::sum(std::vector<double>& values) const {
   if (!MpiSession::running()) return;
+  ++traffic().collectives;
   if (values.empty()) return;
   MPI_Allreduce(MPI_IN_PLACE, values.data(), static_cast<int>(values.size()), MPI_DOUBLE, MPI_SUM, comm_);
 }
 void Comm::sum(std::vector<std::int64_t>& values) const {
   if (!MpiSession::running()) return;
+  ++traffic().collectives;
   if (values.empty()) return;
   MPI_Allreduce(MPI_IN_PLACE, values.data(), static_cast<int>(values.size()), MPI_INT64_T, MPI_SUM, comm_);
 }
@@ -125,6 +148,7 @@ void Comm::sum(ExactSum& value) const {
   }();
   value.normalise();
   if (!MpiSession::running()) return;
+  ++traffic().collectives;
   MPI_Allreduce(MPI_IN_PLACE, value.words(), ExactSum::kWords, MPI_INT64_T, op, comm_);
 }
 
@@ -140,6 +164,7 @@ template <class T>
 std::vector<T> all_gather_values(const std::vector<T>& mine, MPI_Datatype type, MPI_Comm comm, int n) {
   int count = static_cast<int>(mine.size());
   std::vector<int> counts(static_cast<std::size_t>(n)), offsets(static_cast<std::size_t>(n), 0);
+  traffic().collectives += 2;
   MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
   int total = 0;
   for (int r = 0; r < n; ++r) {
@@ -161,15 +186,19 @@ std::vector<double> Comm::all_gather(const std::vector<double>& mine) const {
 }
 bool Comm::any(bool v) const {
   if (!MpiSession::running()) return v;
+  ++traffic().collectives;
   int in = v ? 1 : 0, out = 0;
   MPI_Allreduce(&in, &out, 1, MPI_INT, MPI_LOR, comm_);
   return out != 0;
 }
 void Comm::barrier() const {
-  if (MpiSession::running()) MPI_Barrier(comm_);
+  if (!MpiSession::running()) return;
+  ++traffic().collectives;
+  MPI_Barrier(comm_);
 }
 std::string Comm::broadcast(const std::string& s, int from) const {
   if (!MpiSession::running()) return s;
+  traffic().collectives += 2;
   long long n = static_cast<long long>(s.size());
   MPI_Bcast(&n, 1, MPI_LONG_LONG, from, comm_);
   std::string r = s;

@@ -48,6 +48,8 @@ std::vector<MPI_Request> post_messages(std::map<int, std::vector<double>>& send,
     MPI_Irecv(buffer.data(), static_cast<int>(buffer.size()), MPI_DOUBLE, peer, tag, comm.raw(), &requests.back());
   }
   for (auto& [peer, buffer] : send) {
+    ++traffic().messages;
+    traffic().bytes += static_cast<std::int64_t>(buffer.size() * sizeof(double));
     requests.emplace_back();
     MPI_Isend(buffer.data(), static_cast<int>(buffer.size()), MPI_DOUBLE, peer, tag, comm.raw(), &requests.back());
   }

@@ -323,6 +323,7 @@ MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy, int mi
     }
   }
   MPI_Alltoall(send_count.data(), 1, MPI_INT, recv_count.data(), 1, MPI_INT, comm.raw());
+  comm.count_all_to_all(send_count.data(), sizeof(double));
   std::partial_sum(recv_count.begin(), recv_count.end(), recv_offset.begin() + 1);
   std::vector<double> recv(static_cast<std::size_t>(recv_offset.back()));
   MPI_Alltoallv(send.data(), send_count.data(), send_offset.data(), MPI_DOUBLE, recv.data(), recv_count.data(),

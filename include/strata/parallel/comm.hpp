@@ -36,6 +36,17 @@ class MpiSession {
   static bool launched();
 };
 
+// What this rank has handed to MPI for other ranks since the start, counted where the code calls MPI:
+// point-to-point messages (ghost exchanges, coarse-fine fills, flux registers), the non-empty blocks
+// of all-to-all redistributions (particles, deposits, FFT slabs) and their payload bytes, and the
+// collectives called. Messages inside FFTW and hypre are theirs and are not counted.
+struct Traffic {
+  std::int64_t messages = 0;
+  std::int64_t bytes = 0;
+  std::int64_t collectives = 0;
+};
+Traffic& traffic();
+
 class Comm {
  public:
   Comm() : comm_(MPI_COMM_WORLD) {}
@@ -73,6 +84,9 @@ class Comm {
   bool any(bool v) const;
   void barrier() const;
   std::string broadcast(const std::string& s, int from = 0) const;
+  // Counts, in traffic(), one all-to-all whose per-rank send counts (of elements of `bytes_each`) are
+  // `counts` (this rank's own block is not traffic).
+  void count_all_to_all(const int* counts, std::size_t bytes_each) const;
 
  private:
   MPI_Comm comm_;
