@@ -171,13 +171,23 @@ void Simulation::sync_gravity_levels(int from) {
   // Levels from, from+1, ... take the hydro levels' boxes (and so their owners); each new level's
   // potential is solved at once, parents first, all at the same time as the parent (alpha = 1).
   // A level whose patches did not change keeps its fields and its solver (a regrid changes the
-  // finer levels only where their flags moved).
+  // finer levels only where their flags moved). Its ghost cells, though, came from its parent at
+  // its last solve: when a coarser level was rebuilt they are refilled from the parent as it is
+  // now (alpha = 1: every level from `from` up is at the parent's time), parents first. The
+  // particle kernels read them until the level's next solve (particle_accelerations after the
+  // regrid, the next opening kick), and a restart, which holds only the interiors, fills every
+  // level's ghosts from its parent (restore_gravity): with stale ghosts a run restarted from a
+  // checkpoint written right after such a regrid would not continue bit for bit.
   gravity_->truncate(std::min(gravity_->num_levels(), num_levels()));
   level_poisson_.resize(static_cast<std::size_t>(gravity_->num_levels()));
+  bool coarser_rebuilt = false;  // a level from `from` up, coarser than l, was rebuilt
   for (int l = std::max(1, from); l < num_levels(); ++l) {
     const Level& h = hierarchy_->level(l);
-    if (l < gravity_->num_levels() && gravity_->level(l).boxes() == h.boxes() && gravity_->level(l).owner() == h.owner())
+    if (l < gravity_->num_levels() && gravity_->level(l).boxes() == h.boxes() && gravity_->level(l).owner() == h.owner()) {
+      if (coarser_rebuilt) gravity_->fill_ghosts(l, 1.0);
       continue;
+    }
+    coarser_rebuilt = true;
     if (poisson_->boundaries() == PoissonFFT::Boundaries::Isolated)
       for (const Box& b : h.boxes())
         for (int d = 0; d < 3; ++d)
