@@ -22,9 +22,12 @@ echo "== SIGTERM writes a checkpoint and stops; the restart finishes identically
 "$strata" run "$problem" --quiet --output "$work/fullT" --set time.max_cycles=400 --set time.stop_time=1.0 &
 mpirun -n 2 "$strata" run "$problem" --output "$work/term" --set time.max_cycles=400 --set time.stop_time=1.0 > "$work/term.log" 2>&1 &
 pid=$!
-# Signal once the run is cycling (on a loaded machine start-up can take seconds).
+# Signal once the run is cycling (on a loaded machine start-up can take seconds). The signal goes
+# to the ranks themselves, as a batch system's does at the end of a job's time: signalled, mpirun
+# forwards it but may kill ranks still writing their checkpoint (a log cut mid-run, no checkpoint,
+# seen once on a quiet machine).
 for _ in $(seq 300); do grep -q "^cycle " "$work/term.log" 2>/dev/null && break; sleep 0.1; done
-kill -TERM "$pid"
+pkill -TERM -P "$pid"
 wait "$pid" || true
 wait
 grep -q "stopped at cycle" "$work/term.log" || { echo "no clean stop after SIGTERM"; cat "$work/term.log"; exit 1; }
