@@ -74,7 +74,7 @@ quiet_off=("${common[@]:1}")
 mpirun --oversubscribe -n 2 "$strata" run "$problem" "${quiet_off[@]}" "${slow[@]}" --output "$work/term" > "$work/term.log" 2>&1 &
 pid=$!
 for _ in $(seq 1200); do grep -q "^cycle " "$work/term.log" 2>/dev/null && break; sleep 0.05; done
-kill -TERM "$pid"
+pkill -TERM -P "$pid"  # to the ranks themselves (see restart.sh)
 wait "$pid" || true
 grep -q "stopped at cycle" "$work/term.log" || { echo "no clean stop after SIGTERM"; cat "$work/term.log"; exit 1; }
 test ! -e "$work/term/snapshot_0001.h5" || { echo "a stopped run wrote its final snapshot"; exit 1; }
