@@ -13,6 +13,10 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_SOURCE_DIR}/cmake)
 option(STRATA_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(STRATA_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
 option(STRATA_WERROR "Treat warnings as errors" ON)
+# Debian's shared HDF5 pulls in curl, GnuTLS, OpenSSL, Kerberos and LDAP at load time: 23 ms of CPU
+# for every process, more than a whole 1D run (docs/accuracy.md). Its static archive (and hypre's,
+# FFTW's) link only what Strata calls; Open MPI stays shared.
+option(STRATA_STATIC_DEPS "Link HDF5, hypre and FFTW from their static archives where installed" ON)
 
 add_compile_options(-Wall -Wextra)
 if(STRATA_WERROR)
@@ -37,6 +41,9 @@ pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-openmpi)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 find_package(FFTW REQUIRED)
 find_package(HYPRE REQUIRED)
+if(STRATA_STATIC_DEPS)
+  include(StaticDeps)
+endif()
 find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
 

@@ -436,8 +436,12 @@ void ParamSchema::declare(ParamSpec spec) {
   }
   if (index_.count(key) != 0) throw std::logic_error("parameter " + key + " declared twice");
   // A key cannot also be the table of other keys ("a.b" and "a.b.c"): TOML could not hold both.
+  // (Compared in place: building "key." for each of some hundred keys was a tenth of a short run.)
+  const auto inside = [](const std::string& child, const std::string& table) {
+    return child.size() > table.size() && child[table.size()] == '.' && child.compare(0, table.size(), table) == 0;
+  };
   for (const ParamSpec& s : specs_) {
-    if (s.key.rfind(key + ".", 0) == 0 || key.rfind(s.key + ".", 0) == 0) {
+    if (inside(s.key, key) || inside(key, s.key)) {
       throw std::logic_error("parameter " + key + " clashes with " + s.key);
     }
   }

@@ -11,6 +11,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <algorithm>
 #include <bit>
 
@@ -112,10 +113,13 @@ constexpr const char* kHeaderMagic = "strata-snapshot";
 
 std::uint64_t fnv1a(std::istream& in, std::uint64_t& bytes) {
   std::uint64_t h = 1469598103934665603ULL;
-  std::vector<char> buffer(1 << 20);
+  // Not zero-filled, and small: zeroing (and faulting in) a large buffer cost a short run more
+  // than the whole hash of its snapshot.
+  constexpr std::size_t kChunk = 1 << 16;
+  const std::unique_ptr<char[]> buffer(new char[kChunk]);
   bytes = 0;
   while (in) {
-    in.read(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+    in.read(buffer.get(), static_cast<std::streamsize>(kChunk));
     const std::streamsize n = in.gcount();
     for (std::streamsize i = 0; i < n; ++i) {
       h ^= static_cast<unsigned char>(buffer[static_cast<std::size_t>(i)]);
