@@ -374,7 +374,10 @@ void Simulation::restart(const std::string& checkpoint) {
   cycle_ = static_cast<long long>(cp.count("cycle", kMaxCount));
   outputs_.restore(cp);
   floor_cells_ = static_cast<long long>(cp.count("floor_cells", kMaxCount));
-  scratch_.fallback_faces = comm_.root() ? static_cast<long long>(cp.count("fallback_faces", kMaxCount)) : 0;
+  // Checked on every rank (each holds the same state), so a damaged value stops all of them alike;
+  // the root alone carries the count on.
+  const long long fallback_faces = static_cast<long long>(cp.count("fallback_faces", kMaxCount));
+  scratch_.fallback_faces = comm_.root() ? fallback_faces : 0;
   cell_updates_ = cp.get("cell_updates");  // a sum of cell counts, used only for the rate printed
   regridder_.set_regrids(static_cast<long long>(cp.count("regrids", kMaxCount)));
   const double mean_density = cp.get("mean_density");

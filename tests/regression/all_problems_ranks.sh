@@ -21,7 +21,7 @@ for file in "$problems"/*/*.toml; do
       --set time.max_cycles="$cycles" > "$work/$name/r$ranks.log" 2>&1 ||
       { echo "$name: the run on $ranks ranks failed"; tail -n 5 "$work/$name/r$ranks.log"; status=1; continue 2; }
   done
-  env -u OMPI_COMM_WORLD_SIZE -u PMIX_RANK "$strata" run "$file" --quiet --output "$work/$name/rserial" \
+  env -u OMPI_COMM_WORLD_SIZE -u PMIX_RANK -u PMI_RANK -u PMI_SIZE "$strata" run "$file" --quiet --output "$work/$name/rserial" \
     --set time.max_cycles="$cycles" > "$work/$name/rserial.log" 2>&1 ||
     { echo "$name: the serial run failed"; tail -n 5 "$work/$name/rserial.log"; status=1; continue; }
   last="$(ls "$work/$name/r1"/snapshot_[0-9][0-9][0-9][0-9].h5 | tail -n 1)"
