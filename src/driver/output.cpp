@@ -22,19 +22,22 @@ using namespace hydro;
 
 // ---- Variables -------------------------------------------------------------------------------------
 
+namespace {
+// Field f of the gravity hierarchy's patch over the gas patch (same boxes), interior cells in order.
+io::OutputVariable gravity_variable(std::string name, const Hierarchy* gravity, int f) {
+  return {std::move(name), {}, [gravity, f](const Level& level, int p, double* out) {
+            const FieldSet& w = gravity->level(level.index()).data(p);
+            Index at = 0;
+            for_each_cell(w.interior(), [&](Index i, Index j, Index k) { out[at++] = w(f, i, j, k); });
+          }};
+}
+}  // namespace
+
 std::vector<io::OutputVariable> snapshot_variables(const HydroConfig& config, bool gas, const Hierarchy* gravity) {
   std::vector<io::OutputVariable> vars;
   const HydroConfig cfg = config;
-  constexpr int kPotential = Simulation::kPotential;
-  if (!gas) {  // particles only: no gas fields; the potential below
-    if (gravity) {
-      const Hierarchy* g = gravity;
-      vars.push_back({"potential", {}, [g](const Level& level, int p, double* out) {
-                        const FieldSet& w = g->level(level.index()).data(p);
-                        Index at = 0;
-                        for_each_cell(w.interior(), [&](Index i, Index j, Index k) { out[at++] = w(kPotential, i, j, k); });
-                      }});
-    }
+  if (!gas) {  // particles only: no gas fields
+    if (gravity) vars.push_back(gravity_variable("potential", gravity, Simulation::kPotential));
     return vars;
   }
   auto each = [](const FieldSet& u, double* out, auto&& f) {
@@ -68,13 +71,7 @@ std::vector<io::OutputVariable> snapshot_variables(const HydroConfig& config, bo
                       each(u, out, [&](Index n) { return u.field(f)[n] / u.field(kDensity)[n]; });
                     }});
   }
-  if (gravity) {
-    const Hierarchy* g = gravity;
-    vars.push_back({"potential", {}, [g, each](const Level& level, int p, double* out) {
-                      const FieldSet& w = g->level(level.index()).data(p);
-                      each(w, out, [&](Index n) { return w.field(kPotential)[n]; });
-                    }});
-  }
+  if (gravity) vars.push_back(gravity_variable("potential", gravity, Simulation::kPotential));
   return vars;
 }
 
@@ -83,12 +80,7 @@ std::vector<io::OutputVariable> checkpoint_variables(const HydroConfig& config, 
   std::vector<io::OutputVariable> vars = snapshot_variables(config, gas, gravity);
   if (gravity)
     for (int f = 0; f < gravity->num_fields(); ++f)
-      vars.push_back({"gravity_" + gravity->fields()[static_cast<std::size_t>(f)].name, {},
-                      [gravity, f](const Level& level, int p, double* out) {
-                        const FieldSet& w = gravity->level(level.index()).data(p);
-                        Index at = 0;
-                        for_each_cell(w.interior(), [&](Index i, Index j, Index k) { out[at++] = w(f, i, j, k); });
-                      }});
+      vars.push_back(gravity_variable("gravity_" + gravity->fields()[static_cast<std::size_t>(f)].name, gravity, f));
   for (int f = 0; f < hierarchy.num_fields(); ++f)
     vars.push_back({"conserved_" + hierarchy.fields()[static_cast<std::size_t>(f)].name, [f](const FieldSet& u, double* out) {
                       Index at = 0;
