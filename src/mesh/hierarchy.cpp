@@ -277,6 +277,7 @@ Hierarchy::CoarseFinePlan Hierarchy::build_plan(const Level& fine, const Level& 
   const int l = fine.index();
   const IntVect g = ghosts ? *ghosts : fine.ghosts();
   const IntVect stencil = slope_stencil(ratio_);
+  const IntVect coarse_ghosts = coarse.ghosts();
   const std::vector<IntVect> fine_shifts = periodic_shifts(geometry_, fine.domain());
   const std::vector<IntVect> coarse_shifts = periodic_shifts(geometry_, coarse.domain());
   const Box fine_ext = periodic_extension(geometry_, fine.domain());
@@ -323,10 +324,10 @@ Hierarchy::CoarseFinePlan Hierarchy::build_plan(const Level& fine, const Level& 
     }
     const bool fine_here = fine.owner()[at(p)] == me;
     for (const Box& cells : need) {
-      // Those beyond a non-periodic face get the coarse physical-boundary rule; the rest must be
-      // interior cells of coarse patches or of their periodic images.
+      // Those beyond a non-periodic face get the coarse physical-boundary rule; the rest are
+      // interior cells of coarse patches or of their periodic images, always first.
       const Box inside = intersect(cells, coarse_ext);
-      Index found = 0;
+      std::vector<Box> found;
       std::vector<Box> images;
       for (const IntVect& shift : coarse_shifts) images.push_back(inside.shifted(IntVect{0, 0, 0} - shift));
       std::vector<int> near;
@@ -336,13 +337,46 @@ Hierarchy::CoarseFinePlan Hierarchy::build_plan(const Level& fine, const Level& 
         for (const IntVect& shift : coarse_shifts) {
           const Box region = intersect(inside, coarse.box(q).shifted(shift));
           if (region.empty()) continue;
-          found += region.cells();
+          found.push_back(region);
           if (here) plan.ops.push_back({q, p, region, shift});
         }
       }
-      if (found != inside.cells())
-        throw std::logic_error("Hierarchy::fill_ghosts: " + level_name(l) + " is not properly nested in " +
-                               level_name(l - 1) + " (coarse cells under its ghost zones are missing)");
+      std::vector<Box> rest = subtract_boxes(inside, found);
+      if (!rest.empty() && !interior) {
+        // A ghost fill may read the rest from the coarse patches' ghost cells (filled from their
+        // own siblings and parent), the lowest-numbered patch and image first, so that every rank
+        // picks the same source cell for each (rank independence).
+        std::vector<Box> reach;
+        for (const Box& r : rest)
+          for (const IntVect& shift : coarse_shifts) reach.push_back(r.grown(coarse_ghosts).shifted(IntVect{0, 0, 0} - shift));
+        std::vector<int> holders;
+        coarse.box_index().query_any(reach, holders);  // ascending
+        for (int q : holders) {
+          if (rest.empty()) break;
+          const bool here = fine_here || coarse.owner()[at(q)] == me;
+          for (const IntVect& shift : coarse_shifts) {
+            const Box held = coarse.box(q).grown(coarse_ghosts).shifted(shift);
+            std::vector<Box> taken;
+            for (const Box& r : rest) {
+              const Box region = intersect(r, held);
+              if (region.empty()) continue;
+              taken.push_back(region);
+              if (here) plan.ops.push_back({q, p, region, shift});
+            }
+            if (taken.empty()) continue;
+            std::vector<Box> left;
+            for (const Box& r : rest) {
+              const std::vector<Box> pieces = subtract_boxes(r, taken);
+              left.insert(left.end(), pieces.begin(), pieces.end());
+            }
+            rest = std::move(left);
+          }
+        }
+      }
+      if (!rest.empty())
+        throw std::logic_error("Hierarchy::" + std::string(interior ? "regrid: " : "fill_ghosts: ") + level_name(l) +
+                               " is not properly nested in " + level_name(l - 1) + " (coarse cells under its " +
+                               (interior ? "new cells" : "ghost zones") + " are missing)");
     }
     if (fine_here) {
       const int slot = local_slot(fine, p);

@@ -520,6 +520,136 @@ INSTANTIATE_TEST_SUITE_P(Layouts, NarrowFill,
                                   std::to_string(std::get<2>(info.param));
                          });
 
+// ---- fine patches at their parent level's edge (the parent's ghost cells in the stencil) ------
+
+namespace {
+
+// Outflow on every face, a 24-cell root refined everywhere below level 1: level 1 = box A
+// (root cells 6-13 × 6-17 × 6-13) and box B beside it (14-17 × 6-9 × 6-9); level 2 = box C, the
+// 8 level-1 cells in the low corner of A (touching A's low faces, the edge of level 1), and box D,
+// the whole of B (touching level 1's edge on every face but the one against A). The coarse cells
+// under level 2's ghost zones and their slope stencil, ceil(4 / ratio) + 1 level-1 cells beyond
+// each box, are then partly level 1's ghost cells, which level 1's own fill gave from level 0.
+std::unique_ptr<Hierarchy> edge_layout(int dim, Index ratio, const Comm& comm) {
+  const Boundary o = Boundary::Outflow;
+  auto h = make_hierarchy(make_geometry(dim, 24, {{{o, o}, {o, o}, {o, o}}}), ratio, comm);
+  const IntVect r = h->refinement_ratio();
+  const Box a = make_box(dim, {6, 13}, {6, 17}, {6, 13}).refined(r);
+  const Box b = make_box(dim, {14, 17}, {6, 9}, {6, 9}).refined(r);
+  h->set_level(1, h->make_level(1, {a, b}));
+  const Box c{a.lo, {a.lo[0] + 7, dim >= 2 ? a.lo[1] + 7 : 0, dim >= 3 ? a.lo[2] + 7 : 0}};
+  h->set_level(2, h->make_level(2, {c.refined(r), b.refined(r)}));
+  return h;
+}
+
+// Level 0: old state the model at time 0, new at time 1. Level 1, as the W-cycle leaves it while
+// level 2 sub-cycles: a step from time t0 to t1 of level 0's (fractions), its old state saved after
+// its ghost fill at t0, its interior then advanced to t1 and its ghosts filled again at t1
+// (`refill` false: left as NaN, as unfilled ghosts would be). Level 2: tags, ghosts NaN.
+void set_edge_states(Hierarchy& h, const Linear& model, double t0, double t1, bool refill) {
+  Level& root = h.level(0);
+  set_level_data(root, [&](int, int f, const IntVect& c) { return model(root, f, c, 0.0); });
+  h.save_old_state(0);
+  set_level_data(root, [&](int, int f, const IntVect& c) { return model(root, f, c, 1.0); });
+  Level& one = h.level(1);
+  set_level_data(one, [&](int, int f, const IntVect& c) { return model(one, f, c, t0); });
+  h.fill_ghosts(1, t0);
+  h.save_old_state(1);
+  set_level_data(one, [&](int, int f, const IntVect& c) { return model(one, f, c, t1); });
+  if (refill) h.fill_ghosts(1, t1);
+  set_level_data(h.level(2), [](int p, int f, const IntVect&) { return tag(p, f); });
+}
+
+class EdgeFill : public ::testing::TestWithParam<std::tuple<int, Index>> {};
+
+}  // namespace
+
+TEST_P(EdgeFill, GivenFinePatchesAtTheParentLevelsEdge_WhenFilledBetweenTimes_ThenTheParentGhostsGiveTheLinearValues) {
+  const auto [dim, ratio] = GetParam();
+  // GIVEN level 2 touching the edge of level 1, so that its stencil reaches level 1's ghost cells
+  const Comm comm = Comm::world();
+  auto h = edge_layout(dim, ratio, comm);
+  EXPECT_TRUE(h->properly_nested(2, 0));
+  EXPECT_FALSE(h->properly_nested(2, 1));
+  const Linear model;
+  const double t0 = 0.25, t1 = 0.75;
+  for (double alpha : {0.0, 0.4, 1.0}) {
+    set_edge_states(*h, model, t0, t1, true);
+    // WHEN level 2 is filled at time fraction alpha of level 1's step
+    h->fill_ghosts(2, alpha, inflow_fill);
+    // THEN every ghost cell holds the linear model at level 2's time, t0 + alpha (t1 − t0), exactly
+    // (to round-off): level 1's ghost cells, interpolated from level 0 at t0 (old state) and t1
+    // (new), are read where level 1's interior ends
+    const double time = t0 + alpha * (t1 - t0);
+    const Level& fine = h->level(2);
+    const GhostCounts counts = total(
+        check_ghosts(
+            fine, [](int q, const IntVect&, int f) { return tag(q, f); },
+            [&](int f, const IntVect& c) { return model(fine, f, c, time); }, 1e-12),
+        comm);
+    EXPECT_GT(counts.interpolated, 0) << "alpha " << alpha;
+    EXPECT_EQ(counts.physical, 0);
+  }
+  // WHEN level 1's ghost cells were not filled after its step (NaN) and level 2 is filled at
+  // alpha > 0: THEN the NaN reach level 2's ghosts (the fill does read them)
+  set_edge_states(*h, model, t0, t1, false);
+  h->fill_ghosts(2, 0.4, inflow_fill);
+  std::int64_t bad = 0;
+  for (int p : h->level(2).local_patches())
+    for (double v : h->level(2).data(p).raw()) bad += std::isfinite(v) ? 0 : 1;
+  EXPECT_GT(comm.sum(bad), 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Layouts, EdgeFill,
+                         ::testing::Combine(::testing::Values(1, 2, 3), ::testing::Values(Index{2}, Index{4})),
+                         [](const auto& info) {
+                           return std::to_string(std::get<0>(info.param)) + "D_ratio" +
+                                  std::to_string(std::get<1>(info.param));
+                         });
+
+TEST(EdgeFill, GivenRandomDataAtTheParentLevelsEdge_WhenFilledOnAllRanksAndOnOne_ThenEveryFineCellIsBitIdentical) {
+  // GIVEN the edge layout with the same random data on all ranks and on one (the parent's ghost
+  // cells filled by the fill itself, old and new)
+  const Comm world = Comm::world();
+  const Comm self(MPI_COMM_SELF);
+  if (world.size() == 1) GTEST_SKIP() << "compares a distribution over ranks with one rank: run under mpirun (mpi.unit_ranks)";
+  for (int dim : {1, 2, 3}) {
+    auto spread = edge_layout(dim, 2, world);
+    auto alone = edge_layout(dim, 2, self);
+    for (Hierarchy* h : {spread.get(), alone.get()}) {
+      set_random(*h, kNaN);
+      // level 1: its old interior with ghosts filled at 0.3, then its new interior with ghosts at 0.8
+      Level& one = h->level(1);
+      const auto set_interior = [&](std::uint64_t state) {
+        for (int p : one.local_patches()) {
+          FieldSet& u = one.data(p);
+          for (int f = 0; f < u.num_fields(); ++f)
+            for_each_cell(u.interior(), [&](Index i, Index j, Index k) {
+              u(f, i, j, k) = hashed(1, std::uint64_t(f), IntVect{i, j, k}, state);
+            });
+        }
+      };
+      set_interior(0);
+      h->fill_ghosts(1, 0.3, inflow_fill);
+      h->save_old_state(1);
+      set_interior(1);
+      h->fill_ghosts(1, 0.8, inflow_fill);
+      // WHEN level 2 is filled in between
+      h->fill_ghosts(2, 0.45, inflow_fill);
+    }
+    // THEN each level-2 patch holds the same bits on all ranks as on one, and no NaN
+    const Level& a = spread->level(2);
+    const Level& b = alone->level(2);
+    for (int p : a.local_patches()) {
+      const std::vector<double>& x = a.data(p).raw();
+      const std::vector<double>& y = b.data(p).raw();
+      ASSERT_EQ(x.size(), y.size());
+      EXPECT_EQ(std::memcmp(x.data(), y.data(), x.size() * sizeof(double)), 0) << dim << "D patch " << p;
+      for (double v : x) EXPECT_TRUE(std::isfinite(v)) << dim << "D patch " << p;
+    }
+  }
+}
+
 TEST(CoarseFineFill, GivenConstantData_WhenFilled_ThenConservativeInterpolationKeepsTheConstant) {
   // GIVEN a three-level 3D hierarchy holding one constant per field on every level and state
   const Comm comm = Comm::world();
@@ -599,13 +729,16 @@ TEST(Hierarchy, GivenLevels_WhenNestingIsChecked_ThenBadlyNestedLevelsAreDetecte
   h->set_level(1, h->make_level(1, {low}));
   EXPECT_FALSE(h->properly_nested(2, 2));
   EXPECT_TRUE(h->properly_nested(2, 0));
-  // WHEN a box comes within one coarse cell of the level-1 edge: THEN nested only without buffer,
-  // and the ghost fill refuses it
+  // WHEN a box touches the level-1 edge: THEN nested only without buffer, and the ghost fill takes
+  // the coarse cells beyond that edge from level 1's ghost cells
   h->set_level(1, h->make_level(1, {low, high}));
   h->set_level(2, h->make_level(2, {make_box(2, {16, 31}, {4, 11}, {0, 0})}));
   EXPECT_FALSE(h->properly_nested(2, 1));
   EXPECT_TRUE(h->properly_nested(2, 0));
   for (int l = 0; l < 2; ++l) h->save_old_state(l);
+  EXPECT_NO_THROW(h->fill_ghosts(2, 0.5));
+  // WHEN its stencil reaches beyond level 1's ghost zones too (4 coarse cells): THEN the fill refuses it
+  h->set_level(2, h->make_level(2, {make_box(2, {56, 63}, {4, 11}, {0, 0})}));
   EXPECT_THROW(h->fill_ghosts(2, 0.5), std::logic_error);
   // WHEN a box sticks out of level 1: THEN not nested even without buffer
   h->set_level(2, h->make_level(2, {make_box(2, {24, 39}, {12, 19}, {0, 0})}));

@@ -11,6 +11,9 @@
 // fill, the driver calls save_old_state(l); level l's data then advance to the end of the step.
 // While level l+1 sub-cycles towards that time, fill_ghosts(l+1, alpha) interpolates level l at
 // alpha = (t_fine − t_old) / (t_new − t_old) between old_data (alpha = 0) and data (alpha = 1).
+// That fill may read level l's ghost cells (see fill_ghosts (b)): old_data's are those of the fill
+// the state was saved after (t_old), and data's must be filled again at t_new before level l+1 is
+// filled at alpha > 0 (a step changes the interior only, or leaves its ghost cells part-advanced).
 
 #include <cstddef>
 #include <functional>
@@ -68,8 +71,12 @@ class Hierarchy {
   // active dimensions, lies in the union of level l-1's boxes — equivalently, inside that union
   // shrunk by `buffer` — where cells outside the domain across a non-periodic face count as
   // covered and cells across a periodic face count through their periodic image. Level 0 is
-  // nested by construction. The ghost fill of level l needs buffer >= ceil(ghost_width / ratio) + 1
-  // (the coarse cells under the ghost zones and their slope stencil).
+  // nested by construction. The ghost fill of level l reads the coarse cells under its ghost zones
+  // and their slope stencil, ceil(ghost_width / ratio) + 1 cells of level l-1 beyond each box, from
+  // level l-1's interior or its ghost cells (ghost_width deep), so it needs buffer >=
+  // ceil(ghost_width / ratio) + 1 − ghost_width (0 for every ghost width >= 1 and ratio 2 or 4);
+  // regrid's new cells read only interior cells and need buffer >= 1 (slope stencil), as do the
+  // flux registers (the coarse cells across coarse-fine faces must be level l-1's).
   bool properly_nested(int l, Index buffer) const;
 
   // Bytes of metadata each rank holds per patch of the hierarchy, whichever rank owns the patch
@@ -99,13 +106,21 @@ class Hierarchy {
   //      onto the fine patch's rank through the two-set exchange; stencil cells outside the domain
   //      across a non-periodic face get level l-1's physical-boundary rule at that time —
   //      `coarse_inflow` across inflow faces, or, when it is empty, the nearest inside value.
-  //      Only interior coarse data are read: the coarse ghosts need not be filled. alpha = 1 needs
-  //      no old state of level l-1, alpha = 0 reads only the old state;
+  //      Interior coarse cells are read wherever a patch of level l-1 (or a periodic image of one)
+  //      holds them; any other needed coarse cell inside the domain (or a periodic image of it) is
+  //      read from the ghost cells of the lowest-numbered level-(l-1) patch (and image) whose
+  //      ghost zone holds it — the same choice on every rank. Those ghost cells must then be
+  //      filled (fill_ghosts(l-1), as deep as read: a fill of width w of level l, w <= ghost
+  //      width, reads at most ceil(w / ratio) + 1 − b of them, b the nesting buffer) at the two
+  //      times: old_data(l-1)'s as saved (t_old), data(l-1)'s at t_new whenever alpha > 0 (the
+  //      caller refills them after level l-1's step, before level l sub-cycles). Nothing checks
+  //      their time. alpha = 1 needs no old state of level l-1, alpha = 0 reads only the old state;
   //  (c) ghost cells outside the domain across non-periodic faces: the physical boundaries as on
   //      the root (after (a) and (b), from which they mirror or copy), `inflow` across inflow faces.
   // (a) and (b) write disjoint cells, so (b) runs first and Level::fill_ghosts then does (a), (c).
   // The copy plans of (b) are built at the first fill after a change of level l or l-1 and kept.
-  // Throws std::logic_error when level l is not nested deeply enough for (b).
+  // Throws std::logic_error when level l is not nested deeply enough for (b) (a needed coarse cell
+  // in neither the interior nor the ghost zones of level l-1).
   void fill_ghosts(int l, double alpha, const InflowFill& inflow = {}, const InflowFill& coarse_inflow = {});
   // The same for the ghost cells within `width` cells of each patch only (Level::fill_ghosts with
   // a width): what a one-cell stencil needs, for instance the refinement criteria's.
@@ -126,8 +141,9 @@ class Hierarchy {
   // Collective. Replace level l (1 <= l <= num_levels(); l == num_levels() adds a level) by a level
   // on `boxes` (as make_level), filled where the old level l existed with its data and elsewhere by
   // conservative, limited, linear interpolation from level l-1's current state (stencil cells
-  // beyond non-periodic faces as in fill_ghosts, `coarse_inflow` across inflow faces). Level l-1
-  // must nest the boxes deeply enough for the one-cell slope stencil; finer levels are kept (the
+  // beyond non-periodic faces as in fill_ghosts, `coarse_inflow` across inflow faces), interior
+  // cells of level l-1 only (its ghosts may be stale). Level l-1 must nest the boxes deeply enough
+  // for the one-cell slope stencil (properly_nested buffer 1); finer levels are kept (the
   // caller rebuilds them when they no longer nest). Ghost cells of the new level are not filled.
   void regrid(int l, std::vector<Box> boxes, const InflowFill& coarse_inflow = {});
 
