@@ -385,6 +385,14 @@ void Simulation::level_step(int l, double dt, double t_new) {
     if (flux_energy_) flux_energy_source(l);
   }
   if (cosmology_ && hydro_) expand(l, 0.5 * dt, bg.h_close);
+  if (has_child && hydro_) {
+    // The finer levels' coarse-fine fills read this level's ghost cells where its interior does not
+    // reach (Hierarchy::fill_ghosts); at a time fraction > 0 they must hold the state at t_new, not
+    // the start-of-step fill, which the sweeps have since advanced in part (their transverse rows).
+    ScopedTimer t(timers_, "ghost_refill");
+    hierarchy_->fill_ghosts(l, l == 0 ? 1.0 : clock_.parent_fraction(l, t_new), parent_inflow(l, t_new),
+                            l == 0 ? InflowFill{} : parent_inflow(l - 1, t_new));
+  }
   cell_updates_ += double(level.cells());
   clock_.stepped(l, t_new);
   if (has_child) {

@@ -36,10 +36,15 @@ Regridder::Regridder(const Params& params, const hydro::HydroConfig& config, boo
     params.fail("amr.max_level", "AMR needs at least one refinement criterion under [amr.criteria]");
   blocking_ = params.get_int("mesh.blocking_factor");
   max_patch_ = params.get_int("mesh.max_patch_size");
-  // The coarse cells under a fine level's ghost zones and their slope stencil must be interior
-  // cells of the parent (Hierarchy::properly_nested).
+  // The nesting zone, in parent cells around each fine box (Hierarchy::properly_nested): one cell,
+  // since the coarse cells across every coarse-fine face must be the parent's (the flux registers
+  // correct them) and a new fine cell's slope stencil must be parent interior (Hierarchy::regrid
+  // reads only interior cells). The coarse-fine ghost fill needs no more: the coarse cells under a
+  // fine level's ghost zones and their slope stencil, ceil(ghost_width / ratio) + 1 parent cells,
+  // may be the parent's ghost cells, ghost_width deep. (A narrower parent ghost layer than that
+  // would need ceil(ghost_width / ratio) + 1 − ghost_width more.)
   const Index ratio = params.get_int("amr.refinement_ratio");
-  nest_buffer_ = (ghost_width + ratio - 1) / ratio + 1;
+  nest_buffer_ = std::max<Index>(1, (ghost_width + ratio - 1) / ratio + 1 - ghost_width);
 }
 
 void Regridder::measure_means(const Hierarchy& hierarchy, double gas_mass, const Particles* particles, const Comm& comm,
