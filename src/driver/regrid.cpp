@@ -71,58 +71,153 @@ void Regridder::measure_means(const Hierarchy& hierarchy, double gas_mass, const
   mean_particle_density_ = total.value() / volume;
 }
 
+namespace {
+
+// Box b of a level's cells as boxes inside the level's domain: its parts beyond a periodic face
+// moved by the domain's length (as often as it reaches), those beyond a non-periodic face dropped.
+void fold_into_domain(const Box& b, const Box& domain, const std::array<bool, 3>& periodic, std::vector<Box>& out) {
+  std::array<std::vector<std::pair<Index, Index>>, 3> spans;
+  for (int d = 0; d < 3; ++d) {
+    std::vector<std::pair<Index, Index>>& s = spans[static_cast<std::size_t>(d)];
+    const Index n = domain.length(d);
+    if (!periodic[static_cast<std::size_t>(d)] || n <= 1) {
+      const Index lo = std::max(b.lo[d], domain.lo[d]), hi = std::min(b.hi[d], domain.hi[d]);
+      if (lo <= hi) s.push_back({lo, hi});
+      continue;
+    }
+    if (b.length(d) >= n) {
+      s.push_back({domain.lo[d], domain.hi[d]});
+      continue;
+    }
+    for (Index image = floor_div(b.lo[d] - domain.lo[d], n); image <= floor_div(b.hi[d] - domain.lo[d], n); ++image) {
+      const Index shift = image * n;
+      const Index lo = std::max(b.lo[d], domain.lo[d] + shift), hi = std::min(b.hi[d], domain.hi[d] + shift);
+      if (lo <= hi) s.push_back({lo - shift, hi - shift});
+    }
+  }
+  for (const auto& z : spans[2])
+    for (const auto& y : spans[1])
+      for (const auto& x : spans[0]) out.push_back(Box{{x.first, y.first, z.first}, {x.second, y.second, z.second}});
+}
+
+}  // namespace
+
 std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hooks& hooks, const Comm& comm, Timers& timers,
                                           MemoryLedger& memory) {
   const Geometry& geometry = hierarchy.geometry();
   Level& level = hierarchy.level(k);
   std::optional<ScopedTimer> flag_timer(std::in_place, timers, "regrid_flag");
-  // The criteria read one neighbour on each side: only that layer of ghost cells is filled.
-  if (criteria_.stencil() > 0) hooks.fill_ghosts(k, criteria_.stencil());
   const IntVect ratio = hierarchy.refinement_ratio();
-  // Flag every local patch; every rank then sees every flagged cell (the clustering runs on all
-  // ranks alike, so the new boxes do not depend on the decomposition).
-  FlagContext ctx;
-  ctx.level = k;
-  for (int d = 0; d < 3; ++d) {
-    const std::size_t ud = static_cast<std::size_t>(d);
-    ctx.active[ud] = geometry.active(d);
-    ctx.dx[ud] = level.dx(d);
-    ctx.lo[ud] = geometry.lo[ud];
-  }
-  ctx.mean_density = mean_density_;
-  ctx.root_cell_volume = 1.0;
-  for (int d = 0; d < 3; ++d)
-    if (geometry.active(d)) ctx.root_cell_volume *= hierarchy.level(0).dx(d);
-  ctx.ratio = double(ratio[0] > 1 ? ratio[0] : (ratio[1] > 1 ? ratio[1] : ratio[2]));
-  ctx.mean_particle_density = mean_particle_density_;
-  // The particle criterion reads the particles' CIC density on this level's cells (ENZO's).
-  const std::unique_ptr<Level> particles_on_level = hooks.particles && !criteria_.particle_overdensity.empty()
-                                                        ? particle_density(hierarchy, k, *hooks.particles, comm, &memory)
-                                                        : nullptr;
-  std::vector<std::int64_t> mine;
-  for (int p : level.local_patches()) {
-    FlagField flags(level.box(p));
-    flag_cells(level.data(p), level.box(p), config_, criteria_, ctx, flags,
-               particles_on_level ? &particles_on_level->data(p) : nullptr);
-    const std::uint8_t* f = flags.data();
-    Index at = 0;
-    for_each_cell(level.box(p), [&](Index i, Index j, Index kk) {
-      if (f[at++]) {
-        mine.push_back(i);
-        mine.push_back(j);
-        mine.push_back(kk);
-      }
-    });
-  }
-  const std::vector<std::int64_t> all = comm.all_gather(mine);
-  // Cells under the existing level k+2 stay flagged (grown by the nesting buffer), so that the
-  // finer levels keep nesting in the new level k+1.
+  const Index r = ratio[0] > 1 ? ratio[0] : (ratio[1] > 1 ? ratio[1] : ratio[2]);
+  const std::array<bool, 3> periodic{geometry.active(0) && geometry.periodic(0), geometry.active(1) && geometry.periodic(1),
+                                     geometry.active(2) && geometry.periodic(2)};
+  // The flagged cells of level j as {i, j, k} triples, the same list on every rank. Every local
+  // patch is flagged and every rank then sees every flagged cell (the clustering runs on all ranks
+  // alike, so the new boxes do not depend on the decomposition).
+  auto flagged_cells = [&](int j) {
+    Level& lev = hierarchy.level(j);
+    // The criteria read one neighbour on each side: only that layer of ghost cells is filled.
+    if (criteria_.stencil() > 0) hooks.fill_ghosts(j, criteria_.stencil());
+    FlagContext ctx;
+    ctx.level = j;
+    for (int d = 0; d < 3; ++d) {
+      const std::size_t ud = static_cast<std::size_t>(d);
+      ctx.active[ud] = geometry.active(d);
+      ctx.dx[ud] = lev.dx(d);
+      ctx.lo[ud] = geometry.lo[ud];
+    }
+    ctx.mean_density = mean_density_;
+    ctx.root_cell_volume = 1.0;
+    for (int d = 0; d < 3; ++d)
+      if (geometry.active(d)) ctx.root_cell_volume *= hierarchy.level(0).dx(d);
+    ctx.ratio = double(r);
+    ctx.mean_particle_density = mean_particle_density_;
+    // The particle criterion reads the particles' CIC density on this level's cells (ENZO's).
+    const std::unique_ptr<Level> particles_on_level = hooks.particles && !criteria_.particle_overdensity.empty()
+                                                          ? particle_density(hierarchy, j, *hooks.particles, comm, &memory)
+                                                          : nullptr;
+    std::vector<std::int64_t> mine;
+    for (int p : lev.local_patches()) {
+      FlagField flags(lev.box(p));
+      flag_cells(lev.data(p), lev.box(p), config_, criteria_, ctx, flags,
+                 particles_on_level ? &particles_on_level->data(p) : nullptr);
+      const std::uint8_t* f = flags.data();
+      Index at = 0;
+      for_each_cell(lev.box(p), [&](Index i, Index jj, Index kk) {
+        if (f[at++]) {
+          mine.push_back(i);
+          mine.push_back(jj);
+          mine.push_back(kk);
+        }
+      });
+    }
+    return comm.all_gather(mine);
+  };
+  const std::vector<std::int64_t> all = flagged_cells(k);
+
+  // The keep: cells of level k that stay flagged so that the new level k+1 holds level k+2 with
+  // the nesting zone, nest_buffer_ cells of level k+1 (what its coarse–fine ghost fill reads):
+  // ceil(nest_buffer_ / r) cells of level k around level k+2's cells coarsened to level k (plus
+  // the part of a level-(k+2) block that may reach past its level-k cell), around the grown flags
+  // of the existing levels k+1, k+2, ... (flagged now): the cells the levels above are about to
+  // cover, since the regrid rebuilds them all next. Without them level k+1 stops where level k's
+  // grown flags stop, and the zone keeps level k+2 off every level-(k+1) flag within nest_buffer_
+  // cells of that edge. The keep wraps across periodic faces, as the nesting does.
+  const Index block_fine = std::max<Index>(1, blocking_ / r);  // level k+2's blocks in level-(k+1) cells
+  const Index zone = (nest_buffer_ + std::max<Index>(0, block_fine - r) + r - 1) / r;
+  const IntVect reach = geometry.ghosts(static_cast<int>(zone));
   std::vector<Box> keep;
-  if (k + 2 < hierarchy.num_levels()) {
+  // The finer levels' flags, from the finest that can have a finer level down to k+1: level j's
+  // grown flags, with what level j needs to hold for the levels above it, coarsened to level j-1
+  // and grown by the zone (so the new level k+1 holds what levels k+2, k+3, ... are about to
+  // cover, each with its nesting zone). The old level k+1 is flagged only when its ghost fill can
+  // run: when the criteria read no ghost cells, or when level k, already rebuilt, still holds what
+  // the fill reads (the old levels above k+1 nest in their old parents).
+  const bool fine_flags = k + 1 < hierarchy.num_levels() && k + 2 <= max_level_ &&
+                          (criteria_.stencil() == 0 ||
+                           hierarchy.properly_nested(k + 1, (criteria_.stencil() + r - 1) / r + 1));
+  std::vector<Box> need;  // in level j's index space, inside its domain
+  for (int j = std::min(hierarchy.num_levels() - 1, max_level_ - 1); fine_flags && j > k; --j) {
+    const Box fine_domain = hierarchy.level(j).domain();
+    const std::vector<std::int64_t> fine = flagged_cells(j);
+    if (fine.empty() && need.empty()) continue;
+    Box fine_bound;
+    bool any = false;
+    auto add = [&](const Box& b) {
+      for (int d = 0; d < 3; ++d) {
+        fine_bound.lo[d] = any ? std::min(fine_bound.lo[d], b.lo[d]) : b.lo[d];
+        fine_bound.hi[d] = any ? std::max(fine_bound.hi[d], b.hi[d]) : b.hi[d];
+      }
+      any = true;
+    };
+    for (std::size_t n = 0; n < fine.size(); n += 3) add(Box{{fine[n], fine[n + 1], fine[n + 2]}, {fine[n], fine[n + 1], fine[n + 2]}});
+    for (const Box& b : need) add(b);
+    FlagField marked(intersect(fine_bound.grown(geometry.ghosts(static_cast<int>(flag_buffer_))), fine_domain));
+    for (std::size_t n = 0; n < fine.size(); n += 3) marked.set(fine[n], fine[n + 1], fine[n + 2]);
+    marked.grow(flag_buffer_, fine_domain);
+    for (const Box& b : need) marked.set(b);
+    const FlagField coarse = marked.coarsened(ratio);
+    // One box per run of marked cells along x, grown by the zone, in level j-1.
+    need.clear();
+    const Box coarse_domain = hierarchy.level(j - 1).domain();
+    const Box& cb = coarse.box();
+    for (Index kk = cb.lo[2]; kk <= cb.hi[2]; ++kk)
+      for (Index jj = cb.lo[1]; jj <= cb.hi[1]; ++jj)
+        for (Index i = cb.lo[0]; i <= cb.hi[0]; ++i) {
+          if (!coarse.get(i, jj, kk)) continue;
+          Index end = i;
+          while (end + 1 <= cb.hi[0] && coarse.get(end + 1, jj, kk)) ++end;
+          fold_into_domain(Box{{i, jj, kk}, {end, jj, kk}}.grown(reach), coarse_domain, periodic, need);
+          i = end;
+        }
+  }
+  keep.insert(keep.end(), need.begin(), need.end());
+  // Without the finer levels' flags, the existing level k+2's boxes stand for them.
+  if (!fine_flags && k + 2 < hierarchy.num_levels()) {
     IntVect r2;
     for (int d = 0; d < 3; ++d) r2[d] = ratio[d] * ratio[d];
     for (const Box& b : hierarchy.level(k + 2).boxes())
-      keep.push_back(intersect(b.coarsened(r2).grown(geometry.ghosts(static_cast<int>(nest_buffer_))), level.domain()));
+      fold_into_domain(b.coarsened(r2).grown(reach), level.domain(), periodic, keep);
   }
   if (all.empty() && keep.empty()) return {};
   Box bound;
@@ -159,7 +254,6 @@ std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hoo
   ScopedTimer cluster_timer(timers, "regrid_cluster");
   // Cluster in level k's index space with the blocking factor of level k+1 coarsened, so that the
   // refined boxes are multiples of mesh.blocking_factor and at most mesh.max_patch_size.
-  const Index r = ratio[0] > 1 ? ratio[0] : (ratio[1] > 1 ? ratio[1] : ratio[2]);
   const Index blocking = std::max<Index>(1, blocking_ / r);
   ClusterOptions opt;
   opt.domain = level.domain();
@@ -167,8 +261,6 @@ std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hoo
   opt.blocking = blocking;
   opt.max_size = std::max<Index>(blocking, max_patch_ / r);
   std::vector<Box> boxes = cluster_flags(flags, opt);
-  const std::array<bool, 3> periodic{geometry.active(0) && geometry.periodic(0), geometry.active(1) && geometry.periodic(1),
-                                     geometry.active(2) && geometry.periodic(2)};
   if (k > 0) boxes = enforce_nesting(std::move(boxes), level.boxes(), nest_buffer_, level.domain(), blocking, periodic);
   for (Box& b : boxes) b = b.refined(ratio);
   memo.valid = true;

@@ -163,6 +163,45 @@ TEST(AmrRegridSkip, GivenAStaticRegion_WhenRegridding_ThenTheClusteringRunsOnceA
   }
 }
 
+// The keep rule of the regrid: level l+1 is built large enough for level l+1's own grown flags
+// plus the nesting zone, across periodic faces too, so that level l+2 refines every one of them
+// (as ENZO's does). A static region flags the same half box on levels 0 and 1, touching the
+// periodic face x = 0: without the rule level 2 stops the nesting zone short of level 1's grown
+// flags at x = 0.5 (level 1 ends where level 0's grown flags end) and at x = 0 (level 1 ends at the
+// face, its periodic image is uncovered).
+TEST(AmrNestingKeep, GivenRegionFlagsAtLevelOnesEdgeAndAPeriodicFace_WhenRegridded_ThenLevelTwoCoversEveryGrownFlag) {
+  // (The initial hierarchy is built once from the root up, before level 1 has flags of its own:
+  // there level 2 misses 226 of the 1122 grown flags; the first regrids bring it to all.)
+  const std::vector<std::string> sets = {"amr.criteria.slope.threshold=[]", "amr.flag_buffer=1",
+                                         "amr.criteria.region.boxes=[0.0, 0.25, 0.0, 0.5, 0.75, 1.0, 0.0, 0.25, 0.0, "
+                                         "0.5, 0.75, 1.0]",
+                                         "time.stop_time=0.05"};
+  auto sim = test::run_problem("problems/hydro/pulse2d_amr.toml", sets, "amr_nesting_keep");
+  ASSERT_EQ(sim->num_levels(), 3);
+  EXPECT_GT(sim->timers().calls("regrid"), 2);
+  const Hierarchy& h = sim->hierarchy();
+  EXPECT_TRUE(h.properly_nested(1, 3));
+  EXPECT_TRUE(h.properly_nested(2, 3));
+  // Level 1's grown flags: the cells of level 1 (64 x 64) whose centres lie in the region, x in
+  // [0, 0.5] and y in [0.25, 0.75], grown by one cell inside the domain.
+  ASSERT_EQ(h.level(1).dx(0), 1.0 / 64);
+  const Box grown{{0, 15, 0}, {32, 48, 0}};
+  Index missing = 0;
+  for_each_cell(grown, [&](Index i, Index j, Index k) {
+    bool covered = false;
+    for (const Box& b : h.level(2).boxes()) covered = covered || b.coarsened({2, 2, 1}).contains(IntVect{i, j, k});
+    if (!covered) ++missing;
+  });
+  std::printf("level 1 %lld cells, level 2 %lld cells, %lld of level 1's %lld grown flags not refined\n",
+              static_cast<long long>(h.level(1).cells()), static_cast<long long>(h.level(2).cells()),
+              static_cast<long long>(missing), static_cast<long long>(grown.cells()));
+  EXPECT_EQ(missing, 0);
+  // Level 1 wraps across x = 0: it holds cells at the top of x (level 1's x index 60-63).
+  bool wraps = false;
+  for (const Box& b : h.level(1).boxes()) wraps = wraps || b.hi[0] == 63;
+  EXPECT_TRUE(wraps);
+}
+
 namespace {
 // Radius of the density maximum of a radial profile (bins of `width`), refined by the parabola
 // through the peak bin and its neighbours.
