@@ -78,10 +78,12 @@ TEST(AmrSod, GivenA64CellRootAndThreeLevels_ThenL1AndCostAreTheMeasuredOnesAgain
               l1_amr, l1_uniform, l1_amr / l1_uniform, amr->cell_updates(), uniform->cell_updates(),
               100 * amr->cell_updates() / uniform->cell_updates(), amr->timers().seconds("hydro_sweeps"),
               uniform->timers().seconds("hydro_sweeps"));
-  // Measured: L1 7.8047e-4, 1.0666 times the uniform grid's, with 27.81% of its cell updates (39868 of 143360).
-  EXPECT_LE(l1_amr, 7.8047e-4 * (1 + kMargin));
-  EXPECT_LE(l1_amr / l1_uniform, 1.0666 * (1 + kMargin));
-  EXPECT_LE(amr->cell_updates() / uniform->cell_updates(), 0.27810 * (1 + kMargin));
+  // Measured: L1 8.1295e-4, 1.1110 times the uniform grid's, with 25.85% of its cell updates (37060 of 143360).
+  // (Before the regrid's keep rule of issue 18, which no longer holds level l+1 six cells around
+  // level l+2: 7.8047e-4, 1.0666, 27.81%, 39868 updates.)
+  EXPECT_LE(l1_amr, 8.1295e-4 * (1 + kMargin));
+  EXPECT_LE(l1_amr / l1_uniform, 1.1110 * (1 + kMargin));
+  EXPECT_LE(amr->cell_updates() / uniform->cell_updates(), 0.25851 * (1 + kMargin));
 }
 
 namespace {
@@ -118,13 +120,15 @@ TEST(AmrPulse, GivenAPulseAdvectedThroughCoarseFineBoundaries_ThenL1AndCostAreTh
               "r = 0.3: AMR %.4e, uniform %.4e; cell updates %.0f against %.0f (%.2f%%)\n",
               a.l1, u.l1, a.l1 / u.l1, a.far_max, u.far_max, amr->cell_updates(), uniform->cell_updates(),
               100 * amr->cell_updates() / uniform->cell_updates());
-  // Measured: L1 3.6504e-4, 1.1373 times the uniform grid's, with 20.93% of its cell updates (1258496 of 6012928).
-  EXPECT_LE(a.l1, 3.6504e-4 * (1 + kMargin));
-  EXPECT_LE(a.l1 / u.l1, 1.1373 * (1 + kMargin));
+  // Measured: L1 3.5782e-4, 1.1148 times the uniform grid's, with 20.93% of its cell updates (1258432 of 6012928).
+  // (Before the regrid's keep rule of issue 18: 3.6504e-4, 1.1373, 1258496 updates.)
+  EXPECT_LE(a.l1, 3.5782e-4 * (1 + kMargin));
+  EXPECT_LE(a.l1 / u.l1, 1.1148 * (1 + kMargin));
   EXPECT_LE(amr->cell_updates() / uniform->cell_updates(), 0.20930 * (1 + kMargin));
   // No spurious waves from the coarse-fine boundaries: far from the pulse the gas stays at rest in
-  // its background state, to the measured 9.4777e-10 of the pulse amplitude (1; uniform grid 7.0e-13).
-  EXPECT_LE(a.far_max, 9.4777e-10 * (1 + kMargin));
+  // its background state, to the measured 1.3487e-9 of the pulse amplitude (1; uniform grid 7.0e-13;
+  // 9.4777e-10 before the keep rule of issue 18, whose level 1 lies nearer the pulse's level 2).
+  EXPECT_LE(a.far_max, 1.3487e-9 * (1 + kMargin));
 }
 
 // A regrid whose flags did not change since the last one must change nothing: with a static
