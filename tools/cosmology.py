@@ -1292,8 +1292,10 @@ def nested_cover(census, nest, rule):
     """The fewest cells of each level l + 1 (l = 0 ..) that hold level l's grown flags (refinement_census rows)
     when, besides, level l + 1 must nest level l + 2 by `nest` of its cells: rule "none" (ENZO: a subgrid may
     reach its parent's edge), "need" (the level-l + 1 cells within `nest` of level l + 2's footprint: Strata's
-    proper nesting) or "keep" (level l's cells within `nest` of level l + 2's footprint, Strata's regrid
-    keeping the finer levels nested). No box shapes: the cells needed, cell by cell, built from the finest level up."""
+    proper nesting), "keep" (level l's cells within ceil(nest / 2) of level l + 2's footprint coarsened to level l:
+    Strata's regrid keep, the need in whole cells of level l) or "keep3" (within `nest` cells of level l: the
+    regrid's keep before issue 18's nesting change). No box shapes: the cells needed, cell by cell, built from the
+    finest level up."""
     cover = [None] * len(census)
     below = None                                     # the footprint of level l + 2 on level l + 1
     for l in range(len(census) - 2, -1, -1):
@@ -1301,7 +1303,7 @@ def nested_cover(census, nest, rule):
         need = census[l]["grown_keys"]
         if below is not None and below.size and rule != "none":
             extra = (_coarsened_keys(_grow_keys(below, 2 * n, nest), 2 * n) if rule == "need"
-                     else _grow_keys(_coarsened_keys(below, 2 * n), n, nest))
+                     else _grow_keys(_coarsened_keys(below, 2 * n), n, (nest + 1) // 2 if rule == "keep" else nest))
             need = np.union1d(need, extra)
         cover[l] = need
         below = need
@@ -1462,12 +1464,13 @@ def compare_enzo(strata_paths, enzo_paths, outdir, linking=0.2, grid=64, strata_
             "zone) applied to both z = 0 outputs (tools/cosmology.py refinement):", "",
             census_table(refinement_census(e0), "ENZO"), "", census_table(refinement_census(s0), "Strata"), "",
             "Cells each level l + 1 needs at least (cell by cell, no box shapes) to hold level l's grown flags: "
-            "ENZO's rule (none), with Strata's proper nesting of 3 parent cells (need) and with its regrid's "
-            "keeping of level l + 2 grown by 3 cells of level l (keep); nested_cover:", "",
+            "ENZO's rule (none), with Strata's proper nesting of 3 parent cells (need), with its regrid's "
+            "keep (level l + 2 coarsened to level l, grown by 2 cells of level l: keep) and with the keep before "
+            "issue 18's nesting change (grown by 3 cells of level l: keep3); nested_cover:", "",
             "| flags of | rule | " + " | ".join(f"level {L}" for L in range(1, 6)) + " |", "|---|---|" + "---|" * 5,
             *[f"| {d.source} | {rule} | " + " | ".join(str(v) for v in (nested_cover(refinement_census(d), 3, rule)
                                                                        + [0] * 5)[:5]) + " |"
-              for d in (e0, s0) for rule in ("none", "need", "keep")], "",
+              for d in (e0, s0) for rule in ("none", "need", "keep", "keep3")], "",
             "| r [Mpc/h] | ENZO rho_gas | Strata rho_gas | ENZO T [K] | Strata T [K] | ENZO K [keV cm^2] | Strata K |",
             "|---|---|---|---|---|---|---|"]
     for i in range(len(pe_["r"])):
