@@ -12,10 +12,11 @@ strata="$1"; problem="$2"; work="$3"
 rm -rf "$work"; mkdir -p "$work"
 # CI-sized: a 16^3 root (and 16^3 particles) from 2LPT initial conditions at z = 10 to z = 8,
 # 21 root steps, an output at z = 9 (cycle 10); refinement thresholds low enough that level 1
-# exists from the start and level 2 from cycle 12, both regridded every 4th step. About 2.5 s
-# on one rank.
+# exists from the start and level 2 from between cycles 4 and 8, both regridded every 4th step.
+# (Level 1's threshold was 0.4, with level 2 from cycle 12, before the regrid's keep rule of issue
+# 18 let level 2 reach level 1's edge; with 0.4 level 2 now exists by cycle 4.) About 2.5 s on one rank.
 common=(--quiet --set "domain.root_dims=[16,16,16]" --set mesh.max_patch_size=8 --set cosmology.initial_redshift=10.0
-        --set "amr.criteria.overdensity.gas=[2.0,0.4]" --set "amr.criteria.overdensity.particles=[2.0,0.4]"
+        --set "amr.criteria.overdensity.gas=[2.0,0.8]" --set "amr.criteria.overdensity.particles=[2.0,0.8]"
         --set time.stop_redshift=8.0 --set "output.redshifts=[9.0]")
 part=(--set time.max_cycles=14 --set output.checkpoint_interval=4 --set output.keep_checkpoints=3)
 checkpoint() { echo "$1/checkpoint_$(printf %04d "$2").h5"; }
@@ -39,14 +40,14 @@ restart_in() {
   "$@" run "$problem" "${common[@]}" --output "$dir" --restart "$dir/$(basename "$cp")"
 }
 
-echo "== 1 rank: checkpoints at cycles 4, 8, 12; restarts from 8 (2 levels, before the z = 9 output)"
+echo "== 1 rank: checkpoints at cycles 4, 8, 12; restarts from 4 (2 levels, before the z = 9 output)"
 echo "   and from 12 (3 levels, after it): every snapshot bit for bit"
 "$strata" run "$problem" "${common[@]}" --output "$work/full"
 "$strata" run "$problem" "${common[@]}" "${part[@]}" --output "$work/part"
-early="$(checkpoint "$work/part" 1)"; late="$(checkpoint "$work/part" 2)"
-test "$(cycle_of "$early")" = 8 && test "$(cycle_of "$late")" = 12 || { echo "checkpoints not at cycles 8 and 12"; exit 1; }
+early="$(checkpoint "$work/part" 0)"; late="$(checkpoint "$work/part" 2)"
+test "$(cycle_of "$early")" = 4 && test "$(cycle_of "$late")" = 12 || { echo "checkpoints not at cycles 4 and 12"; exit 1; }
 test "$(levels_of "$early")" -eq 2 && test "$(levels_of "$late")" -eq 3 ||
-  { echo "expected 2 levels at cycle 8 and 3 at cycle 12"; "$strata" info "$early"; "$strata" info "$late"; exit 1; }
+  { echo "expected 2 levels at cycle 4 and 3 at cycle 12"; "$strata" info "$early"; "$strata" info "$late"; exit 1; }
 restart_in "$early" "$work/early" "$strata"
 same_outputs "$work/full" "$work/early" 0
 restart_in "$late" "$work/late" "$strata"
