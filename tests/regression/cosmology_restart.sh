@@ -67,9 +67,11 @@ restart_in "$(checkpoint "$work/part2" 2)" "$work/late2" mpirun --oversubscribe 
 "$strata" compare "$work/full2/snapshot_0001.h5" "$work/late2/snapshot_0001.h5"
 
 echo "== 2 ranks: SIGTERM writes a checkpoint and stops; the restart on 2 ranks finishes bit for bit"
-# Steps five times shorter (about 110 cycles), so that the signal, which mpirun forwards with some
-# delay, reliably arrives mid-run; the uninterrupted reference runs the same.
-slow=(--set cosmology.max_expansion=0.002)
+# Steps twenty times shorter (about 400 cycles, 3.4 s on 2 ranks), so that the signal, which mpirun
+# forwards with some delay, reliably arrives mid-run; the uninterrupted reference runs the same.
+# (With level 1's threshold at 0.8 the run at five times shorter steps, 101 cycles, ends within
+# 0.9 s and the signal, handled about 1 s after the first cycle line, sometimes came too late.)
+slow=(--set cosmology.max_expansion=0.0005)
 mpirun --oversubscribe -n 2 "$strata" run "$problem" "${common[@]}" "${slow[@]}" --output "$work/fullT"
 quiet_off=("${common[@]:1}")
 mpirun --oversubscribe -n 2 "$strata" run "$problem" "${quiet_off[@]}" "${slow[@]}" --output "$work/term" > "$work/term.log" 2>&1 &
