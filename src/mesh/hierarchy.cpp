@@ -344,32 +344,40 @@ Hierarchy::CoarseFinePlan Hierarchy::build_plan(const Level& fine, const Level& 
       std::vector<Box> rest = subtract_boxes(inside, found);
       if (!rest.empty() && !interior) {
         // A ghost fill may read the rest from the coarse patches' ghost cells (filled from their
-        // own siblings and parent), the lowest-numbered patch and image first, so that every rank
-        // picks the same source cell for each (rank independence).
+        // own siblings and parent): each cell from the shallowest ghost layer that holds it (a
+        // patch's image may hold a cell deep in its ghost zone that another holds in its first
+        // layer), at equal depth the lowest-numbered patch and image first, so that every rank
+        // picks the same source cell (rank independence) and a fill of width w reads no coarse
+        // ghost deeper than ceil(w / ratio) + 1 − b, b the nesting buffer.
         std::vector<Box> reach;
         for (const Box& r : rest)
           for (const IntVect& shift : coarse_shifts) reach.push_back(r.grown(coarse_ghosts).shifted(IntVect{0, 0, 0} - shift));
         std::vector<int> holders;
         coarse.box_index().query_any(reach, holders);  // ascending
-        for (int q : holders) {
-          if (rest.empty()) break;
-          const bool here = fine_here || coarse.owner()[at(q)] == me;
-          for (const IntVect& shift : coarse_shifts) {
-            const Box held = coarse.box(q).grown(coarse_ghosts).shifted(shift);
-            std::vector<Box> taken;
-            for (const Box& r : rest) {
-              const Box region = intersect(r, held);
-              if (region.empty()) continue;
-              taken.push_back(region);
-              if (here) plan.ops.push_back({q, p, region, shift});
+        const Index deepest = std::max({coarse_ghosts[0], coarse_ghosts[1], coarse_ghosts[2]});
+        for (Index depth = 1; depth <= deepest && !rest.empty(); ++depth) {
+          IntVect layer;
+          for (int d = 0; d < 3; ++d) layer[d] = std::min(coarse_ghosts[d], depth);
+          for (int q : holders) {
+            if (rest.empty()) break;
+            const bool here = fine_here || coarse.owner()[at(q)] == me;
+            for (const IntVect& shift : coarse_shifts) {
+              const Box held = coarse.box(q).grown(layer).shifted(shift);
+              std::vector<Box> taken;
+              for (const Box& r : rest) {
+                const Box region = intersect(r, held);
+                if (region.empty()) continue;
+                taken.push_back(region);
+                if (here) plan.ops.push_back({q, p, region, shift});
+              }
+              if (taken.empty()) continue;
+              std::vector<Box> left;
+              for (const Box& r : rest) {
+                const std::vector<Box> pieces = subtract_boxes(r, taken);
+                left.insert(left.end(), pieces.begin(), pieces.end());
+              }
+              rest = std::move(left);
             }
-            if (taken.empty()) continue;
-            std::vector<Box> left;
-            for (const Box& r : rest) {
-              const std::vector<Box> pieces = subtract_boxes(r, taken);
-              left.insert(left.end(), pieces.begin(), pieces.end());
-            }
-            rest = std::move(left);
           }
         }
       }

@@ -10,6 +10,7 @@
 #include <memory>
 #include <string>
 #include <tuple>
+#include <utility>
 #include <vector>
 
 #include "strata/mesh/hierarchy.hpp"
@@ -544,9 +545,9 @@ std::unique_ptr<Hierarchy> edge_layout(int dim, Index ratio, const Comm& comm) {
 
 // Level 0: old state the model at time 0, new at time 1. Level 1, as the W-cycle leaves it while
 // level 2 sub-cycles: a step from time t0 to t1 of level 0's (fractions), its old state saved after
-// its ghost fill at t0, its interior then advanced to t1 and its ghosts filled again at t1
-// (`refill` false: left as NaN, as unfilled ghosts would be). Level 2: tags, ghosts NaN.
-void set_edge_states(Hierarchy& h, const Linear& model, double t0, double t1, bool refill) {
+// its ghost fill at t0, its interior then advanced to t1 and its ghosts within `refill` cells filled
+// again at t1, the rest NaN (0: all left NaN, as unfilled ghosts would be). Level 2: tags, ghosts NaN.
+void set_edge_states(Hierarchy& h, const Linear& model, double t0, double t1, Index refill) {
   Level& root = h.level(0);
   set_level_data(root, [&](int, int f, const IntVect& c) { return model(root, f, c, 0.0); });
   h.save_old_state(0);
@@ -556,7 +557,7 @@ void set_edge_states(Hierarchy& h, const Linear& model, double t0, double t1, bo
   h.fill_ghosts(1, t0);
   h.save_old_state(1);
   set_level_data(one, [&](int, int f, const IntVect& c) { return model(one, f, c, t1); });
-  if (refill) h.fill_ghosts(1, t1);
+  if (refill > 0) h.fill_ghosts(1, t1, refill);
   set_level_data(h.level(2), [](int p, int f, const IntVect&) { return tag(p, f); });
 }
 
@@ -573,8 +574,14 @@ TEST_P(EdgeFill, GivenFinePatchesAtTheParentLevelsEdge_WhenFilledBetweenTimes_Th
   EXPECT_FALSE(h->properly_nested(2, 1));
   const Linear model;
   const double t0 = 0.25, t1 = 0.75;
-  for (double alpha : {0.0, 0.4, 1.0}) {
-    set_edge_states(*h, model, t0, t1, true);
+  // Level 1's ghosts refilled in full, or only as deep as level 2's fill may read them: the coarse
+  // cells under its ghost zones and their slope stencil, ceil(4 / ratio) + 1 beyond a box at the
+  // edge, each from the shallowest ghost layer holding it (D's stencil below B is held by B's first
+  // layers and, further along, by A's fourth: A comes first by number).
+  const Index reach = (kGhosts + ratio - 1) / ratio + 1;
+  for (const auto& [alpha, refill] : std::vector<std::pair<double, Index>>{{0.0, kGhosts}, {0.4, kGhosts}, {1.0, kGhosts},
+                                                                           {0.4, reach}, {1.0, reach}}) {
+    set_edge_states(*h, model, t0, t1, refill);
     // WHEN level 2 is filled at time fraction alpha of level 1's step
     h->fill_ghosts(2, alpha, inflow_fill);
     // THEN every ghost cell holds the linear model at level 2's time, t0 + alpha (t1 − t0), exactly
@@ -587,12 +594,12 @@ TEST_P(EdgeFill, GivenFinePatchesAtTheParentLevelsEdge_WhenFilledBetweenTimes_Th
             fine, [](int q, const IntVect&, int f) { return tag(q, f); },
             [&](int f, const IntVect& c) { return model(fine, f, c, time); }, 1e-12),
         comm);
-    EXPECT_GT(counts.interpolated, 0) << "alpha " << alpha;
+    EXPECT_GT(counts.interpolated, 0) << "alpha " << alpha << " refill " << refill;
     EXPECT_EQ(counts.physical, 0);
   }
   // WHEN level 1's ghost cells were not filled after its step (NaN) and level 2 is filled at
   // alpha > 0: THEN the NaN reach level 2's ghosts (the fill does read them)
-  set_edge_states(*h, model, t0, t1, false);
+  set_edge_states(*h, model, t0, t1, 0);
   h->fill_ghosts(2, 0.4, inflow_fill);
   std::int64_t bad = 0;
   for (int p : h->level(2).local_patches())
