@@ -389,8 +389,17 @@ void Simulation::level_step(int l, double dt, double t_new) {
     // The finer levels' coarse-fine fills read this level's ghost cells where its interior does not
     // reach (Hierarchy::fill_ghosts); at a time fraction > 0 they must hold the state at t_new, not
     // the start-of-step fill, which the sweeps have since advanced in part (their transverse rows).
+    // They read ceil(ghosts / ratio) + 1 cells beyond a finer box, nest_buffer of them interior:
+    // only the ghost cells within the rest are filled again (the next step fills them all).
     ScopedTimer t(timers_, "ghost_refill");
-    hierarchy_->fill_ghosts(l, l == 0 ? 1.0 : clock_.parent_fraction(l, t_new), parent_inflow(l, t_new),
+    const Index r = std::max({hierarchy_->refinement_ratio()[0], hierarchy_->refinement_ratio()[1],
+                              hierarchy_->refinement_ratio()[2]});
+    const Index g = hierarchy_->ghost_width();
+    const Index reach = std::max<Index>(1, (g + r - 1) / r + 1 - regridder_.nest_buffer());
+    // Whole cells of the parent, so that the interpolation's positivity fix sees the same fine
+    // cells of each as in the full fill (Simulation::keep_positive), and the same values result.
+    const Index depth = std::min(g, (reach + r - 1) / r * r);
+    hierarchy_->fill_ghosts(l, l == 0 ? 1.0 : clock_.parent_fraction(l, t_new), depth, parent_inflow(l, t_new),
                             l == 0 ? InflowFill{} : parent_inflow(l - 1, t_new));
   }
   cell_updates_ += double(level.cells());

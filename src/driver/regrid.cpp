@@ -7,6 +7,7 @@
 #include <optional>
 #include <utility>
 
+#include "strata/core/log.hpp"
 #include "strata/core/sum.hpp"
 #include "strata/driver/simulation.hpp"
 #include "strata/gravity/deposit.hpp"
@@ -156,7 +157,7 @@ std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hoo
   const std::vector<std::int64_t> all = flagged_cells(k);
 
   // The keep: cells of level k that stay flagged so that the new level k+1 holds level k+2 with
-  // the nesting zone, nest_buffer_ cells of level k+1 (what its coarse–fine ghost fill reads):
+  // the nesting zone, nest_buffer_ cells of level k+1 (the flux registers' and regrid's need):
   // ceil(nest_buffer_ / r) cells of level k around level k+2's cells coarsened to level k (plus
   // the part of a level-(k+2) block that may reach past its level-k cell), around the grown flags
   // of the existing levels k+1, k+2, ... (flagged now): the cells the levels above are about to
@@ -172,10 +173,12 @@ std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hoo
   // and grown by the zone (so the new level k+1 holds what levels k+2, k+3, ... are about to
   // cover, each with its nesting zone). The old level k+1 is flagged only when its ghost fill can
   // run: when the criteria read no ghost cells, or when level k, already rebuilt, still holds what
-  // the fill reads (the old levels above k+1 nest in their old parents).
+  // the fill reads (the old levels above k+1 nest in their old parents): ceil(s / r) + 1 cells of
+  // level k beyond each box for a fill of width s, from level k's interior or the s-deep ghost
+  // layer flagged_cells(k) has just filled.
+  const Index s = criteria_.stencil();
   const bool fine_flags = k + 1 < hierarchy.num_levels() && k + 2 <= max_level_ &&
-                          (criteria_.stencil() == 0 ||
-                           hierarchy.properly_nested(k + 1, (criteria_.stencil() + r - 1) / r + 1));
+                          (s == 0 || hierarchy.properly_nested(k + 1, std::max<Index>(0, (s + r - 1) / r + 1 - s)));
   std::vector<Box> need;  // in level j's index space, inside its domain
   for (int j = std::min(hierarchy.num_levels() - 1, max_level_ - 1); fine_flags && j > k; --j) {
     const Box fine_domain = hierarchy.level(j).domain();
@@ -307,6 +310,12 @@ void Simulation::regrid(int base) {
   ScopedTimer t(timers_, "regrid");
   const bool changed = regridder_.regrid(*hierarchy_, base, regrid_hooks(), comm_, timers_, memory_);
   clock_.fit(static_cast<std::size_t>(num_levels()));
+  // Every refined level keeps the nesting zone: the ghost refill after a level's step fills only
+  // as deep as its finer levels' fills then read (level_step).
+  for (int l = base + 1; l < num_levels(); ++l)
+    if (!hierarchy_->properly_nested(l, regridder_.nest_buffer()))
+      throw std::logic_error(log::format("regrid: level ", l, " is not nested ", regridder_.nest_buffer(),
+                                         " parent cell(s) deep after the regrid of level ", base));
   if (changed) {
     // What lives on the levels' boxes besides their fields; a register holds the sums of its
     // coarse level's current step, so only those of changed levels are rebuilt.

@@ -45,6 +45,8 @@ class Regridder {
   Regridder(const Params& params, const hydro::HydroConfig& config, bool cosmology, Index ghost_width);
 
   int max_level() const { return max_level_; }
+  // The nesting zone every refined level keeps inside its parent, in parent cells.
+  Index nest_buffer() const { return nest_buffer_; }
   // Whether a level that has taken `steps` steps rebuilds its finer levels now.
   bool due(long long steps) const { return steps % interval_ == 0; }
   long long regrids() const { return regrids_; }  // regrids that changed the hierarchy
