@@ -78,12 +78,14 @@ TEST(AmrSod, GivenA64CellRootAndThreeLevels_ThenL1AndCostAreTheMeasuredOnesAgain
               l1_amr, l1_uniform, l1_amr / l1_uniform, amr->cell_updates(), uniform->cell_updates(),
               100 * amr->cell_updates() / uniform->cell_updates(), amr->timers().seconds("hydro_sweeps"),
               uniform->timers().seconds("hydro_sweeps"));
-  // Measured: L1 8.1295e-4, 1.1110 times the uniform grid's, with 25.85% of its cell updates (37060 of 143360).
-  // (Before the regrid's keep rule of issue 18, which no longer holds level l+1 six cells around
-  // level l+2: 7.8047e-4, 1.0666, 27.81%, 39868 updates.)
-  EXPECT_LE(l1_amr, 8.1295e-4 * (1 + kMargin));
-  EXPECT_LE(l1_amr / l1_uniform, 1.1110 * (1 + kMargin));
-  EXPECT_LE(amr->cell_updates() / uniform->cell_updates(), 0.25851 * (1 + kMargin));
+  // Measured: L1 7.1474e-4, 0.9768 times the uniform grid's, with 25.95% of its cell updates (37204 of 143360),
+  // since the coarse-fine fill reads the parent's ghost cells and the nesting zone is 1 parent cell.
+  // (With the 3-cell zone and the keep rule of issue 18: 8.1295e-4, 1.1110, 25.85%, 37060 updates;
+  // before that keep rule, which no longer holds level l+1 six cells around level l+2: 7.8047e-4,
+  // 1.0666, 27.81%, 39868 updates.)
+  EXPECT_LE(l1_amr, 7.1474e-4 * (1 + kMargin));
+  EXPECT_LE(l1_amr / l1_uniform, 0.9768 * (1 + kMargin));
+  EXPECT_LE(amr->cell_updates() / uniform->cell_updates(), 0.25952 * (1 + kMargin));
 }
 
 namespace {
@@ -120,15 +122,18 @@ TEST(AmrPulse, GivenAPulseAdvectedThroughCoarseFineBoundaries_ThenL1AndCostAreTh
               "r = 0.3: AMR %.4e, uniform %.4e; cell updates %.0f against %.0f (%.2f%%)\n",
               a.l1, u.l1, a.l1 / u.l1, a.far_max, u.far_max, amr->cell_updates(), uniform->cell_updates(),
               100 * amr->cell_updates() / uniform->cell_updates());
-  // Measured: L1 3.5782e-4, 1.1148 times the uniform grid's, with 20.93% of its cell updates (1258432 of 6012928).
-  // (Before the regrid's keep rule of issue 18: 3.6504e-4, 1.1373, 1258496 updates.)
-  EXPECT_LE(a.l1, 3.5782e-4 * (1 + kMargin));
-  EXPECT_LE(a.l1 / u.l1, 1.1148 * (1 + kMargin));
-  EXPECT_LE(amr->cell_updates() / uniform->cell_updates(), 0.20930 * (1 + kMargin));
+  // Measured: L1 3.5739e-4, 1.1135 times the uniform grid's, with 20.33% of its cell updates (1222624 of 6012928),
+  // with the 1-cell nesting zone. (With the 3-cell zone and the keep rule of issue 18: 3.5782e-4, 1.1148,
+  // 1258432 updates; before that keep rule: 3.6504e-4, 1.1373, 1258496 updates.)
+  EXPECT_LE(a.l1, 3.5739e-4 * (1 + kMargin));
+  EXPECT_LE(a.l1 / u.l1, 1.1135 * (1 + kMargin));
+  EXPECT_LE(amr->cell_updates() / uniform->cell_updates(), 0.20333 * (1 + kMargin));
   // No spurious waves from the coarse-fine boundaries: far from the pulse the gas stays at rest in
-  // its background state, to the measured 1.3487e-9 of the pulse amplitude (1; uniform grid 7.0e-13;
-  // 9.4777e-10 before the keep rule of issue 18, whose level 1 lies nearer the pulse's level 2).
-  EXPECT_LE(a.far_max, 1.3487e-9 * (1 + kMargin));
+  // its background state, to the measured 1.9971e-9 of the pulse amplitude (1; uniform grid 7.0e-13)
+  // with the 1-cell nesting zone, whose level 2 reaches level 1's edge and reads its interpolated
+  // ghost cells (1.3487e-9 with the 3-cell zone and the keep rule of issue 18; 9.4777e-10 before that
+  // keep rule, whose level 1 lies nearer the pulse's level 2).
+  EXPECT_LE(a.far_max, 1.9971e-9 * (1 + kMargin));
 }
 
 // A regrid whose flags did not change since the last one must change nothing: with a static
@@ -184,8 +189,8 @@ TEST(AmrNestingKeep, GivenRegionFlagsAtLevelOnesEdgeAndAPeriodicFace_WhenRegridd
   ASSERT_EQ(sim->num_levels(), 3);
   EXPECT_GT(sim->timers().calls("regrid"), 2);
   const Hierarchy& h = sim->hierarchy();
-  EXPECT_TRUE(h.properly_nested(1, 3));
-  EXPECT_TRUE(h.properly_nested(2, 3));
+  EXPECT_TRUE(h.properly_nested(1, 1));  // the regrid's nesting zone, 1 parent cell
+  EXPECT_TRUE(h.properly_nested(2, 1));
   // Level 1's grown flags: the cells of level 1 (64 x 64) whose centres lie in the region, x in
   // [0, 0.5] and y in [0.25, 0.75], grown by one cell inside the domain.
   ASSERT_EQ(h.level(1).dx(0), 1.0 / 64);

@@ -182,12 +182,15 @@ TEST(Conservation, GivenAShortenedCosmologicalAmrBox_ThenTheCompositeGasMassIsCo
 // their other faces, so the full reflux would leave them with negative pressure. Each takes the
 // admissible part of its correction and the fine cells behind its faces the rest. Before, the
 // corrections were dropped: 27 refused in 13 cycles, +2.2e-5 of the mass, +8.2e-5 of the energy.
-// Measured now: 31 cells limited, none dropped, mass and energy change 0 (limits 1e-13).
+// Flags grown by 1 cell (the file's 2 since the 1-cell nesting zone of issue 18 keep the
+// coarse-fine boundary far enough ahead of the shock that no cell needs the limit: 0 limited).
+// Measured: 17 cells limited, none dropped, mass and energy change 0 (limits 1e-13). (With the
+// 3-cell nesting zone and the file's buffer: 31 limited.)
 TEST(Conservation, GivenAnExtremeBlastAcrossTheCoarseFineBoundary_WhenRefluxingWouldLeaveNegativePressure_ThenNothingIsLost) {
   const std::string file = "problems/hydro/blast3d_amr.toml";
   const std::vector<std::string> sets = {"domain.root_dims=[16, 16, 16]", "problem.blast.blast_pressure=1e4",
                                          "problem.blast.pressure=1e-4", "hydro.dual_energy=false",
-                                         "time.stop_time=0.006"};
+                                         "amr.flag_buffer=1", "time.stop_time=0.006"};
   auto sim = test::run_problem(file, sets, "blast_reflux_limited");
   ASSERT_EQ(sim->num_levels(), 3);
   const long long limited = guard_count(*sim, "reflux_moves");
