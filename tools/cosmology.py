@@ -1464,13 +1464,15 @@ def compare_enzo(strata_paths, enzo_paths, outdir, linking=0.2, grid=64, strata_
             "zone) applied to both z = 0 outputs (tools/cosmology.py refinement):", "",
             census_table(refinement_census(e0), "ENZO"), "", census_table(refinement_census(s0), "Strata"), "",
             "Cells each level l + 1 needs at least (cell by cell, no box shapes) to hold level l's grown flags: "
-            "ENZO's rule (none), with Strata's proper nesting of 3 parent cells (need), with its regrid's "
-            "keep (level l + 2 coarsened to level l, grown by 2 cells of level l: keep) and with the keep before "
-            "issue 18's nesting change (grown by 3 cells of level l: keep3); nested_cover:", "",
+            "ENZO's rule (none); with Strata's proper nesting of 1 parent cell (need 1) and its regrid's keep (level "
+            "l + 2 coarsened to level l, grown by 1 cell of level l: keep 1), the rules since the coarse-fine fill "
+            "reads the parent's ghost cells; before that, nesting of 3 parent cells (need 3) with the keep grown by 2 "
+            "cells of level l (keep 3) or, before issue 18's keep change, by 3 (keep3); nested_cover:", "",
             "| flags of | rule | " + " | ".join(f"level {L}" for L in range(1, 6)) + " |", "|---|---|" + "---|" * 5,
-            *[f"| {d.source} | {rule} | " + " | ".join(str(v) for v in (nested_cover(refinement_census(d), 3, rule)
-                                                                       + [0] * 5)[:5]) + " |"
-              for d in (e0, s0) for rule in ("none", "need", "keep", "keep3")], "",
+            *[f"| {d.source} | {rule}{'' if rule in ('none', 'keep3') else ' ' + str(nest)} | "
+              + " | ".join(str(v) for v in (nested_cover(refinement_census(d), nest, rule) + [0] * 5)[:5]) + " |"
+              for d in (e0, s0) for rule, nest in (("none", 1), ("need", 1), ("keep", 1), ("need", 3), ("keep", 3),
+                                                   ("keep3", 3))], "",
             "| r [Mpc/h] | ENZO rho_gas | Strata rho_gas | ENZO T [K] | Strata T [K] | ENZO K [keV cm^2] | Strata K |",
             "|---|---|---|---|---|---|---|"]
     for i in range(len(pe_["r"])):
@@ -1486,6 +1488,62 @@ def compare_enzo(strata_paths, enzo_paths, outdir, linking=0.2, grid=64, strata_
 
 
 # --- command line -----------------------------------------------------------------------------------------
+def capped_gas(data, cap):
+    """A copy of `data` whose gas cells above overdensity `cap` (rho / <rho_gas>) hold cap x their share of the mean:
+    the same rule on both codes, to see which densities a gas P(k) difference comes from."""
+    out = type(data).__new__(type(data))
+    out.__dict__.update(data.__dict__)
+    out.gas_mass = np.minimum(data.gas_mass, cap * data.gas_mass / data.gas_delta)
+    return out
+
+
+def dense_gas(strata, enzo, caps=(3000.0, 1000.0, 300.0), thresholds=(100.0, 1000.0), radii=(0.05, 0.1, 0.2), haloes=10):
+    """Where a gas P(k) difference between two z = 0 outputs sits (Markdown lines): the gas P(k) ratio up to the
+    root Nyquist with the gas capped at each overdensity (capped_gas); the gas mass fraction above each threshold
+    by the level of its leaf cells; the gas and dark-matter mass within each comoving radius [Mpc/h] of the
+    centres of each output's `haloes` most massive FOF haloes (b = 0.2)."""
+    lines = ["| gas capped at delta | gas P(k) Strata/ENZO, k <= root Nyquist | at k = 1.96 h/Mpc |", "|---|---|---|"]
+    for cap in (None,) + tuple(caps):
+        ps, pe = (power_spectra(capped_gas(d, cap) if cap else d) for d in (strata, enzo))
+        k, ratio = ps["k_centre"], ps["P_gas"] / pe["P_gas"]
+        nyquist = np.pi * float(strata.root_dims[0]) / strata.box
+        keep = (k <= nyquist * 1.0001) & np.isfinite(ratio)
+        lines.append(f"| {'none' if cap is None else f'{cap:g}'} | {ratio[keep].min():.3f}-{ratio[keep].max():.3f} | "
+                     f"{np.interp(1.963, k, ratio):.3f} |")
+    lines += ["", "| output | level | leaf cells | " + " | ".join(f"gas mass fraction, delta > {t:g}" for t in thresholds)
+              + " |", "|---|---|---|" + "---|" * len(thresholds)]
+    for d in (strata, enzo):
+        root = float(d.root_dims[0]) if hasattr(d, "root_dims") else round(1.0 / float(d.gas_dx.max()))
+        level = np.rint(np.log2(1.0 / (d.gas_dx[:, 0] * root))).astype(int)
+        total = float(d.gas_mass.sum())
+        for l in range(int(level.max()) + 1):
+            pick = level == l
+            lines.append(f"| {d.source} | {l} | {int(pick.sum())} | " + " | ".join(
+                f"{d.gas_mass[pick & (d.gas_delta > t)].sum() / total:.4f}" for t in thresholds) + " |")
+        lines.append(f"| {d.source} | all | {d.gas_mass.size} | " + " | ".join(
+            f"{d.gas_mass[d.gas_delta > t].sum() / total:.4f}" for t in thresholds) + " |")
+    lines += ["", f"Mass within r [comoving Mpc/h] of the {haloes} most massive haloes' centres (box mass 1):", "",
+              f"| output | " + " | ".join(f"gas, r < {r:g} | DM, r < {r:g}" for r in radii) + " |",
+              "|---|" + "---|---|" * len(radii)]
+    for d in (strata, enzo):
+        halos, _ = halos_of(d)
+        cells = []
+        for r in radii:
+            gas = dm = 0.0
+            for centre in halos["centre"][:haloes]:
+                for pos, mass, kind in ((d.gas_pos, d.gas_mass, "gas"), (d.dm_pos, d.dm_mass, "dm")):
+                    x = pos - centre
+                    x -= np.rint(x)
+                    m = float(mass[np.sqrt((x**2).sum(axis=1)) * d.box < r].sum())
+                    if kind == "gas":
+                        gas += m
+                    else:
+                        dm += m
+            cells += [f"{gas:.5f}", f"{dm:.5f}"]
+        lines.append(f"| {d.source} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def latest_snapshot(outdir):
     if not os.path.isdir(outdir):
         raise CosmologyError(f"{outdir}: no such directory")
@@ -1547,6 +1605,11 @@ def main(argv=None):
     p.add_argument("--overdensity", type=float, default=8.0, help="MinimumOverDensityForRefinement (both species)")
     p.add_argument("--buffer", type=int, default=1, help="NumberOfBufferZones")
     p.add_argument("--edge", type=int, default=4, help="the distance from a level's edge the last column counts")
+    p = sub.add_parser("dense-gas", help="where a gas P(k) difference sits: P(k) with the gas capped, dense gas by "
+                       "level, gas and DM in the haloes' centres", description="Markdown tables (dense_gas) for a Strata "
+                       "snapshot against an ENZO output (its parameter file) at the same redshift")
+    p.add_argument("strata")
+    p.add_argument("enzo")
     p = sub.add_parser("mainjob", help="OUTDIR/projection.png and OUTDIR/power_spectrum.png from the last snapshot",
                        description="from the last snapshot_NNNN.h5 in OUTDIR, write projection.png and "
                                    "power_spectrum.png there")
@@ -1627,6 +1690,8 @@ def run(args):
             data = load(path)
             print(f"{path} ({data.source}, z = {data.redshift:.3f})\n")
             print(census_table(refinement_census(data, args.overdensity, args.buffer, args.edge), data.source) + "\n")
+    elif c == "dense-gas":
+        print("\n".join(dense_gas(load(args.strata), load(args.enzo))))
     elif c == "mainjob":
         snap = latest_snapshot(args.outdir)
         data = load(snap)
