@@ -78,10 +78,14 @@ TEST(AmrSod, GivenA64CellRootAndThreeLevels_ThenL1AndCostAreTheMeasuredOnesAgain
               l1_amr, l1_uniform, l1_amr / l1_uniform, amr->cell_updates(), uniform->cell_updates(),
               100 * amr->cell_updates() / uniform->cell_updates(), amr->timers().seconds("hydro_sweeps"),
               uniform->timers().seconds("hydro_sweeps"));
-  // Measured: L1 7.8047e-4, 1.0666 times the uniform grid's, with 27.81% of its cell updates (39868 of 143360).
-  EXPECT_LE(l1_amr, 7.8047e-4 * (1 + kMargin));
-  EXPECT_LE(l1_amr / l1_uniform, 1.0666 * (1 + kMargin));
-  EXPECT_LE(amr->cell_updates() / uniform->cell_updates(), 0.27810 * (1 + kMargin));
+  // Measured: L1 7.1474e-4, 0.9768 times the uniform grid's, with 25.95% of its cell updates (37204 of 143360),
+  // since the coarse-fine fill reads the parent's ghost cells and the nesting zone is 1 parent cell.
+  // (With the 3-cell zone and the keep rule of issue 18: 8.1295e-4, 1.1110, 25.85%, 37060 updates;
+  // before that keep rule, which no longer holds level l+1 six cells around level l+2: 7.8047e-4,
+  // 1.0666, 27.81%, 39868 updates.)
+  EXPECT_LE(l1_amr, 7.1474e-4 * (1 + kMargin));
+  EXPECT_LE(l1_amr / l1_uniform, 0.9768 * (1 + kMargin));
+  EXPECT_LE(amr->cell_updates() / uniform->cell_updates(), 0.25952 * (1 + kMargin));
 }
 
 namespace {
@@ -118,13 +122,18 @@ TEST(AmrPulse, GivenAPulseAdvectedThroughCoarseFineBoundaries_ThenL1AndCostAreTh
               "r = 0.3: AMR %.4e, uniform %.4e; cell updates %.0f against %.0f (%.2f%%)\n",
               a.l1, u.l1, a.l1 / u.l1, a.far_max, u.far_max, amr->cell_updates(), uniform->cell_updates(),
               100 * amr->cell_updates() / uniform->cell_updates());
-  // Measured: L1 3.6504e-4, 1.1373 times the uniform grid's, with 20.93% of its cell updates (1258496 of 6012928).
-  EXPECT_LE(a.l1, 3.6504e-4 * (1 + kMargin));
-  EXPECT_LE(a.l1 / u.l1, 1.1373 * (1 + kMargin));
-  EXPECT_LE(amr->cell_updates() / uniform->cell_updates(), 0.20930 * (1 + kMargin));
+  // Measured: L1 3.5739e-4, 1.1135 times the uniform grid's, with 20.33% of its cell updates (1222624 of 6012928),
+  // with the 1-cell nesting zone. (With the 3-cell zone and the keep rule of issue 18: 3.5782e-4, 1.1148,
+  // 1258432 updates; before that keep rule: 3.6504e-4, 1.1373, 1258496 updates.)
+  EXPECT_LE(a.l1, 3.5739e-4 * (1 + kMargin));
+  EXPECT_LE(a.l1 / u.l1, 1.1135 * (1 + kMargin));
+  EXPECT_LE(amr->cell_updates() / uniform->cell_updates(), 0.20333 * (1 + kMargin));
   // No spurious waves from the coarse-fine boundaries: far from the pulse the gas stays at rest in
-  // its background state, to the measured 9.4777e-10 of the pulse amplitude (1; uniform grid 7.0e-13).
-  EXPECT_LE(a.far_max, 9.4777e-10 * (1 + kMargin));
+  // its background state, to the measured 1.9971e-9 of the pulse amplitude (1; uniform grid 7.0e-13)
+  // with the 1-cell nesting zone, whose level 2 reaches level 1's edge and reads its interpolated
+  // ghost cells (1.3487e-9 with the 3-cell zone and the keep rule of issue 18; 9.4777e-10 before that
+  // keep rule, whose level 1 lies nearer the pulse's level 2).
+  EXPECT_LE(a.far_max, 1.9971e-9 * (1 + kMargin));
 }
 
 // A regrid whose flags did not change since the last one must change nothing: with a static
@@ -161,6 +170,45 @@ TEST(AmrRegridSkip, GivenAStaticRegion_WhenRegridding_ThenTheClusteringRunsOnceA
         for (int v = 0; v < a.data(p).num_fields(); ++v) ASSERT_EQ(a.data(p)(v, i, j, k), b.data(p)(v, i, j, k));
       });
   }
+}
+
+// The keep rule of the regrid: level l+1 is built large enough for level l+1's own grown flags
+// plus the nesting zone, across periodic faces too, so that level l+2 refines every one of them
+// (as ENZO's does). A static region flags the same half box on levels 0 and 1, touching the
+// periodic face x = 0: without the rule level 2 stops the nesting zone short of level 1's grown
+// flags at x = 0.5 (level 1 ends where level 0's grown flags end) and at x = 0 (level 1 ends at the
+// face, its periodic image is uncovered).
+TEST(AmrNestingKeep, GivenRegionFlagsAtLevelOnesEdgeAndAPeriodicFace_WhenRegridded_ThenLevelTwoCoversEveryGrownFlag) {
+  // (The initial hierarchy is built once from the root up, before level 1 has flags of its own:
+  // there level 2 misses 226 of the 1122 grown flags; the first regrids bring it to all.)
+  const std::vector<std::string> sets = {"amr.criteria.slope.threshold=[]", "amr.flag_buffer=1",
+                                         "amr.criteria.region.boxes=[0.0, 0.25, 0.0, 0.5, 0.75, 1.0, 0.0, 0.25, 0.0, "
+                                         "0.5, 0.75, 1.0]",
+                                         "time.stop_time=0.05"};
+  auto sim = test::run_problem("problems/hydro/pulse2d_amr.toml", sets, "amr_nesting_keep");
+  ASSERT_EQ(sim->num_levels(), 3);
+  EXPECT_GT(sim->timers().calls("regrid"), 2);
+  const Hierarchy& h = sim->hierarchy();
+  EXPECT_TRUE(h.properly_nested(1, 1));  // the regrid's nesting zone, 1 parent cell
+  EXPECT_TRUE(h.properly_nested(2, 1));
+  // Level 1's grown flags: the cells of level 1 (64 x 64) whose centres lie in the region, x in
+  // [0, 0.5] and y in [0.25, 0.75], grown by one cell inside the domain.
+  ASSERT_EQ(h.level(1).dx(0), 1.0 / 64);
+  const Box grown{{0, 15, 0}, {32, 48, 0}};
+  Index missing = 0;
+  for_each_cell(grown, [&](Index i, Index j, Index k) {
+    bool covered = false;
+    for (const Box& b : h.level(2).boxes()) covered = covered || b.coarsened({2, 2, 1}).contains(IntVect{i, j, k});
+    if (!covered) ++missing;
+  });
+  std::printf("level 1 %lld cells, level 2 %lld cells, %lld of level 1's %lld grown flags not refined\n",
+              static_cast<long long>(h.level(1).cells()), static_cast<long long>(h.level(2).cells()),
+              static_cast<long long>(missing), static_cast<long long>(grown.cells()));
+  EXPECT_EQ(missing, 0);
+  // Level 1 wraps across x = 0: it holds cells at the top of x (level 1's x index 60-63).
+  bool wraps = false;
+  for (const Box& b : h.level(1).boxes()) wraps = wraps || b.hi[0] == 63;
+  EXPECT_TRUE(wraps);
 }
 
 namespace {
