@@ -59,6 +59,10 @@ ParamSchema build_schema() {
                  "PLM: limit and trace in characteristic variables (false: primitive MUSCL-Hancock)"));
   s.declare(spec("hydro.ppm_flattening", T::Bool, V{true},
                  "PPM: flatten toward first order near strong shocks (CW84); ENZO leaves it off for cosmology"));
+  s.declare(spec("hydro.ppm_flattening_omega2", T::Real, V{2.0},
+                 "PPM: slope of the flattening coefficient f = min(1, w2 (r - 0.75)) in the pressure-jump ratio r; "
+                 "2 flattens a captured shock at most to f = 0.5, CW84's 10 fully (point-deposited blasts)",
+                 -1, {}, check_greater(0.0)));
   s.declare(spec("hydro.riemann", T::String, V{std::string("hllc")}, "Riemann solver", -1,
                  {"hll", "hllc", "exact", "two_shock"}));
 

@@ -109,9 +109,10 @@ TEST(ShockTubes, GivenEveryMethod_WhenRunOnSodAndToro1To5AtN200_ThenPositiveAndW
 // ENZO's PPM (HydroMethod 0, its two-shock solver) on the same six tubes at N = 100, at the output
 // times of PROBLEMS.md (Sod at ENZO's t = 0.25). ENZO's Sod figure is 2.8e-3 (docs/accuracy.md);
 // for Toro 2, 4 and 5 ENZO's L1 is known through issue 20's ratios Strata/ENZO = 1.10, 1.12, 1.19
-// of Strata's figures at the time (4.6847e-3, 0.32968, 2.9262e-2, today's default below); the
-// bound used is the low end of the ratio's rounding, S/(r + 0.005). For Toro 1 and 3 ENZO is only
-// known to lie above Strata's 3.2992e-3 and 9.1790e-2.
+// of Strata's figures at the time (4.6847e-3, 0.32968, 2.9262e-2, with CW84's flattening ω2 = 10,
+// the default until the softer ramp ω2 = 2); the bound used is the low end of the ratio's
+// rounding, S/(r + 0.005). For Toro 1 and 3 ENZO is only known to lie above Strata's 3.2992e-3 and
+// 9.1790e-2 of that time.
 namespace {
 struct EnzoTube {
   const char* problem;
@@ -135,16 +136,18 @@ double tube_l1_n100(const EnzoTube& t, const std::vector<std::string>& extra) {
                                      base.get_real("hydro.gamma"), base.get_real("problem.shock_tube.interface"));
 }
 
-// Each tube against its measured value + 2% (as shock_tube_l1.csv) and, where `below_enzo`, also
-// against ENZO's bound with no margin.
-void check_against_enzo(const std::vector<std::string>& extra, const double (&measured)[6], const bool (&below_enzo)[6]) {
+// Each tube against its measured value × `margin` and, where `below_enzo`, also against ENZO's
+// bound with no margin.
+void check_against_enzo(const std::vector<std::string>& extra, const double (&measured)[6], const bool (&below_enzo)[6],
+                        double margin) {
+  const std::string label = extra.empty() ? "" : " (" + extra[0] + ")";
   for (int i = 0; i < 6; ++i) {
     const EnzoTube& t = kEnzoTubes[i];
     const double e = tube_l1_n100(t, extra);
     std::printf("%s N=100 PPM+two-shock%s: L1(density) %.4e (measured %.4e, limit %.4e; ENZO %s%.4e, ratio %.3f)\n",
-                t.problem, extra.empty() ? "" : " (ENZO's set-up)", e, measured[i], measured[i] * 1.02,
+                t.problem, label.c_str(), e, measured[i], measured[i] * margin,
                 i == 1 || i == 3 ? "above " : "", t.enzo_bound, e / t.enzo_bound);
-    EXPECT_LE(e, measured[i] * 1.02) << t.problem;
+    EXPECT_LE(e, measured[i] * margin) << t.problem;
     if (below_enzo[i]) {
       EXPECT_LE(e, t.enzo_bound) << t.problem << " against ENZO";
     }
@@ -152,11 +155,20 @@ void check_against_enzo(const std::vector<std::string>& extra, const double (&me
 }
 }  // namespace
 
-TEST(ShockTubes, GivenPpmTwoShockAtN100_ThenEachTubeIsAtItsMeasuredL1AndSodToro1Toro3AtOrBelowEnzo) {
-  // The default (CW84 flattening on) is above ENZO on Toro 2, 4 and 5 (docs/accuracy.md).
+TEST(ShockTubes, GivenPpmTwoShockAtN100_ThenEachTubeIsAtItsMeasuredL1AndAllButToro2AtOrBelowEnzo) {
+  // The default (flattening's ramp ω2 = 2): measured + 3%; at or below ENZO on Sod, Toro 1, 3, 4
+  // and 5, above on Toro 2 (4.67e-3 against 4.24e-3; docs/accuracy.md).
+  const double measured[6] = {2.0011e-3, 2.7903e-3, 4.6720e-3, 7.9892e-2, 0.26882, 2.2158e-2};
+  const bool below[6] = {true, true, false, true, true, true};
+  check_against_enzo({}, measured, below, 1.03);
+}
+
+TEST(ShockTubes, GivenCw84sFullFlatteningAtN100_ThenEachTubeIsAtItsMeasuredL1AndSodToro1Toro3AtOrBelowEnzo) {
+  // hydro.ppm_flattening_omega2 = 10 (CW84's value, the setting of sedov3d.toml): every captured
+  // shock flattened to first order, above ENZO on Toro 2, 4 and 5 (the previous default).
   const double measured[6] = {2.1974e-3, 3.2992e-3, 4.6653e-3, 9.1790e-2, 0.32968, 2.9262e-2};
   const bool below[6] = {true, false, false, false, false, false};
-  check_against_enzo({}, measured, below);
+  check_against_enzo({"hydro.ppm_flattening_omega2=10"}, measured, below, 1.02);
 }
 
 TEST(ShockTubes, GivenEnzosSetUpWithoutFlatteningAtN100_ThenSodAndToro1345AreAtOrBelowEnzo) {
@@ -164,5 +176,5 @@ TEST(ShockTubes, GivenEnzosSetUpWithoutFlatteningAtN100_ThenSodAndToro1345AreAtO
   // rarefactions no flattening touches, stays above ENZO (4.79e-3 against 4.26e-3).
   const double measured[6] = {2.0721e-3, 2.8238e-3, 4.7917e-3, 7.2150e-2, 0.23652, 2.3390e-2};
   const bool below[6] = {true, true, false, true, true, true};
-  check_against_enzo({"hydro.ppm_flattening=false"}, measured, below);
+  check_against_enzo({"hydro.ppm_flattening=false"}, measured, below, 1.02);
 }

@@ -56,8 +56,9 @@ TEST(Sod, GivenPpmHllc_ThenL1IsAtItsMeasuredValueAndBelowAthenaPlusPlus) {
 }
 
 TEST(Sod, GivenPpmTwoShockAtN100_WhenRunToT025_ThenL1IsAtItsMeasuredValueAndBelowEnzo) {
-  // ENZO's PPM (two-shock solver) L1(density) on Sod at N = 100, t = 0.25: 2.8e-3; Strata measured 2.1974e-3.
-  const double measured = 2.1974e-3;
+  // ENZO's PPM (two-shock solver) L1(density) on Sod at N = 100, t = 0.25: 2.8e-3; Strata measured 2.0011e-3
+  // (2.1974e-3 with CW84's flattening ramp, hydro.ppm_flattening_omega2 = 10).
+  const double measured = 2.0011e-3;
   const double e = sod_l1(100, "ppm", "two_shock", 0.25);
   std::printf("Sod PPM+two-shock N=100 t=0.25: L1(density) %.4e (measured %.4e, limit %.4e; ENZO 2.8e-3)\n", e, measured,
               measured * (1 + kMargin));

@@ -33,6 +33,7 @@ struct HydroConfig {
   Limiter limiter = Limiter::MC;   // PLM slope limiter
   bool characteristic = true;       // PLM: limit and trace in characteristic fields (else primitive MUSCL–Hancock)
   bool ppm_flattening = true;       // PPM: flatten the parabolae near strong shocks (CW84 appendix)
+  double ppm_flattening_omega2 = 2.0;  // PPM: the flattening's ramp f = min(1, ω2 (ratio − ω1)); CW84's ω2 is 10
   FieldMap fields;                 // fields.dual_energy switches the dual-energy formalism on
   double dual_energy_eta = 1e-3;   // Bryan et al. 1995: use ρe where e_from_E < η E/ρ
   // Bryan et al. 1995 (ENZO's η2): ρe is reset from E only where the thermal energy from E is also

@@ -22,6 +22,7 @@ struct ReconContext {
   double gamma = 1.4;
   double dtdx = 0.0;
   bool flattening = true;  // PPM: CW84's flattening near strong shocks
+  double flattening_omega2 = 2.0;  // PPM: slope ω2 of the flattening's ramp (CW84's value is 10)
 };
 
 // Owns the storage behind the views; reused across pencils and patches (no per-pencil allocation).

@@ -23,9 +23,9 @@ struct ReconPPM {
   static constexpr int kChunk = 72;
 
   // CW84's parameters for a γ-law gas: contact steepening (eqs. 1.16–1.17, and the pressure test
-  // with K0) and flattening (Appendix: ω1, ω2, ε).
+  // with K0) and flattening (Appendix: ω1, ε; ω2 is `hydro.ppm_flattening_omega2`, ctx.flattening_omega2).
   static constexpr double kEta1 = 20.0, kEta2 = 0.05, kSteepEpsilon = 0.01, kK0 = 0.1;
-  static constexpr double kOmega1 = 0.75, kOmega2 = 10.0, kFlatEpsilon = 0.33;
+  static constexpr double kOmega1 = 0.75, kFlatEpsilon = 0.33;
 
   // Interface m lies between cells m−1 and m; fills left/right states for m in [first, last].
   static inline void reconstruct(const PencilView& w, int first, int last, const ReconContext& ctx, PencilView& left,
@@ -64,6 +64,9 @@ struct ReconPPM {
     // Shock detection and flattening (CW84 Appendix, eqs. A.1–A.7 for a uniform grid):
     // f̃_j = max(0, min(1, ω2 ((p_{j+1} − p_{j−1})/(p_{j+2} − p_{j−2}) − ω1))) where the pressure
     // jump is strong, |p_{j+1} − p_{j−1}| > ε min(p_{j+1}, p_{j−1}), and the flow converges, u_{j−1} > u_{j+1}.
+    // The ratio of a monotone profile is at most 1, so ω2 = 2 (the default) flattens a captured
+    // shock by at most f = 0.5 and CW84's ω2 = 10 to first order (docs/accuracy.md, the six tubes).
+    const double omega2 = ctx.flattening_omega2;
     for (int k = 0; k < n + 2; ++k) {
       const int j = j0 - 1 + k;
       const double dp1 = pre[j + 1] - pre[j - 1];
@@ -72,7 +75,7 @@ struct ReconPPM {
       const bool strong =
           (std::fabs(dp1) > kFlatEpsilon * std::min(pre[j + 1], pre[j - 1])) & (vel[j - 1] - vel[j + 1] > 0.0);
       const double ratio = dp2 != 0.0 ? dp1 / (dp2 != 0.0 ? dp2 : 1.0) : 1.0;
-      const double f = std::max(0.0, std::min(1.0, kOmega2 * (ratio - kOmega1)));
+      const double f = std::max(0.0, std::min(1.0, omega2 * (ratio - kOmega1)));
       s.shock[k] = strong ? f : 0.0;
     }
     // f_j = max(f̃_j, f̃_{j+s_j}), with the neighbour on the low-pressure (pre-shock) side.
