@@ -78,10 +78,12 @@ TEST(AmrSod, GivenA64CellRootAndThreeLevels_ThenL1AndCostAreTheMeasuredOnesAgain
               l1_amr, l1_uniform, l1_amr / l1_uniform, amr->cell_updates(), uniform->cell_updates(),
               100 * amr->cell_updates() / uniform->cell_updates(), amr->timers().seconds("hydro_sweeps"),
               uniform->timers().seconds("hydro_sweeps"));
-  // Measured: L1 7.8047e-4, 1.0666 times the uniform grid's, with 27.81% of its cell updates (39868 of 143360).
-  EXPECT_LE(l1_amr, 7.8047e-4 * (1 + kMargin));
-  EXPECT_LE(l1_amr / l1_uniform, 1.0666 * (1 + kMargin));
-  EXPECT_LE(amr->cell_updates() / uniform->cell_updates(), 0.27810 * (1 + kMargin));
+  // Measured with the flattening's default ramp ω2 = 2: L1 7.3908e-4, 1.0843 times the uniform grid's
+  // (6.8164e-4), with 27.61% of its cell updates (39724 of 143872). With CW84's ω2 = 10: 7.8047e-4,
+  // 1.0666, 27.81% (39868 of 143360).
+  EXPECT_LE(l1_amr, 7.3908e-4 * (1 + kMargin));
+  EXPECT_LE(l1_amr / l1_uniform, 1.0843 * (1 + kMargin));
+  EXPECT_LE(amr->cell_updates() / uniform->cell_updates(), 0.27611 * (1 + kMargin));
 }
 
 namespace {

@@ -121,10 +121,12 @@ KhResult boosted_kh(double mach) {
 TEST(Galilean, GivenSodBoostedBy1_5_20SoundSpeeds_ThenTheErrorInTheMovingFrameStaysAtTheMeasuredValues) {
   const SodResult rest = boosted_sod(0.0, nullptr);
   std::printf("Sod N=256 boost 0: L1 vs exact %.4e\n", rest.l1_exact);
-  EXPECT_LT(rest.l1_exact, 1.3354e-3 * kMargin);
-  // Measured L1(density) against the unboosted run and against the exact solution, per boost.
+  EXPECT_LT(rest.l1_exact, 1.2932e-3 * kMargin);
+  // Measured L1(density) against the unboosted run and against the exact solution, per boost, with
+  // the flattening's default ramp ω2 = 2 (with CW84's ω2 = 10: unboosted 1.3354e-3; 5.3943e-4 and
+  // 1.1093e-3, 1.5041e-3 and 2.6814e-3, 2.7272e-3 and 3.8694e-3).
   const struct { double mach, unboosted, exact; } cases[] = {
-      {1.0, 5.3943e-4, 1.1093e-3}, {5.0, 1.5041e-3, 2.6814e-3}, {20.0, 2.7272e-3, 3.8694e-3}};
+      {1.0, 5.4287e-4, 1.0599e-3}, {5.0, 1.5297e-3, 2.6222e-3}, {20.0, 2.7083e-3, 3.8221e-3}};
   for (const auto& c : cases) {
     const SodResult r = boosted_sod(c.mach, &rest.window);
     std::printf("Sod N=256 boost %g c: L1 vs unboosted %.4e, vs exact %.4e\n", c.mach, r.l1_unboosted, r.l1_exact);

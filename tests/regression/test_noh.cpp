@@ -89,7 +89,9 @@ TEST(Noh, Given2DQuadrant_WhenRunToT06_ThenThePostShockPlateauAndItsWorstCellAre
   const Shell s = post_shock(*sim, 2);
   std::printf("Noh 2D 128^2 t=0.6: post-shock mean density %.4f (exact 16), worst cell %.3f%%\n", s.mean,
               100 * s.worst);
-  check_plateau(s, 16.0, 1.0 - 15.6808 / 16.0, 0.055688);  // measured 15.6808 and 5.5688%
+  // measured 15.8193 (deficit 1.1291%) and 4.0837% with the flattening's default ramp ω2 = 2; with
+  // CW84's ω2 = 10, 15.6808 and 5.5688%
+  check_plateau(s, 16.0, 0.011291, 0.040837);
 }
 
 TEST(Noh, Given3DOctant_WhenRunToT2_ThenThePostShockPlateauAndItsWorstCellAreAtTheMeasuredValues) {

@@ -43,8 +43,9 @@ TEST(Sod, GivenPcmHll_WhenResolutionGrowsFrom128To1024_ThenL1FallsAtTheMeasuredR
 TEST(Sod, GivenPpmHllc_ThenL1IsAtItsMeasuredValueAndBelowAthenaPlusPlus) {
   // Athena++ PPM+HLLC, t = 0.2, cell centres: 4.15e-3, 2.17e-3, 1.21e-3 at N = 128, 256, 512.
   const double athena[3] = {4.15e-3, 2.17e-3, 1.21e-3};
-  // Strata's measured L1 (docs/accuracy.md); the limit is the measured value + kMargin.
-  const double measured[3] = {2.8846e-3, 1.3354e-3, 7.3172e-4};
+  // Strata's measured L1 (docs/accuracy.md); the limit is the measured value + kMargin. With the
+  // flattening's ramp ω2 = 2 (the default); CW84's ω2 = 10 gives 2.8846e-3, 1.3354e-3, 7.3172e-4.
+  const double measured[3] = {2.6437e-3, 1.2932e-3, 6.8164e-4};
   const int n[3] = {128, 256, 512};
   for (int i = 0; i < 3; ++i) {
     const double e = sod_l1(n[i], "ppm", "hllc");
