@@ -155,26 +155,29 @@ void check_against_enzo(const std::vector<std::string>& extra, const double (&me
 }
 }  // namespace
 
-TEST(ShockTubes, GivenPpmTwoShockAtN100_ThenEachTubeIsAtItsMeasuredL1AndAllButToro2AtOrBelowEnzo) {
-  // The default (flattening's ramp ω2 = 2): measured + 3%; at or below ENZO on Sod, Toro 1, 3, 4
-  // and 5, above on Toro 2 (4.67e-3 against 4.24e-3; docs/accuracy.md).
-  const double measured[6] = {2.0011e-3, 2.7903e-3, 4.6720e-3, 7.9892e-2, 0.26882, 2.2158e-2};
-  const bool below[6] = {true, true, false, true, true, true};
+TEST(ShockTubes, GivenPpmTwoShockAtN100_ThenEachTubeIsAtItsMeasuredL1AndAtOrBelowEnzo) {
+  // The default (flattening's ramp ω2 = 2, the two-shock solver's HLLC flux where its curves have
+  // no root): measured + 3%; at or below ENZO on all six (Toro 2 3.81e-3 against 4.24e-3; before
+  // the near-vacuum HLLC flux 4.6720e-3; docs/accuracy.md).
+  const double measured[6] = {2.0011e-3, 2.7903e-3, 3.8055e-3, 7.9892e-2, 0.26882, 2.2158e-2};
+  const bool below[6] = {true, true, true, true, true, true};
   check_against_enzo({}, measured, below, 1.03);
 }
 
-TEST(ShockTubes, GivenCw84sFullFlatteningAtN100_ThenEachTubeIsAtItsMeasuredL1AndSodToro1Toro3AtOrBelowEnzo) {
+TEST(ShockTubes, GivenCw84sFullFlatteningAtN100_ThenEachTubeIsAtItsMeasuredL1AndSodToro2AtOrBelowEnzo) {
   // hydro.ppm_flattening_omega2 = 10 (CW84's value, the setting of sedov3d.toml): every captured
-  // shock flattened to first order, above ENZO on Toro 2, 4 and 5 (the previous default).
-  const double measured[6] = {2.1974e-3, 3.2992e-3, 4.6653e-3, 9.1790e-2, 0.32968, 2.9262e-2};
-  const bool below[6] = {true, false, false, false, false, false};
+  // shock flattened to first order, above ENZO on Toro 4 and 5 (the previous default). Toro 1 and
+  // 3 equal the figures ENZO is only known to lie above, so they are not checked against it.
+  const double measured[6] = {2.1974e-3, 3.2992e-3, 3.8055e-3, 9.1790e-2, 0.32968, 2.9262e-2};
+  const bool below[6] = {true, false, true, false, false, false};
   check_against_enzo({"hydro.ppm_flattening_omega2=10"}, measured, below, 1.02);
 }
 
-TEST(ShockTubes, GivenEnzosSetUpWithoutFlatteningAtN100_ThenSodAndToro1345AreAtOrBelowEnzo) {
+TEST(ShockTubes, GivenEnzosSetUpWithoutFlatteningAtN100_ThenEveryTubeIsAtOrBelowEnzo) {
   // ENZO runs these tests with PPMFlatteningParameter = 0 (its default). Toro 2, whose two
-  // rarefactions no flattening touches, stays above ENZO (4.79e-3 against 4.26e-3).
-  const double measured[6] = {2.0721e-3, 2.8238e-3, 4.7917e-3, 7.2150e-2, 0.23652, 2.3390e-2};
-  const bool below[6] = {true, true, false, true, true, true};
+  // rarefactions no flattening touches, is 3.8055e-3 as with the default (4.7917e-3 before the
+  // two-shock solver's near-vacuum HLLC flux).
+  const double measured[6] = {2.0721e-3, 2.8238e-3, 3.8055e-3, 7.2150e-2, 0.23652, 2.3390e-2};
+  const bool below[6] = {true, true, true, true, true, true};
   check_against_enzo({"hydro.ppm_flattening=false"}, measured, below, 1.02);
 }

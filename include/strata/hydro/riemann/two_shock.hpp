@@ -1,10 +1,13 @@
 // Two-shock approximate Riemann solver of PPM (Colella & Woodward 1984, §2; ENZO's default, Bryan et al. 1995 §3):
 // both waves on their shock Hugoniots, p* by a fixed number of Newton steps, CW84 sampling at x/t = 0 with linear fan.
+// Where the two Hugoniots have no root (states separating faster than any pair of shocks can stop them,
+// the near-vacuum of Toro test 2) the flux is HLLC's.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 
+#include "strata/hydro/riemann/hllc.hpp"
 #include "strata/hydro/state.hpp"
 
 namespace strata::hydro {
@@ -19,6 +22,7 @@ struct TwoShockStar {
   double wave_right;
   double velocity_left;    // u*_L, u*_R: the velocities the two Hugoniots give at p*; equal when converged
   double velocity_right;
+  bool no_root;            // p* stands at the floor and the Hugoniots still separate there: no two-shock solution
 };
 
 // p* is kept above this fraction of min(p_L, p_R): when the states move apart fast enough that no
@@ -73,7 +77,8 @@ STRATA_KERNEL TwoShockStar star(const Prim& left, const Prim& right, double gamm
   // written with p_L − p_R grouped so that mirrored states give exactly −u*.
   const double u = (w_left * left.velocity + w_right * right.velocity + (left.pressure - right.pressure)) /
                    (w_left + w_right);
-  return {p, u, w_left, w_right, u_left, u_right};
+  const bool no_root = (p <= floor) && (u_right > u_left);
+  return {p, u, w_left, w_right, u_left, u_right, no_root};
 }
 
 // The state at x/t = 0 given the star state (CW84 §2): the side K of the contact is the upwind
@@ -118,8 +123,13 @@ struct RiemannTwoShock {
   // to the converged two-shock p* on Toro's tests.
   static constexpr int iterations = 5;
 
+  // Where the two-shock curves have no root the state it would sample is not a solution (p* at its
+  // floor, the density on the Hugoniot ρ_K (γ−1)/(γ+1) where the gas is near vacuum): HLLC's flux
+  // there. On Toro 2 at N = 100 this takes L1(density) from 4.6720e-3 to 3.8055e-3; no other tube
+  // changes (docs/accuracy.md, the six tubes).
   static STRATA_KERNEL Flux flux(const Prim& left, const Prim& right, double gamma) {
     const two_shock_detail::TwoShockStar s = two_shock_detail::star<iterations>(left, right, gamma);
+    if (s.no_root) return RiemannHLLC::flux(left, right, gamma);
     return euler_flux(gamma, two_shock_detail::sample(left, right, gamma, s));
   }
 };
