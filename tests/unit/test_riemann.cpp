@@ -317,6 +317,26 @@ TEST(RiemannTwoShock, GivenToroTests_WhenFiveNewtonStepsAreTaken_ThenPStarIsTheC
   EXPECT_LE(worst, 1e-9);
 }
 
+TEST(RiemannTwoShock, GivenStatesNoPairOfShocksCanStop_ThenTheFluxIsHllcsAndElsewhereTheTwoShockOne) {
+  // The four Toro 2 cases separate faster than two shocks can stop them: the Hugoniots have no
+  // root, p* is the floor, and the flux is HLLC's, bit for bit. Sod and Toro 1, 3, 4, 5 have a root:
+  // the two-shock flux of the sampled state, not HLLC's.
+  using strata::hydro::two_shock_detail::sample;
+  using strata::hydro::two_shock_detail::star;
+  for (const NamedPair& p : toro_tests()) {
+    const bool near_vacuum = std::string(p.name).rfind("Toro 2", 0) == 0;
+    const auto s = star<RiemannTwoShock::iterations>(p.left, p.right, kGamma);
+    EXPECT_EQ(s.no_root, near_vacuum) << p.name;
+    const auto two_shock = as_array(RiemannTwoShock::flux(p.left, p.right, kGamma));
+    const auto hllc = as_array(RiemannHLLC::flux(p.left, p.right, kGamma));
+    const auto sampled = as_array(euler_flux(kGamma, sample(p.left, p.right, kGamma, s)));
+    EXPECT_EQ(two_shock, near_vacuum ? hllc : sampled) << p.name;
+    if (!near_vacuum) {
+      EXPECT_NE(two_shock, hllc) << p.name;
+    }
+  }
+}
+
 // --- The choice of HLLC wave speeds (hllc.hpp). ---
 
 TEST(RiemannHLLCSpeeds, GivenNearVacuumPairs_WhenStarStatesAreFormed_ThenEinfeldtSpeedsKeepThemPhysical) {
