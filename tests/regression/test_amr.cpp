@@ -78,14 +78,14 @@ TEST(AmrSod, GivenA64CellRootAndThreeLevels_ThenL1AndCostAreTheMeasuredOnesAgain
               l1_amr, l1_uniform, l1_amr / l1_uniform, amr->cell_updates(), uniform->cell_updates(),
               100 * amr->cell_updates() / uniform->cell_updates(), amr->timers().seconds("hydro_sweeps"),
               uniform->timers().seconds("hydro_sweeps"));
-  // Measured: L1 7.1474e-4, 0.9768 times the uniform grid's, with 25.95% of its cell updates (37204 of 143360),
-  // since the coarse-fine fill reads the parent's ghost cells and the nesting zone is 1 parent cell.
-  // (With the 3-cell zone and the keep rule of issue 18: 8.1295e-4, 1.1110, 25.85%, 37060 updates;
-  // before that keep rule, which no longer holds level l+1 six cells around level l+2: 7.8047e-4,
-  // 1.0666, 27.81%, 39868 updates.)
-  EXPECT_LE(l1_amr, 7.1474e-4 * (1 + kMargin));
-  EXPECT_LE(l1_amr / l1_uniform, 0.9768 * (1 + kMargin));
-  EXPECT_LE(amr->cell_updates() / uniform->cell_updates(), 0.25952 * (1 + kMargin));
+  // Measured: L1 6.8339e-4, 1.0026 times the uniform grid's (6.8164e-4), with 25.79% of its cell
+  // updates (37100 of 143872), with the 1-cell nesting zone (the coarse-fine fill reads the parent's
+  // ghost cells) and PPM's default flattening ramp w2 = 2. (1-cell zone, w2 = 10: 7.1474e-4, 0.9768,
+  // 25.95%; 3-cell zone with the keep rule of issue 18, w2 = 10: 8.1295e-4, 1.1110, 25.85%; before
+  // that keep rule: 7.8047e-4, 1.0666, 27.81%, or with w2 = 2: 7.3908e-4, 1.0843, 27.61%.)
+  EXPECT_LE(l1_amr, 6.8339e-4 * (1 + kMargin));
+  EXPECT_LE(l1_amr / l1_uniform, 1.0026 * (1 + kMargin));
+  EXPECT_LE(amr->cell_updates() / uniform->cell_updates(), 0.25787 * (1 + kMargin));
 }
 
 namespace {

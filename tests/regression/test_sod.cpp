@@ -43,8 +43,9 @@ TEST(Sod, GivenPcmHll_WhenResolutionGrowsFrom128To1024_ThenL1FallsAtTheMeasuredR
 TEST(Sod, GivenPpmHllc_ThenL1IsAtItsMeasuredValueAndBelowAthenaPlusPlus) {
   // Athena++ PPM+HLLC, t = 0.2, cell centres: 4.15e-3, 2.17e-3, 1.21e-3 at N = 128, 256, 512.
   const double athena[3] = {4.15e-3, 2.17e-3, 1.21e-3};
-  // Strata's measured L1 (docs/accuracy.md); the limit is the measured value + kMargin.
-  const double measured[3] = {2.8846e-3, 1.3354e-3, 7.3172e-4};
+  // Strata's measured L1 (docs/accuracy.md); the limit is the measured value + kMargin. With the
+  // flattening's ramp ω2 = 2 (the default); CW84's ω2 = 10 gives 2.8846e-3, 1.3354e-3, 7.3172e-4.
+  const double measured[3] = {2.6437e-3, 1.2932e-3, 6.8164e-4};
   const int n[3] = {128, 256, 512};
   for (int i = 0; i < 3; ++i) {
     const double e = sod_l1(n[i], "ppm", "hllc");
@@ -56,8 +57,9 @@ TEST(Sod, GivenPpmHllc_ThenL1IsAtItsMeasuredValueAndBelowAthenaPlusPlus) {
 }
 
 TEST(Sod, GivenPpmTwoShockAtN100_WhenRunToT025_ThenL1IsAtItsMeasuredValueAndBelowEnzo) {
-  // ENZO's PPM (two-shock solver) L1(density) on Sod at N = 100, t = 0.25: 2.8e-3; Strata measured 2.1974e-3.
-  const double measured = 2.1974e-3;
+  // ENZO's PPM (two-shock solver) L1(density) on Sod at N = 100, t = 0.25: 2.8e-3; Strata measured 2.0011e-3
+  // (2.1974e-3 with CW84's flattening ramp, hydro.ppm_flattening_omega2 = 10).
+  const double measured = 2.0011e-3;
   const double e = sod_l1(100, "ppm", "two_shock", 0.25);
   std::printf("Sod PPM+two-shock N=100 t=0.25: L1(density) %.4e (measured %.4e, limit %.4e; ENZO 2.8e-3)\n", e, measured,
               measured * (1 + kMargin));
