@@ -225,7 +225,7 @@ def main(argv=None):
                       label=f"Athena++ {name}, loop only (cpu)")
         for lev in LEVELS[case]:
             ax.axhline(lev, color="0.6", lw=0.6, ls=":")
-        ax.set_xlabel("CPU seconds, user + system, min of 3 (Strata's loop: wall seconds)")
+        ax.set_xlabel(f"CPU seconds, user + system, min of {args.repeats} runs (Strata's loop: wall seconds)")
         ax.set_ylabel("L1(density)")
         ax.set_title({"sod": "Sod, t = 0.2, N = 32 ... 2048", "sound": "1D sound wave, amplitude 1e-6, one period"}[case])
         ax.grid(True, which="both", alpha=0.3)
