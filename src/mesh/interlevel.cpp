@@ -169,27 +169,12 @@ void prolong(const FieldSet& coarse, FieldSet& fine, const Box& fine_region, con
   if (!coarse.grown().contains(cbox.grown(width)))
     throw std::invalid_argument("prolong: coarse data do not cover the region and its slope stencil");
 
-  // Per dimension and fine index of the region: its coarse cell (relative to cbox.lo) and the offset
-  // of its centre from the coarse centre in coarse widths, (m + 1/2)/r - 1/2 for sub-cell m. The
-  // offsets of a coarse cell's sub-cells sum to zero, which makes the interpolation conservative.
-  std::array<std::vector<Index>, 3> cell;
-  std::array<std::vector<double>, 3> offset;
-  double max_offset[3];
-  for (int d = 0; d < 3; ++d) {
-    const Index r = ratio[d];
-    max_offset[d] = double(r - 1) / double(2 * r);
-    for (Index i = fine_region.lo[d]; i <= fine_region.hi[d]; ++i) {
-      const Index ic = floor_div(i, r);
-      cell[at(d)].push_back(ic - cbox.lo[d]);
-      offset[at(d)].push_back((double(i - ic * r) + 0.5) / double(r) - 0.5);
-    }
-  }
-
   const ArrayLayout& cl = coarse.layout();
   const ArrayLayout& fl = fine.layout();
   const Index cnx = cbox.length(0);
   const Index cny = cbox.length(1);
   const Index cnz = cbox.length(2);
+  const Index fnx = fine_region.length(0), fny = fine_region.length(1), fnz = fine_region.length(2);
   // The extremes of each coarse cell's 3×3×3 neighbourhood (3 or 1 per dimension), by separable
   // passes: over x into rows of the region grown in y and z, then over y into rows grown in z, and
   // over z in the slope loop. The same values as the minimum over the whole block, at 9 instead
@@ -197,17 +182,42 @@ void prolong(const FieldSet& coarse, FieldSet& fine, const Box& fine_region, con
   const Index wx = width[0], wy = width[1], wz = width[2];
   const Index stride_y = wy * cl.stride[1], stride_z = wz * cl.stride[2];
   const Index gny = cny + 2 * wy, gnz = cnz + 2 * wz;
-  // One uninitialised block for the slopes and the passes' extremes (every entry is written
-  // before it is read): regions are often thin ghost slabs, where zero-filling would cost as much.
+  // Most calls fill a thin ghost slab of a few dozen fine cells (box32: 2.4 million calls over a
+  // run, 52 fine cells each on average), where allocating the tables and the work block at every
+  // call cost as much as the interpolation: one scratch block per thread, grown as needed and
+  // never cleared (every entry used is written before it is read).
   const std::size_t ncells = at(cbox.cells()), nx_rows = at(cnx * gny * gnz), nxy_rows = at(cnx * cny * gnz);
-  const std::unique_ptr<double[]> work(new double[3 * ncells + 2 * nx_rows + 2 * nxy_rows]);
-  double* const slope_x = work.get();
+  const std::size_t nfine = at(fnx + fny + fnz);
+  const std::size_t need = 3 * ncells + 2 * nx_rows + 2 * nxy_rows + nfine;
+  thread_local std::vector<double> scratch;
+  thread_local std::vector<Index> scratch_cells;
+  if (scratch.size() < need) scratch.resize(std::max(need, 2 * scratch.size()));
+  if (scratch_cells.size() < nfine) scratch_cells.resize(std::max(nfine, 2 * scratch_cells.size()));
+  double* const slope_x = scratch.data();
   double* const slope_y = slope_x + ncells;
   double* const slope_z = slope_y + ncells;
   double* const lo_x = slope_z + ncells;
   double* const hi_x = lo_x + nx_rows;
   double* const lo_xy = hi_x + nx_rows;
   double* const hi_xy = lo_xy + nxy_rows;
+
+  // Per dimension and fine index of the region: its coarse cell (relative to cbox.lo) and the offset
+  // of its centre from the coarse centre in coarse widths, (m + 1/2)/r - 1/2 for sub-cell m. The
+  // offsets of a coarse cell's sub-cells sum to zero, which makes the interpolation conservative.
+  const std::array<Index*, 3> cell{scratch_cells.data(), scratch_cells.data() + fnx, scratch_cells.data() + fnx + fny};
+  const std::array<double*, 3> offset{hi_xy + nxy_rows, hi_xy + nxy_rows + fnx, hi_xy + nxy_rows + fnx + fny};
+  double max_offset[3];
+  for (int d = 0; d < 3; ++d) {
+    const Index r = ratio[d];
+    max_offset[d] = double(r - 1) / double(2 * r);
+    Index* c = cell[at(d)];
+    double* o = offset[at(d)];
+    for (Index i = fine_region.lo[d]; i <= fine_region.hi[d]; ++i) {
+      const Index ic = floor_div(i, r);
+      *c++ = ic - cbox.lo[d];
+      *o++ = (double(i - ic * r) + 0.5) / double(r) - 0.5;
+    }
+  }
 
   for (int f = field_begin; f < field_end; ++f) {
     const double* u = coarse.field(f);
@@ -265,10 +275,9 @@ void prolong(const FieldSet& coarse, FieldSet& fine, const Box& fine_region, con
         const double* sy = slope_y + base;
         const double* sz = slope_z + base;
         double* row = v + fl.index(fine_region.lo[0], j, k);
-        const Index* ic = cell[0].data();
-        const double* ox = offset[0].data();
-        const Index nx = fine_region.length(0);
-        for (Index i = 0; i < nx; ++i) {
+        const Index* ic = cell[0];
+        const double* ox = offset[0];
+        for (Index i = 0; i < fnx; ++i) {
           const Index c = ic[i];
           row[i] = urow[c] + ((sx[c] * ox[i] + sy[c] * oy) + sz[c] * oz);
         }
