@@ -351,6 +351,41 @@ void DepositPlan::deposit(Level& level, int field, const Particles& particles, D
   }
 }
 
+namespace {
+// The interpolation of n fields to one particle with the TSC kernel in 3D, written out: the
+// weights of kernel_weights, the rows of make_stencil and per field the sums of gather<3>, each
+// with the same operations in the same order (so the same bits as the generic path), without the
+// generic path's calls and switches and with each row read as three contiguous values (the
+// compiler vectorised the generic gather across the nine rows into three 8-wide gathers per field,
+// which cost most of the time).
+void gather_tsc3(const std::array<double, 3>& su, const IntVect& cell, const ArrayLayout& layout,
+                 const double* const* fields, int n, double* out) {
+  KernelWeights1D w[3];
+  for (int d = 0; d < 3; ++d) w[d] = kernel_weights(DepositKernel::TSC, su[static_cast<std::size_t>(d)], cell[d]);
+  const Index base = layout.index(cell[0] - 1, cell[1] - 1, cell[2] - 1);
+  Index offset[9];
+  double row_weight[9];
+  for (int c2 = 0, r = 0; c2 < 3; ++c2)
+    for (int c1 = 0; c1 < 3; ++c1, ++r) {
+      offset[r] = base + c1 * layout.stride[1] + c2 * layout.stride[2];
+      row_weight[r] = w[2].w[c2] * w[1].w[c1];
+    }
+  for (int c = 0; c < n; ++c) {
+    const double* f = fields[c];
+    double sum = 0.0;
+    for (int r = 0; r < 9; ++r) {
+      const double* row = f + offset[r];
+      double line = 0.0;
+      line += w[0].w[0] * row[0];
+      line += w[0].w[1] * row[1];
+      line += w[0].w[2] * row[2];
+      sum += row_weight[r] * line;
+    }
+    out[c] = sum;
+  }
+}
+}  // namespace
+
 void interpolate_to_particles(const Level& level, int first_field, int n, const Particles& particles,
                               std::vector<std::vector<double>>& out, DepositKernel kernel) {
   if (first_field < 0 || n < 0 || first_field + n > level.num_fields())
@@ -360,18 +395,52 @@ void interpolate_to_particles(const Level& level, int first_field, int n, const 
   for (auto& o : out) o.resize(particles.size(), 0.0);
   const Geometry& g = level.geometry();
   const CellMap map(level);
+  const int me = level.index();
+  const int npatches = level.num_patches();
+  // The level's particles patch by patch (in storage order within a patch): a patch's fields then
+  // stay in cache while its particles read them, where storage (id) order jumps between patches
+  // (at z = 0 in box32 the level's particles had lost their lattice order). Each particle's
+  // values do not depend on the order it is visited in.
+  std::vector<std::int32_t> start(static_cast<std::size_t>(npatches) + 2, 0);
   for (std::size_t i = 0; i < particles.size(); ++i) {
-    if (particles.level(i) != level.index()) continue;
+    if (particles.level(i) != me) continue;
     const int p = particles.patch(i);
-    const std::array<double, 3> x = wrap_periodic(g, particles.position_of(i));
-    const std::array<double, 3> su = map.units(x);
-    const IntVect cell = map.cell(x, su);
-    if (!level.is_local(p) || !level.box(p).contains(cell))
+    if (p < 0 || p >= npatches || !level.is_local(p))
       throw std::logic_error("gravity::interpolate_to_particles: particle " + std::to_string(particles.ids()[i]) +
                              " has left its patch; call assign_to_hierarchy after drifting");
+    ++start[static_cast<std::size_t>(p) + 2];
+  }
+  for (std::size_t q = 2; q < start.size(); ++q) start[q] += start[q - 1];
+  std::vector<std::uint32_t> order(static_cast<std::size_t>(start.back()));
+  for (std::size_t i = 0; i < particles.size(); ++i)
+    if (particles.level(i) == me) order[static_cast<std::size_t>(start[static_cast<std::size_t>(particles.patch(i)) + 1]++)] = static_cast<std::uint32_t>(i);
+
+  std::vector<const double*> fields(static_cast<std::size_t>(n));
+  std::vector<double> values(static_cast<std::size_t>(n));
+  const bool tsc3 = kernel == DepositKernel::TSC && g.active(0) && g.active(1) && g.active(2);
+  for (int p : level.local_patches()) {
+    const std::size_t first = static_cast<std::size_t>(start[static_cast<std::size_t>(p)]);
+    const std::size_t last = static_cast<std::size_t>(start[static_cast<std::size_t>(p) + 1]);
+    if (first == last) continue;
     const FieldSet& u = level.data(p);
-    const Stencil st = make_stencil(weights_of(g, kernel, su, cell), u.layout());
-    for (int c = 0; c < n; ++c) out[static_cast<std::size_t>(c)][i] = gather(st, u.field(first_field + c));
+    const Box& box = level.box(p);
+    for (int c = 0; c < n; ++c) fields[static_cast<std::size_t>(c)] = u.field(first_field + c);
+    for (std::size_t at = first; at < last; ++at) {
+      const std::size_t i = order[at];
+      const std::array<double, 3> x = wrap_periodic(g, particles.position_of(i));
+      const std::array<double, 3> su = map.units(x);
+      const IntVect cell = map.cell(x, su);
+      if (!box.contains(cell))
+        throw std::logic_error("gravity::interpolate_to_particles: particle " + std::to_string(particles.ids()[i]) +
+                               " has left its patch; call assign_to_hierarchy after drifting");
+      if (tsc3) {
+        gather_tsc3(su, cell, u.layout(), fields.data(), n, values.data());
+        for (int c = 0; c < n; ++c) out[static_cast<std::size_t>(c)][i] = values[static_cast<std::size_t>(c)];
+        continue;
+      }
+      const Stencil st = make_stencil(weights_of(g, kernel, su, cell), u.layout());
+      for (int c = 0; c < n; ++c) out[static_cast<std::size_t>(c)][i] = gather(st, fields[static_cast<std::size_t>(c)]);
+    }
   }
 }
 
