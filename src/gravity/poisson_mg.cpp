@@ -4,6 +4,7 @@
 #include <HYPRE.h>
 #include <HYPRE_struct_ls.h>
 #include <HYPRE_struct_mv.h>
+#include <_hypre_struct_mv.h>
 
 #include <cmath>
 #include <mutex>
@@ -235,6 +236,30 @@ PoissonMG::PoissonMG(const Level& level, PoissonMGOptions options) : options_(op
     check(HYPRE_StructVectorAssemble(v), "VectorAssemble");
   }
 
+  // A's product, set up once: HYPRE_StructMatrixMatvec creates, sets up and destroys one at every
+  // call, and the set-up (the communication package: box-manager intersections, sorts) cost
+  // about as much as the product on the level unions of cosmological runs. The same product.
+  matvec_ = hypre_StructMatvecCreate();
+  check(hypre_StructMatvecSetup(matvec_, A, in), "MatvecSetup");
+
+  // The vectors' data in hypre's own layout (each grid box grown by the vector's ghost layers),
+  // copied into and out of directly in 3D instead of through Set/GetBoxValues, which search the
+  // grid's boxes for every box set. Each of our grid boxes is one of hypre's local boxes.
+  if (ndim_ == 3) {
+    hypre_BoxArray* boxes = hypre_StructGridBoxes(static_cast<hypre_StructGrid*>(grid));
+    hypre_box_.assign(grid_boxes_.size(), -1);
+    for (std::size_t g = 0; g < grid_boxes_.size(); ++g) {
+      to_hypre(grid_boxes_[g], lower, upper);
+      for (int h = 0; h < hypre_BoxArraySize(boxes) && hypre_box_[g] < 0; ++h) {
+        const hypre_Box* box = hypre_BoxArrayBox(boxes, h);
+        bool same = true;
+        for (int q = 0; q < 3; ++q) same = same && hypre_BoxIMin(box)[q] == lower[q] && hypre_BoxIMax(box)[q] == upper[q];
+        if (same) hypre_box_[g] = h;
+      }
+      if (hypre_box_[g] < 0) throw std::logic_error("PoissonMG: a grid box is not among hypre's boxes");
+    }
+  }
+
   // One PFMG V(1,1) cycle per call, red-black Gauss–Seidel smoothing, Galerkin coarse operators,
   // a zero tolerance (hypre computes no norm) and one iteration: a fixed, pointwise map of its
   // input. As the preconditioner of CG it starts from zero and smooths symmetrically (red-black
@@ -262,6 +287,7 @@ PoissonMG::PoissonMG(const Level& level, PoissonMGOptions options) : options_(op
 }
 
 PoissonMG::~PoissonMG() {
+  if (matvec_ != nullptr) hypre_StructMatvecDestroy(matvec_);
   if (solver_ != nullptr) HYPRE_StructPFMGDestroy(solver_of(solver_));
   for (void* v : {in_, out_})
     if (v != nullptr) HYPRE_StructVectorDestroy(vector_of(v));
@@ -322,7 +348,36 @@ void PoissonMG::unpack(std::size_t g, std::vector<double>& v) const {
   }
 }
 
+namespace {
+// Copy between the segments of the local vectors (each patch box x fastest) and one hypre box's
+// data (its data box: the grid box grown by the ghost layers, x fastest), patch by patch, row by row.
+template <bool kIn>
+void copy_box(const hypre_Box* data_box, double* data, const std::vector<std::size_t>& members,
+              const std::vector<Box>& boxes, const std::vector<Index>& offsets, double* v) {
+  const Index lo0 = hypre_BoxIMin(data_box)[0], lo1 = hypre_BoxIMin(data_box)[1], lo2 = hypre_BoxIMin(data_box)[2];
+  const Index nx = hypre_BoxIMax(data_box)[0] - lo0 + 1, ny = hypre_BoxIMax(data_box)[1] - lo1 + 1;
+  for (std::size_t s : members) {
+    const Box& b = boxes[s];
+    double* seg = v + offsets[s];
+    const auto row = static_cast<std::size_t>(b.length(0));
+    for (Index k = b.lo[2]; k <= b.hi[2]; ++k)
+      for (Index j = b.lo[1]; j <= b.hi[1]; ++j, seg += row) {
+        double* at = data + (b.lo[0] - lo0) + nx * ((j - lo1) + ny * (k - lo2));
+        if (kIn) std::copy(seg, seg + row, at);
+        else std::copy(at, at + row, seg);
+      }
+  }
+}
+}  // namespace
+
 void PoissonMG::to_hypre_vector(const std::vector<double>& v, void* h) const {
+  if (!hypre_box_.empty()) {
+    auto* vec = static_cast<hypre_StructVector*>(h);
+    for (std::size_t g = 0; g < grid_boxes_.size(); ++g)
+      copy_box<true>(hypre_StructVectorBox(vec, hypre_box_[g]), hypre_StructVectorBoxData(vec, hypre_box_[g]),
+                     grid_members_[g], local_boxes_, local_offsets_, const_cast<double*>(v.data()));
+    return;
+  }
   int lower[3], upper[3];
   for (std::size_t g = 0; g < grid_boxes_.size(); ++g) {
     to_hypre(grid_boxes_[g], lower, upper);
@@ -338,6 +393,13 @@ void PoissonMG::to_hypre_vector(const std::vector<double>& v, void* h) const {
 }
 
 void PoissonMG::from_hypre_vector(void* h, std::vector<double>& v) const {
+  if (!hypre_box_.empty()) {
+    auto* vec = static_cast<hypre_StructVector*>(h);
+    for (std::size_t g = 0; g < grid_boxes_.size(); ++g)
+      copy_box<false>(hypre_StructVectorBox(vec, hypre_box_[g]), hypre_StructVectorBoxData(vec, hypre_box_[g]),
+                      grid_members_[g], local_boxes_, local_offsets_, v.data());
+    return;
+  }
   int lower[3], upper[3];
   for (std::size_t g = 0; g < grid_boxes_.size(); ++g) {
     to_hypre(grid_boxes_[g], lower, upper);
@@ -354,7 +416,7 @@ void PoissonMG::from_hypre_vector(void* h, std::vector<double>& v) const {
 
 void PoissonMG::apply(const std::vector<double>& in, std::vector<double>& out) {
   to_hypre_vector(in, in_);
-  HYPRE_StructMatrixMatvec(1.0, matrix_of(matrix_), vector_of(in_), 0.0, vector_of(out_));
+  hypre_StructMatvecCompute(matvec_, 1.0, matrix_of(matrix_), vector_of(in_), 0.0, vector_of(out_));
   from_hypre_vector(out_, out);
 }
 

@@ -112,6 +112,10 @@ class PoissonMG {
   // the patch slots each is made of; the vectors go to and from hypre per grid box.
   std::vector<Box> grid_boxes_;
   std::vector<std::vector<std::size_t>> grid_members_;
+  // For each grid box, its index among hypre's grid boxes, whose data the vectors are copied into
+  // and out of directly (3D, where hypre's dimensions are strata's); empty: through hypre's
+  // Set/GetBoxValues (1D and 2D problems).
+  std::vector<int> hypre_box_;
   mutable std::vector<double> pack_;
   void* grid_ = nullptr;  // hypre handles (opaque here so the header needs no hypre)
   void* stencil_ = nullptr;
@@ -119,6 +123,7 @@ class PoissonMG {
   void* in_ = nullptr;   // hypre vectors: the operand of a product or a V-cycle's right-hand side,
   void* out_ = nullptr;  // and its result
   void* solver_ = nullptr;
+  void* matvec_ = nullptr;  // A's product, set up once (its communication package) for in_ → out_
 };
 
 }  // namespace strata
