@@ -137,17 +137,36 @@ void FlagField::grow(Index buffer, const Box& clip) {
   }
   const Box keep = intersect(clip, box_);
   if (keep == box_) return;
-  for_each_cell(box_, [&](Index i, Index j, Index k) {
-    if (!keep.contains(IntVect{i, j, k})) flags_[offset(i, j, k)] = 0;
-  });
+  // Clear what lies outside the clip, row by row: whole rows outside it, the ends of the others.
+  const Index nx = box_.length(0);
+  for (Index k = box_.lo[2]; k <= box_.hi[2]; ++k)
+    for (Index j = box_.lo[1]; j <= box_.hi[1]; ++j) {
+      std::uint8_t* row = flags_.data() + offset(box_.lo[0], j, k);
+      const bool inside = !keep.empty() && k >= keep.lo[2] && k <= keep.hi[2] && j >= keep.lo[1] && j <= keep.hi[1];
+      if (!inside) {
+        std::fill(row, row + nx, std::uint8_t{0});
+        continue;
+      }
+      std::fill(row, row + (keep.lo[0] - box_.lo[0]), std::uint8_t{0});
+      std::fill(row + (keep.hi[0] - box_.lo[0] + 1), row + nx, std::uint8_t{0});
+    }
 }
 
 FlagField FlagField::coarsened(const IntVect& ratio) const {
   FlagField coarse(box_.coarsened(ratio));
-  for_each_cell(box_, [&](Index i, Index j, Index k) {
-    if (flags_[offset(i, j, k)] != 0)
-      coarse.flags_[coarse.offset(floor_div(i, ratio[0]), floor_div(j, ratio[1]), floor_div(k, ratio[2]))] = 1;
-  });
+  if (box_.empty()) return coarse;
+  // Row by row: each fine row ORs into one coarse row through a table of coarse x offsets (the
+  // per-cell divisions and offsets were most of a regrid's keep).
+  const Box& cb = coarse.box_;
+  const Index nx = box_.length(0);
+  std::vector<Index> to(static_cast<std::size_t>(nx));
+  for (Index i = 0; i < nx; ++i) to[static_cast<std::size_t>(i)] = floor_div(box_.lo[0] + i, ratio[0]) - cb.lo[0];
+  for (Index k = box_.lo[2]; k <= box_.hi[2]; ++k)
+    for (Index j = box_.lo[1]; j <= box_.hi[1]; ++j) {
+      const std::uint8_t* src = flags_.data() + offset(box_.lo[0], j, k);
+      std::uint8_t* dst = coarse.flags_.data() + coarse.offset(cb.lo[0], floor_div(j, ratio[1]), floor_div(k, ratio[2]));
+      for (Index i = 0; i < nx; ++i) dst[to[static_cast<std::size_t>(i)]] |= src[i];
+    }
   return coarse;
 }
 
