@@ -101,6 +101,30 @@ void fold_into_domain(const Box& b, const Box& domain, const std::array<bool, 3>
       for (const auto& x : spans[0]) out.push_back(Box{{x.first, y.first, z.first}, {x.second, y.second, z.second}});
 }
 
+// The flag field of a level over just the region its flags reach: the flagged cells (the {i, j, k}
+// triples of flagged_cells) grown by `buffer` cells within `domain`, then the `boxes` (kept cells,
+// not grown). At least one of the two is not empty.
+FlagField grown_flags(const std::vector<std::int64_t>& cells, const std::vector<Box>& boxes, Index buffer,
+                      const Geometry& geometry, const Box& domain) {
+  Box bound;
+  bool any = false;
+  auto extend = [&](const Box& b) {
+    for (int d = 0; d < 3; ++d) {
+      bound.lo[d] = any ? std::min(bound.lo[d], b.lo[d]) : b.lo[d];
+      bound.hi[d] = any ? std::max(bound.hi[d], b.hi[d]) : b.hi[d];
+    }
+    any = true;
+  };
+  for (std::size_t n = 0; n < cells.size(); n += 3)
+    extend(Box{{cells[n], cells[n + 1], cells[n + 2]}, {cells[n], cells[n + 1], cells[n + 2]}});
+  for (const Box& b : boxes) extend(b);
+  FlagField flags(intersect(bound.grown(geometry.ghosts(static_cast<int>(buffer))), domain));
+  for (std::size_t n = 0; n < cells.size(); n += 3) flags.set(cells[n], cells[n + 1], cells[n + 2]);
+  flags.grow(buffer, domain);
+  for (const Box& b : boxes) flags.set(b);
+  return flags;
+}
+
 }  // namespace
 
 std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hooks& hooks, const Comm& comm, Timers& timers,
@@ -184,21 +208,7 @@ std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hoo
     const Box fine_domain = hierarchy.level(j).domain();
     const std::vector<std::int64_t> fine = flagged_cells(j);
     if (fine.empty() && need.empty()) continue;
-    Box fine_bound;
-    bool any = false;
-    auto add = [&](const Box& b) {
-      for (int d = 0; d < 3; ++d) {
-        fine_bound.lo[d] = any ? std::min(fine_bound.lo[d], b.lo[d]) : b.lo[d];
-        fine_bound.hi[d] = any ? std::max(fine_bound.hi[d], b.hi[d]) : b.hi[d];
-      }
-      any = true;
-    };
-    for (std::size_t n = 0; n < fine.size(); n += 3) add(Box{{fine[n], fine[n + 1], fine[n + 2]}, {fine[n], fine[n + 1], fine[n + 2]}});
-    for (const Box& b : need) add(b);
-    FlagField marked(intersect(fine_bound.grown(geometry.ghosts(static_cast<int>(flag_buffer_))), fine_domain));
-    for (std::size_t n = 0; n < fine.size(); n += 3) marked.set(fine[n], fine[n + 1], fine[n + 2]);
-    marked.grow(flag_buffer_, fine_domain);
-    for (const Box& b : need) marked.set(b);
+    const FlagField marked = grown_flags(fine, need, flag_buffer_, geometry, fine_domain);
     const FlagField coarse = marked.coarsened(ratio);
     // One box per run of marked cells along x, grown by the zone, in level j-1.
     need.clear();
@@ -223,26 +233,7 @@ std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hoo
       fold_into_domain(b.coarsened(r2).grown(reach), level.domain(), periodic, keep);
   }
   if (all.empty() && keep.empty()) return {};
-  Box bound;
-  bool first = true;
-  auto extend = [&](const Box& b) {
-    if (first) {
-      bound = b;
-      first = false;
-      return;
-    }
-    for (int d = 0; d < 3; ++d) {
-      bound.lo[d] = std::min(bound.lo[d], b.lo[d]);
-      bound.hi[d] = std::max(bound.hi[d], b.hi[d]);
-    }
-  };
-  for (std::size_t n = 0; n < all.size(); n += 3) extend(Box{{all[n], all[n + 1], all[n + 2]}, {all[n], all[n + 1], all[n + 2]}});
-  for (const Box& b : keep) extend(b);
-  const IntVect buffer = geometry.ghosts(static_cast<int>(flag_buffer_));
-  FlagField flags(intersect(bound.grown(buffer), level.domain()));
-  for (std::size_t n = 0; n < all.size(); n += 3) flags.set(all[n], all[n + 1], all[n + 2]);
-  flags.grow(flag_buffer_, level.domain());
-  for (const Box& b : keep) flags.set(b);
+  FlagField flags = grown_flags(all, keep, flag_buffer_, geometry, level.domain());
   flag_timer.reset();
 
   // The boxes are a function of the flags and of level k's boxes (the nesting) alone: when

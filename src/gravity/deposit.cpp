@@ -401,13 +401,16 @@ void interpolate_to_particles(const Level& level, int first_field, int n, const 
   // stay in cache while its particles read them, where storage (id) order jumps between patches
   // (at z = 0 in box32 the level's particles had lost their lattice order). Each particle's
   // values do not depend on the order it is visited in.
+  auto left_patch = [&](std::size_t i) {
+    return std::logic_error("gravity::interpolate_to_particles: particle " + std::to_string(particles.ids()[i]) +
+                            " has left its patch; call assign_to_hierarchy after drifting");
+  };
   std::vector<std::int32_t> start(static_cast<std::size_t>(npatches) + 2, 0);
   for (std::size_t i = 0; i < particles.size(); ++i) {
     if (particles.level(i) != me) continue;
     const int p = particles.patch(i);
     if (p < 0 || p >= npatches || !level.is_local(p))
-      throw std::logic_error("gravity::interpolate_to_particles: particle " + std::to_string(particles.ids()[i]) +
-                             " has left its patch; call assign_to_hierarchy after drifting");
+      throw left_patch(i);
     ++start[static_cast<std::size_t>(p) + 2];
   }
   for (std::size_t q = 2; q < start.size(); ++q) start[q] += start[q - 1];
@@ -431,8 +434,7 @@ void interpolate_to_particles(const Level& level, int first_field, int n, const 
       const std::array<double, 3> su = map.units(x);
       const IntVect cell = map.cell(x, su);
       if (!box.contains(cell))
-        throw std::logic_error("gravity::interpolate_to_particles: particle " + std::to_string(particles.ids()[i]) +
-                               " has left its patch; call assign_to_hierarchy after drifting");
+        throw left_patch(i);
       if (tsc3) {
         gather_tsc3(su, cell, u.layout(), fields.data(), n, values.data());
         for (int c = 0; c < n; ++c) out[static_cast<std::size_t>(c)][i] = values[static_cast<std::size_t>(c)];
