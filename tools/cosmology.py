@@ -1497,11 +1497,42 @@ def capped_gas(data, cap):
     return out
 
 
-def dense_gas(strata, enzo, caps=(3000.0, 1000.0, 300.0), thresholds=(100.0, 1000.0), radii=(0.05, 0.1, 0.2), haloes=10):
+def shrinking_centre(pos, start, radius, mass=None, min_members=20, factor=0.9):
+    """The density peak near `start` (box units, periodic) by the shrinking sphere of Power et al. (2003): the
+    centre of mass of the points within `radius` of the current centre, the sphere shrunk by `factor` each
+    time, until fewer than `min_members` points remain inside. A FOF group's centre of mass misses its peak
+    when the group is a merger or has a tail; this does not."""
+    centre = np.mod(np.asarray(start, float), 1.0)
+    weight = np.ones(len(pos)) if mass is None else np.asarray(mass, float)
+    r = float(radius)
+    while True:
+        d = pos - centre
+        d -= np.rint(d)
+        inside = (d**2).sum(axis=1) < r * r
+        if inside.sum() < min_members:
+            return centre
+        w = weight[inside]
+        centre = np.mod(centre + (d[inside] * w[:, None]).sum(axis=0) / w.sum(), 1.0)
+        r *= factor
+
+
+def knn_overdensity(pos, k=16):
+    """Each point's number overdensity from its k nearest neighbours (periodic unit box): k / (4/3 pi r_k^3)
+    over the mean number density, r_k the distance to the k-th neighbour (the point itself not counted)."""
+    p = np.mod(np.asarray(pos, float), 1.0)
+    p[p >= 1.0] = 0.0
+    r, _ = cKDTree(p, boxsize=1.0).query(p, k=k + 1)
+    return k / (4.0 / 3.0 * np.pi * r[:, -1] ** 3) / len(p)
+
+
+def dense_gas(strata, enzo, caps=(3000.0, 1000.0, 300.0), thresholds=(100.0, 1000.0), radii=(0.05, 0.1, 0.2, 0.4),
+              haloes=10, knn_thresholds=(1e3, 3e3, 1e4, 3e4)):
     """Where a gas P(k) difference between two z = 0 outputs sits (Markdown lines): the gas P(k) ratio up to the
     root Nyquist with the gas capped at each overdensity (capped_gas); the gas mass fraction above each threshold
-    by the level of its leaf cells; the gas and dark-matter mass within each comoving radius [Mpc/h] of the
-    centres of each output's `haloes` most massive FOF haloes (b = 0.2)."""
+    by the level of its leaf cells; the fraction of the dark-matter particles above each kNN overdensity
+    (knn_overdensity, 16 neighbours; no centre needed); the gas and dark-matter mass within each comoving radius
+    [Mpc/h] of the density peaks (shrinking_centre from the FOF centre of mass, 0.3 Mpc/h) of each output's
+    `haloes` most massive FOF haloes (b = 0.2)."""
     lines = ["| gas capped at delta | gas P(k) Strata/ENZO, k <= root Nyquist | at k = 1.96 h/Mpc |", "|---|---|---|"]
     for cap in (None,) + tuple(caps):
         ps, pe = (power_spectra(capped_gas(d, cap) if cap else d) for d in (strata, enzo))
@@ -1522,15 +1553,22 @@ def dense_gas(strata, enzo, caps=(3000.0, 1000.0, 300.0), thresholds=(100.0, 100
                 f"{d.gas_mass[pick & (d.gas_delta > t)].sum() / total:.4f}" for t in thresholds) + " |")
         lines.append(f"| {d.source} | all | {d.gas_mass.size} | " + " | ".join(
             f"{d.gas_mass[d.gas_delta > t].sum() / total:.4f}" for t in thresholds) + " |")
-    lines += ["", f"Mass within r [comoving Mpc/h] of the {haloes} most massive haloes' centres (box mass 1):", "",
-              f"| output | " + " | ".join(f"gas, r < {r:g} | DM, r < {r:g}" for r in radii) + " |",
+    lines += ["", "Dark-matter particles above a kNN overdensity (16 neighbours), fraction of all:", "",
+              "| output | " + " | ".join(f"delta_knn > {t:g}" for t in knn_thresholds) + " |",
+              "|---|" + "---|" * len(knn_thresholds)]
+    for d in (strata, enzo):
+        delta = knn_overdensity(d.dm_pos)
+        lines.append(f"| {d.source} | " + " | ".join(f"{np.mean(delta > t):.4f}" for t in knn_thresholds) + " |")
+    lines += ["", f"Mass within r [comoving Mpc/h] of the density peaks of the {haloes} most massive haloes (box mass 1):",
+              "", f"| output | " + " | ".join(f"gas, r < {r:g} | DM, r < {r:g}" for r in radii) + " |",
               "|---|" + "---|---|" * len(radii)]
     for d in (strata, enzo):
         halos, _ = halos_of(d)
+        centres = [shrinking_centre(d.dm_pos, c, 0.3 / d.box, d.dm_mass) for c in halos["centre"][:haloes]]
         cells = []
         for r in radii:
             gas = dm = 0.0
-            for centre in halos["centre"][:haloes]:
+            for centre in centres:
                 for pos, mass, kind in ((d.gas_pos, d.gas_mass, "gas"), (d.dm_pos, d.dm_mass, "dm")):
                     x = pos - centre
                     x -= np.rint(x)
@@ -1606,7 +1644,8 @@ def main(argv=None):
     p.add_argument("--buffer", type=int, default=1, help="NumberOfBufferZones")
     p.add_argument("--edge", type=int, default=4, help="the distance from a level's edge the last column counts")
     p = sub.add_parser("dense-gas", help="where a gas P(k) difference sits: P(k) with the gas capped, dense gas by "
-                       "level, gas and DM in the haloes' centres", description="Markdown tables (dense_gas) for a Strata "
+                       "level, dense dark matter (kNN), gas and DM about the haloes' density peaks",
+                       description="Markdown tables (dense_gas) for a Strata "
                        "snapshot against an ENZO output (its parameter file) at the same redshift")
     p.add_argument("strata")
     p.add_argument("enzo")

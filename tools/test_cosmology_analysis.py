@@ -259,6 +259,45 @@ MISSING_ALLOWED = os.environ.get("STRATA_ALLOW_MISSING_INPUTS") == "1"
 NOT_RUN_STATUS = 77
 
 
+class HaloCentresAndDensities(unittest.TestCase):
+    """shrinking_centre and knn_overdensity against point sets whose answer is known by construction."""
+
+    def test_shrinking_centre_finds_the_dense_clump_that_the_centre_of_mass_misses(self):
+        rng = np.random.default_rng(7)
+        def ball(n, centre, radius):
+            v = rng.normal(size=(n, 3))
+            v *= (radius * rng.random(n) ** (1 / 3) / np.linalg.norm(v, axis=1))[:, None]
+            return np.mod(v + centre, 1.0)
+        clump = np.array([0.02, 0.5, 0.5])       # next to the periodic face x = 0
+        # The clump at the centre of a broad halo, and a diffuse tail (a merging group) 0.12 to one side.
+        pos = np.vstack([ball(400, clump, 0.004), ball(3000, clump, 0.06), ball(2000, clump + [0.0, 0.12, 0.0], 0.1)])
+        d = pos - pos[0]
+        d -= np.rint(d)
+        com = np.mod(pos[0] + d.mean(axis=0), 1.0)
+        off = lambda c: np.linalg.norm((c - clump) - np.rint(c - clump))
+        self.assertGreater(off(com), 0.02)       # the centre of mass lies outside the clump
+        found = cosmology.shrinking_centre(pos, com, 0.1)
+        self.assertLess(off(found), 0.002)       # half the clump's radius
+
+    def test_knn_overdensity_of_a_uniform_sphere_in_a_uniform_background(self):
+        rng = np.random.default_rng(11)
+        background = rng.random((20000, 3))
+        radius, inside = 0.1, 20000              # 20000 more points in a sphere of volume 4.19e-3
+        v = rng.normal(size=(inside, 3))
+        v *= (radius * rng.random(inside) ** (1 / 3) / np.linalg.norm(v, axis=1))[:, None]
+        pos = np.vstack([background, v + 0.5])
+        delta = cosmology.knn_overdensity(pos, k=16)
+        n = len(pos)
+        expect_in = (inside / (4 / 3 * np.pi * radius**3) + 20000) / n
+        expect_out = 20000 / n
+        r = np.linalg.norm(pos - 0.5, axis=1)
+        # Poisson points: N V_k n is Gamma(16, 1), so the median of k/(N V_k) is 16/15.67 = 1.021 times the density.
+        core = np.median(delta[r < 0.5 * radius]) / expect_in
+        far = np.median(delta[r > 0.3]) / expect_out
+        self.assertAlmostEqual(core, 1.021, delta=0.04)
+        self.assertAlmostEqual(far, 1.021, delta=0.04)
+
+
 @unittest.skipUnless(ENZO_PRESENT or not MISSING_ALLOWED,
                      f"not run: ENZO's reference run {ENZO_RD} is absent (STRATA_ALLOW_MISSING_INPUTS=1)")
 class EnzoOutput(unittest.TestCase):
