@@ -63,6 +63,9 @@ ParamSchema build_schema() {
                  "PPM: slope of the flattening coefficient f = min(1, w2 (r - 0.75)) in the pressure-jump ratio r; "
                  "2 flattens a captured shock at most to f = 0.5, CW84's 10 fully (point-deposited blasts)",
                  -1, {}, check_greater(0.0)));
+  s.declare(spec("hydro.ppm_steepening", T::Bool, V{true},
+                 "PPM: steepen the density profile at contact discontinuities (CW84 eqs. 1.14-1.17); ENZO's "
+                 "PPMSteepeningParameter, 0 in its cosmology runs"));
   s.declare(spec("hydro.riemann", T::String, V{std::string("hllc")},
                  "Riemann solver (two_shock: ENZO's, with HLLC's flux where its two shock curves have no root)", -1,
                  {"hll", "hllc", "exact", "two_shock"}));

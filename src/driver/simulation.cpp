@@ -51,6 +51,7 @@ Simulation::Simulation(const Params& params, const Comm& comm) : params_(params)
   hydro_config_.characteristic = params_.get_bool("hydro.characteristic");
   hydro_config_.ppm_flattening = params_.get_bool("hydro.ppm_flattening");
   hydro_config_.ppm_flattening_omega2 = params_.get_real("hydro.ppm_flattening_omega2");
+  hydro_config_.ppm_steepening = params_.get_bool("hydro.ppm_steepening");
   hydro_config_.fields.dual_energy = params_.get_bool("hydro.dual_energy");
   hydro_config_.dual_energy_eta = params_.get_real("hydro.dual_energy_eta");
   hydro_config_.dual_energy_eta2 = params_.get_real("hydro.dual_energy_eta2");

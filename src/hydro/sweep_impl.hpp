@@ -140,7 +140,7 @@ void sweep(FieldSet& u, const Box& region, int dir, double dtdx, const HydroConf
   PencilView& left = scratch.left.view();
   PencilView& right = scratch.right.view();
   PencilView& flux = scratch.flux.view();
-  const ReconContext context{gamma, dtdx, config.ppm_flattening, config.ppm_flattening_omega2};
+  const ReconContext context{gamma, dtdx, config.ppm_flattening, config.ppm_flattening_omega2, config.ppm_steepening};
 
   const int t1 = (dir + 1) % 3, t2 = (dir + 2) % 3;
   double* rho = u.field(kDensity);

@@ -287,6 +287,46 @@ TYPED_TEST(Traced, GivenAnEntropyWaveInUniformFlow_WhenTraced_ThenTheUpwindState
 
 // --- symmetry -----------------------------------------------------------------------------------
 
+// Contact steepening (CW84 eqs. 1.14–1.17) acts on density alone: with the same smeared contact in ρ
+// and in a transverse velocity (never steepened) and no tracing, the density's interface states
+// are steeper than the velocity's at the contact when it is on, and the velocity's bit for bit when
+// it is off (hydro.ppm_steepening = false, ENZO's PPMSteepeningParameter = 0).
+TEST(Ppm, GivenASmearedContact_WhenSteepeningIsOff_ThenDensityIsReconstructedLikeAnUnsteepenedVariable) {
+  const int n = 32;
+  Pencil p(n, ReconPPM::ghosts);
+  for (int j = 0; j < p.cells; ++j) {
+    const double x = p.centre(j), profile = 1.0 + 0.5 * (1.0 + std::tanh((x - 0.5) / (1.5 * p.h())));
+    p.w.var[kRho][j] = profile;
+    p.w.var[kVt1][j] = profile;
+    p.w.var[kVn][j] = 0.3;
+    p.w.var[kVt2][j] = 0.0;
+    p.w.var[kP][j] = 1.0;  // uniform pressure: a contact
+    p.w.var[kPencilBase][j] = 0.0;
+    p.w.var[kPencilBase + 1][j] = 0.0;
+  }
+  ReconContext on{kGamma, 0.0};
+  ReconContext off = on;
+  off.steepening = false;
+  ReconPPM::reconstruct(p.w, p.first(), p.last(), off, p.left, p.right);
+  for (int m = p.first(); m <= p.last(); ++m) {
+    EXPECT_EQ(p.left.var[kRho][m], p.left.var[kVt1][m]) << "interface " << m;
+    EXPECT_EQ(p.right.var[kRho][m], p.right.var[kVt1][m]) << "interface " << m;
+  }
+  ReconPPM::reconstruct(p.w, p.first(), p.last(), on, p.left, p.right);
+  // Steeper: in the cells at the contact the parabola rises more from its low face to its high face
+  // (the faces pulled toward the neighbours' linear profiles) in ρ than in the unsteepened copy.
+  const int mid = p.first() + n / 2;  // the face at x = 0.5
+  int steepened = 0;
+  for (int m = mid - 2; m <= mid + 2; ++m) {
+    const double inside_rho = p.left.var[kRho][m + 1] - p.right.var[kRho][m];
+    const double inside_vt = p.left.var[kVt1][m + 1] - p.right.var[kVt1][m];
+    EXPECT_GE(std::fabs(inside_rho), std::fabs(inside_vt) - 1e-15) << "cell right of interface " << m;
+    if (std::fabs(inside_rho) > std::fabs(inside_vt) + 1e-3) ++steepened;
+  }
+  EXPECT_GE(steepened, 1);
+}
+
+
 TYPED_TEST(AnyRecon, GivenAPencilAndItsMirrorImage_WhenReconstructed_ThenTheStatesAreMirroredBitForBit) {
   // Rough data with a shock, a contact, smooth parts and flow both ways, sub- and supersonic.
   const int n = 80;

@@ -34,6 +34,7 @@ struct HydroConfig {
   bool characteristic = true;       // PLM: limit and trace in characteristic fields (else primitive MUSCL–Hancock)
   bool ppm_flattening = true;       // PPM: flatten the parabolae near strong shocks (CW84 appendix)
   double ppm_flattening_omega2 = 2.0;  // PPM: the flattening's ramp f = min(1, ω2 (ratio − ω1)); CW84's ω2 is 10
+  bool ppm_steepening = true;       // PPM: contact steepening (CW84 eqs. 1.14–1.17); ENZO's PPMSteepeningParameter
   FieldMap fields;                 // fields.dual_energy switches the dual-energy formalism on
   double dual_energy_eta = 1e-3;   // Bryan et al. 1995: use ρe where e_from_E < η E/ρ
   // Bryan et al. 1995 (ENZO's η2): ρe is reset from E only where the thermal energy from E is also

@@ -23,6 +23,7 @@ struct ReconContext {
   double dtdx = 0.0;
   bool flattening = true;  // PPM: CW84's flattening near strong shocks
   double flattening_omega2 = 2.0;  // PPM: slope ω2 of the flattening's ramp (CW84's value is 10)
+  bool steepening = true;  // PPM: CW84's contact steepening of density (and the advected extras)
 };
 
 // Owns the storage behind the views; reused across pencils and patches (no per-pencil allocation).

@@ -107,6 +107,10 @@ struct ReconPPM {
       const double eta = std::max(0.0, std::min(kEta1 * (eta_tilde - kEta2), 1.0));
       s.steep[k] = (contact & profile) ? eta : 0.0;
     }
+    // Off (hydro.ppm_steepening = false, ENZO's PPMSteepeningParameter = 0): η = 0 leaves the faces
+    // as they are (a (1 − 0) + b 0 = a exactly for finite b).
+    if (!ctx.steepening)
+      for (int k = 0; k < n; ++k) s.steep[k] = 0.0;
     // Sound speeds on their own: sqrt may set errno, which keeps this loop from vectorising unless -fno-math-errno.
     for (int k = 0; k < n; ++k) s.sound[k] = std::sqrt(gamma * pre[j0 + k] / rho[j0 + k]);
 
