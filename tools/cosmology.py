@@ -71,6 +71,7 @@ try:
     import matplotlib.pyplot as plt  # noqa: E402
     from scipy.sparse import coo_matrix  # noqa: E402
     from scipy.sparse.csgraph import connected_components  # noqa: E402
+    from scipy.integrate import quad  # noqa: E402
     from scipy.spatial import cKDTree  # noqa: E402
 except ImportError as err:  # pragma: no cover - depends on the interpreter
     sys.exit(f"cosmology.py: {err}; run the tools with Debian's /usr/bin/python3")
@@ -1582,6 +1583,56 @@ def dense_gas(strata, enzo, caps=(3000.0, 1000.0, 300.0), thresholds=(100.0, 100
     return lines
 
 
+def _ngp_delta_k(pos, mass, n):
+    """FFT of the overdensity of `mass` at `pos` (box units) assigned to the nearest of n^3 cells ([z][y][x])."""
+    idx = np.floor(np.mod(pos, 1.0) * n).astype(np.int64) % n
+    rho = np.bincount((idx[:, 2] * n + idx[:, 1]) * n + idx[:, 0], weights=mass, minlength=n**3).reshape(n, n, n)
+    return np.fft.fftn(rho / rho.mean() - 1.0)
+
+
+def linear_growth(a, omega_m, omega_l):
+    """Linear growth factor D(a) of a flat LCDM model (Heath 1977), D = a in the matter era."""
+    e = lambda x: np.sqrt(omega_m / x**3 + omega_l)
+    return 2.5 * omega_m * e(a) * quad(lambda x: 1.0 / (x * e(x)) ** 3, 0.0, a)[0]
+
+
+def ic_growth(ic_dir, outputs, initial_redshift, bins=(1, 2, 3, 4, 6, 8)):
+    """How much each output's gas and dark matter grew from ENZO-format initial conditions (Markdown lines).
+    The initial fields: GridDensity (the gas, cell values) and ParticlePositions (CIC on the same grid); each
+    output's gas (leaf-cell masses, nearest grid point) and particles (CIC) on that grid. Per shell of integer
+    wave number |m| (k = 2 pi |m| / box), the growth of each component is the projection of its output modes
+    on its own initial modes, Re sum(d d_i*) / sum|d_i|^2, given over the linear D(a)/D(a_i); the last column
+    is gas growth / dark-matter growth (1 in linear theory: both start in the same growing mode, and pressure
+    is negligible on these scales). `outputs`: paths, or data sets as load() returns them."""
+    with h5py.File(os.path.join(ic_dir, "GridDensity"), "r") as f:
+        grid = np.asarray(f["GridDensity"], dtype=float).reshape(f["GridDensity"].shape[-3:])  # [z][y][x]
+    with h5py.File(os.path.join(ic_dir, "ParticlePositions"), "r") as f:
+        pos0 = np.asarray(f["ParticlePositions"], dtype=float).T
+    n = grid.shape[0]
+    gas0 = np.fft.fftn(grid / grid.mean() - 1.0)
+    rho = cic_deposit(np.mod(pos0 - 0.5 / n, 1.0), np.ones(len(pos0)), n)  # nodes at cell centres
+    dm0 = np.fft.fftn(rho / rho.mean() - 1.0)
+    m = mode_numbers(n)
+    kz, ky, kx = np.meshgrid(m, m, m, indexing="ij")
+    shell = np.rint(np.sqrt(kx**2 + ky**2 + kz**2)).astype(int)
+    lines = ["| output | z | k [h/Mpc] | gas growth / (D/D_i) | DM growth / (D/D_i) | gas / DM growth |", "|---|---|---|---|---|---|"]
+    for path in outputs:
+        d = load(path) if isinstance(path, str) else path
+        a, ai = 1.0 / (1.0 + d.redshift), 1.0 / (1.0 + initial_redshift)
+        growth = linear_growth(a, d.omega_matter, d.omega_lambda) / linear_growth(ai, d.omega_matter, d.omega_lambda)
+        gas = _ngp_delta_k(d.gas_pos, d.gas_mass, n)
+        rho = cic_deposit(np.mod(d.dm_pos - 0.5 / n, 1.0), d.dm_mass, n)
+        dm = np.fft.fftn(rho / rho.mean() - 1.0)
+        for b in bins:
+            pick = shell == b
+            g = np.real((gas[pick] * np.conj(gas0[pick])).sum()) / (np.abs(gas0[pick]) ** 2).sum()
+            c = np.real((dm[pick] * np.conj(dm0[pick])).sum()) / (np.abs(dm0[pick]) ** 2).sum()
+            name = os.path.basename(path) if isinstance(path, str) else ""
+            lines.append(f"| {d.source} {name} | {d.redshift:.2f} | {2 * np.pi * b / d.box:.3f} | "
+                         f"{g / growth:.4f} | {c / growth:.4f} | {g / c:.4f} |")
+    return lines
+
+
 def latest_snapshot(outdir):
     if not os.path.isdir(outdir):
         raise CosmologyError(f"{outdir}: no such directory")
@@ -1649,6 +1700,11 @@ def main(argv=None):
                        "snapshot against an ENZO output (its parameter file) at the same redshift")
     p.add_argument("strata")
     p.add_argument("enzo")
+    p = sub.add_parser("ic-growth", help="growth of the gas and dark matter of outputs from ENZO-format initial "
+                       "conditions, per wave-number shell, against linear theory", description="Markdown table (ic_growth)")
+    p.add_argument("ic_dir", help="the directory of GridDensity and ParticlePositions")
+    p.add_argument("outputs", nargs="+", help="Strata snapshots or ENZO outputs (their parameter files)")
+    p.add_argument("--initial-redshift", type=float, required=True, help="the redshift of the initial conditions")
     p = sub.add_parser("mainjob", help="OUTDIR/projection.png and OUTDIR/power_spectrum.png from the last snapshot",
                        description="from the last snapshot_NNNN.h5 in OUTDIR, write projection.png and "
                                    "power_spectrum.png there")
@@ -1729,6 +1785,8 @@ def run(args):
             data = load(path)
             print(f"{path} ({data.source}, z = {data.redshift:.3f})\n")
             print(census_table(refinement_census(data, args.overdensity, args.buffer, args.edge), data.source) + "\n")
+    elif c == "ic-growth":
+        print("\n".join(ic_growth(args.ic_dir, args.outputs, args.initial_redshift)))
     elif c == "dense-gas":
         print("\n".join(dense_gas(load(args.strata), load(args.enzo))))
     elif c == "mainjob":

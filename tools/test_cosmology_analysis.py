@@ -298,6 +298,53 @@ class HaloCentresAndDensities(unittest.TestCase):
         self.assertAlmostEqual(far, 1.021, delta=0.04)
 
 
+class GrowthFromInitialConditions(TempDir):
+    """linear_growth against an independent integration of the growth equation; ic_growth on an output that is
+    its initial conditions grown by a known factor."""
+
+    def test_linear_growth_matches_the_growth_equation(self):
+        from scipy.integrate import solve_ivp
+        om, ol = 0.3, 0.7
+        def rhs(lna, y):                      # delta'' + (2 + dlnH/dlna) delta' = 1.5 Omega_m(a) delta, ' = d/dlna
+            a = np.exp(lna)
+            e2 = om / a**3 + ol
+            return [y[1], -(2.0 - 1.5 * om / a**3 / e2) * y[1] + 1.5 * om / a**3 / e2 * y[0]]
+        a0 = 1e-3
+        sol = solve_ivp(rhs, (np.log(a0), 0.0), [a0, a0], rtol=1e-10, atol=1e-14)
+        self.assertAlmostEqual(cosmology.linear_growth(1.0, om, ol) / cosmology.linear_growth(a0, om, ol),
+                               sol.y[0, -1] / a0, delta=1e-4 * sol.y[0, -1] / a0)
+        self.assertAlmostEqual(cosmology.linear_growth(0.25, 1.0, 0.0), 0.25, places=8)   # D = a without Lambda
+
+    def test_ic_growth_of_initial_conditions_grown_by_a_known_factor(self):
+        n, factor, rng = 16, 3.0, np.random.default_rng(5)
+        delta = np.real(np.fft.ifftn(np.fft.fftn(rng.normal(size=(n, n, n))) *
+                                     (np.abs(cosmology.mode_numbers(n)) <= 3)[None, None, :]))   # smooth
+        delta -= delta.mean()
+        delta *= 0.01 / delta.std()
+        with h5py.File(self.path("GridDensity"), "w") as f:
+            f["GridDensity"] = ((1.0 + delta) * 0.15)[None]                # [1][z][y][x]
+        # Particles on the cell centres displaced along x by the Zel'dovich psi of a plane wave in x.
+        x = (np.arange(n) + 0.5) / n
+        zz, yy, xx = np.meshgrid(x, x, x, indexing="ij")
+        psi = 1e-3 * np.sin(2 * np.pi * 2 * xx)
+        pos = np.stack([xx + psi, yy, zz], axis=-1).reshape(-1, 3)
+        with h5py.File(self.path("ParticlePositions"), "w") as f:
+            f["ParticlePositions"] = np.mod(pos, 1.0).T
+        cells = np.stack([xx, yy, zz], axis=-1).reshape(-1, 3)
+        class Out:                                                           # the IC grown by `factor`
+            source, redshift, omega_matter, omega_lambda, box = "test", 0.0, 1.0, 0.0, 10.0
+        out = Out()
+        out.gas_pos, out.gas_mass = cells, (1.0 + factor * delta).reshape(-1)
+        out.dm_pos, out.dm_mass = np.mod(np.stack([xx + factor * psi, yy, zz], axis=-1).reshape(-1, 3), 1.0), np.ones(n**3)
+        zi = 4.0                                                             # D/D_i = 5 (no Lambda)
+        rows = [r.split("|")[1:-1] for r in cosmology.ic_growth(self.dir, [out], zi, bins=(1, 2, 3))[2:]]
+        gas = [float(r[3]) * 5.0 for r in rows]
+        dm = {round(float(r[2]), 3): float(r[4]) * 5.0 for r in rows}
+        for g in gas:
+            self.assertAlmostEqual(g, factor, delta=1e-3)                   # the projection is linear in delta
+        self.assertAlmostEqual(dm[round(2 * np.pi * 2 / 10.0, 3)], factor, delta=0.01 * factor)  # the wave's shell
+
+
 @unittest.skipUnless(ENZO_PRESENT or not MISSING_ALLOWED,
                      f"not run: ENZO's reference run {ENZO_RD} is absent (STRATA_ALLOW_MISSING_INPUTS=1)")
 class EnzoOutput(unittest.TestCase):
