@@ -635,6 +635,21 @@ void Simulation::particle_kick(int l, double dt, double a, double hubble) {
 }
 
 void Simulation::migrate_particles(int min_level, Particles::Search search) {
+  // After the drift migration of the finest level l, with the hierarchy as it was then (a regrid
+  // of l that made no finer level leaves it so), a Search::Finest migration from l keeps the
+  // coarser levels' particles where they are and finds each level-l particle still in its patch
+  // (nothing moved it; the solve's extrapolated positions are put back exactly): every particle
+  // stays on its rank, in its order. Every rank knows the layout, so all skip together.
+  if (search == Particles::Search::Finest && placed_.level == min_level && min_level == hierarchy_->num_levels() - 1 &&
+      static_cast<int>(placed_.boxes.size()) == hierarchy_->num_levels()) {
+    bool same = true;
+    for (int k = 0; k < hierarchy_->num_levels() && same; ++k) {
+      const Level& level = hierarchy_->level(k);
+      same = level.boxes() == placed_.boxes[static_cast<std::size_t>(k)] && level.owner() == placed_.owner[static_cast<std::size_t>(k)];
+    }
+    if (same) return;
+  }
+  placed_.level = -1;
   // g is lent to the particles as their attributes for the migration and taken back after it
   // (swaps, not copies: most migrations move no particle). The attributes hold g only meanwhile;
   // outside a migration they keep whatever buffer was swapped in, which nothing reads.
@@ -691,10 +706,10 @@ void Simulation::drift_particles(int l, double dt, double t_new, double a) {
     particles_->drift(dt, a, l);
   }
   particle_time_[static_cast<std::size_t>(l)] = t_new;
+  placed_.level = -1;  // positions moved
   ScopedTimer t(timers_, "particle_migrate");
   // A level-l particle stays with level l (a sibling patch when it crossed into one) while it is
   // inside the level: its interpolation then reads the patch's cells and one ghost layer only.
-  bool caught = false;
   if (l > 0) {
     const Level& level = hierarchy_->level(l);
     const CellMap map(level);
@@ -713,15 +728,25 @@ void Simulation::drift_particles(int l, double dt, double t_new, double a) {
         }
       if (locators[static_cast<std::size_t>(l)]->find(cell) >= 0) continue;  // a sibling patch
       catch_up_particle(i, l, dt, t_new, locators, maps);
-      caught = true;
     }
   }
   migrate_particles(l, Particles::Search::NoFiner);
-  if (!comm_.any(caught)) return;
+  if (l == hierarchy_->num_levels() - 1) {
+    placed_.level = l;
+    placed_.boxes.resize(static_cast<std::size_t>(l + 1));
+    placed_.owner.resize(static_cast<std::size_t>(l + 1));
+    for (int k = 0; k <= l; ++k) {
+      placed_.boxes[static_cast<std::size_t>(k)] = hierarchy_->level(k).boxes();
+      placed_.owner[static_cast<std::size_t>(k)] = hierarchy_->level(k).owner();
+    }
+  }
   // The caught-up particles' closing kicks, with g of their new level at its particle time (its
-  // field was solved then, its ghosts filled).
-  const double t_n = t_new - dt;
+  // field was solved then, its ghosts filled). The flag travelled with each particle, and the
+  // kicks (interpolation included) are local: a rank holding none has nothing to do, whatever
+  // the other ranks caught (no collective here).
   std::span<double> flag = particles_->attribute(catch_up_attribute_);
+  if (std::none_of(flag.begin(), flag.end(), [](double f) { return f != 0.0; })) return;
+  const double t_n = t_new - dt;
   for (int k = 0; k < l; ++k) {
     bool any = false;
     for (std::size_t i = 0; i < particles_->size() && !any; ++i) any = flag[i] != 0.0 && particles_->level(i) == k;
@@ -828,6 +853,7 @@ void Simulation::restore_gravity(const io::SnapshotData& data, const std::string
                       {data.particle_position[3 * i], data.particle_position[3 * i + 1], data.particle_position[3 * i + 2]},
                       {data.particle_velocity[3 * i], data.particle_velocity[3 * i + 1], data.particle_velocity[3 * i + 2]});
   particles_->assign_to_hierarchy(*hierarchy_);
+  placed_.level = -1;
   memory_.set("particles", particles_->bytes());
   particle_time_.assign(static_cast<std::size_t>(regridder_.max_level() + 1), time_);
   particle_accelerations(0, true);

@@ -2,13 +2,11 @@
 // deposit.hpp for the method and the contracts).
 #include "strata/gravity/deposit.hpp"
 
-#include <mpi.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <numeric>
 #include <stdexcept>
 #include <tuple>
 #include <utility>
@@ -256,22 +254,16 @@ void DepositPlan::deposit(Level& level, int field, const Particles& particles, D
                            double(cell[2])});
   }
 
-  // 1b. One all-to-all of those (empty but for particles over patches owned by another rank).
+  // 1b. One sparse all-to-all of those (Comm::exchange_blocks: messages only for particles over
+  //     patches owned by another rank, usually none).
   if (nranks > 1) {
-    std::vector<int> send_count(static_cast<std::size_t>(nranks)), recv_count(static_cast<std::size_t>(nranks));
-    for (int r = 0; r < nranks; ++r)
+    std::vector<int> send_count(static_cast<std::size_t>(nranks));
+    std::vector<double> send;
+    for (int r = 0; r < nranks; ++r) {
       send_count[static_cast<std::size_t>(r)] = static_cast<int>(outgoing[static_cast<std::size_t>(r)].size());
-    MPI_Alltoall(send_count.data(), 1, MPI_INT, recv_count.data(), 1, MPI_INT, comm.raw());
-    comm.count_all_to_all(send_count.data(), sizeof(double));
-    std::vector<int> send_offset(static_cast<std::size_t>(nranks) + 1, 0), recv_offset(static_cast<std::size_t>(nranks) + 1, 0);
-    std::partial_sum(send_count.begin(), send_count.end(), send_offset.begin() + 1);
-    std::partial_sum(recv_count.begin(), recv_count.end(), recv_offset.begin() + 1);
-    std::vector<double> send(static_cast<std::size_t>(send_offset.back())), recv(static_cast<std::size_t>(recv_offset.back()));
-    for (int r = 0; r < nranks; ++r)
-      std::copy(outgoing[static_cast<std::size_t>(r)].begin(), outgoing[static_cast<std::size_t>(r)].end(),
-                send.begin() + send_offset[static_cast<std::size_t>(r)]);
-    MPI_Alltoallv(send.data(), send_count.data(), send_offset.data(), MPI_DOUBLE, recv.data(), recv_count.data(),
-                  recv_offset.data(), MPI_DOUBLE, comm.raw());
+      send.insert(send.end(), outgoing[static_cast<std::size_t>(r)].begin(), outgoing[static_cast<std::size_t>(r)].end());
+    }
+    const std::vector<double> recv = comm.exchange_blocks(send, send_count);
     for (std::size_t at = 0; at + kItemWords <= recv.size(); at += kItemWords) {
       Item item;
       const int p = static_cast<int>(recv[at]);

@@ -3,7 +3,9 @@
 
 #include "strata/core/exact_sum.hpp"
 
+#include <algorithm>
 #include <cstdlib>
+#include <stdexcept>
 
 namespace strata {
 
@@ -73,6 +75,47 @@ void Comm::count_all_to_all(const int* counts, std::size_t bytes_each) const {
       ++t.messages;
       t.bytes += static_cast<std::int64_t>(counts[r]) * static_cast<std::int64_t>(bytes_each);
     }
+}
+
+std::vector<double> Comm::exchange_blocks(const std::vector<double>& send, const std::vector<int>& count) const {
+  const int n = size(), me = rank();
+  if (count.size() != static_cast<std::size_t>(n) || count[static_cast<std::size_t>(me)] != 0)
+    throw std::invalid_argument("Comm::exchange_blocks: one count per rank, none for this rank");
+  std::size_t sent = 0;
+  for (int c : count) sent += static_cast<std::size_t>(std::max(c, 0));
+  if (sent > send.size()) throw std::invalid_argument("Comm::exchange_blocks: counts beyond the send buffer");
+  if (n == 1) return {};
+  std::vector<int> recv_count(static_cast<std::size_t>(n), 0);
+  Traffic& t = traffic();
+  ++t.collectives;
+  MPI_Alltoall(count.data(), 1, MPI_INT, recv_count.data(), 1, MPI_INT, raw());
+  std::size_t total = 0;
+  for (int c : recv_count) total += static_cast<std::size_t>(c);
+  std::vector<double> recv(total);
+  std::vector<MPI_Request> requests;
+  constexpr int kTag = 7311;
+  std::size_t at = 0;
+  for (int r = 0; r < n; ++r) {
+    const int c = recv_count[static_cast<std::size_t>(r)];
+    if (c > 0) {
+      requests.emplace_back();
+      MPI_Irecv(recv.data() + at, c, MPI_DOUBLE, r, kTag, comm_, &requests.back());
+    }
+    at += static_cast<std::size_t>(c);
+  }
+  at = 0;
+  for (int r = 0; r < n; ++r) {
+    const int c = count[static_cast<std::size_t>(r)];
+    if (c > 0) {
+      ++t.messages;
+      t.bytes += static_cast<std::int64_t>(c) * static_cast<std::int64_t>(sizeof(double));
+      requests.emplace_back();
+      MPI_Isend(send.data() + at, c, MPI_DOUBLE, r, kTag, comm_, &requests.back());
+    }
+    at += static_cast<std::size_t>(c);
+  }
+  MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
+  return recv;
 }
 
 int Comm::rank() const {

@@ -2,7 +2,6 @@
 // (see particles.hpp for the contracts).
 #include "strata/particles/particles.hpp"
 
-#include <mpi.h>
 
 #include <algorithm>
 #include <cmath>
@@ -296,12 +295,13 @@ MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy, int mi
     if (dest[i] < 0) throw std::logic_error("Particles: a particle lies in no patch of the root level");
   }
 
-  // 3: one all-to-all of the leaving particles, packed per destination rank in storage order.
+  // 3: the leaving particles, packed per destination rank in storage order, in one sparse
+  // all-to-all (Comm::exchange_blocks: a message only to a rank that receives particles).
   const int words = kFixedWords + num_attributes();
-  std::vector<int> send_count(static_cast<std::size_t>(nranks), 0), recv_count(static_cast<std::size_t>(nranks), 0);
+  std::vector<int> send_count(static_cast<std::size_t>(nranks), 0);
   for (std::size_t i = 0; i < n; ++i)
     if (dest[i] >= 0 && dest[i] != me) send_count[static_cast<std::size_t>(dest[i])] += words;
-  std::vector<int> send_offset(static_cast<std::size_t>(nranks) + 1, 0), recv_offset(static_cast<std::size_t>(nranks) + 1, 0);
+  std::vector<int> send_offset(static_cast<std::size_t>(nranks) + 1, 0);
   std::partial_sum(send_count.begin(), send_count.end(), send_offset.begin() + 1);
   std::vector<double> send(static_cast<std::size_t>(send_offset.back()));
   {
@@ -322,12 +322,7 @@ MigrationStats Particles::assign_to_hierarchy(const Hierarchy& hierarchy, int mi
       ++stats.sent;
     }
   }
-  MPI_Alltoall(send_count.data(), 1, MPI_INT, recv_count.data(), 1, MPI_INT, comm.raw());
-  comm.count_all_to_all(send_count.data(), sizeof(double));
-  std::partial_sum(recv_count.begin(), recv_count.end(), recv_offset.begin() + 1);
-  std::vector<double> recv(static_cast<std::size_t>(recv_offset.back()));
-  MPI_Alltoallv(send.data(), send_count.data(), send_offset.data(), MPI_DOUBLE, recv.data(), recv_count.data(),
-                recv_offset.data(), MPI_DOUBLE, comm.raw());
+  const std::vector<double> recv = comm.exchange_blocks(send, send_count);
 
   // The particles staying here, then the arrivals (in rank order), then one sort by id.
   // Usually every particle stays: the arrays are then already in place (an identity permute would

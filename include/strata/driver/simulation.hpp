@@ -242,6 +242,8 @@ class Simulation {
   void catch_up_particle(std::size_t i, int l, double dt, double t_new, const std::vector<const PatchLocator*>& locators,
                          const std::vector<CellMap>& maps);
   // assign_to_hierarchy with the stored accelerations carried along (lent as particle attributes).
+  // A Search::Finest migration from level l that cannot move any particle on any rank is skipped
+  // (no collective): see placed_.
   void migrate_particles(int min_level, Particles::Search search);
   double gravity_timestep(int l = 0) const;  // gravity and particle limits of a step of level l
   void restore_gravity(const io::SnapshotData& data, const std::string& checkpoint);
@@ -295,6 +297,17 @@ class Simulation {
   std::array<std::vector<double>, 3> particle_accel_;  // g per particle (its level's field at its time)
   std::array<int, 3> accel_attribute_{-1, -1, -1};      // the attributes g travels in through migration
   int catch_up_attribute_ = -1;                          // 1: owes its closing kick from its new level
+  // The hierarchy's layout (every level's boxes and owners) when the drift migration of level
+  // `level` (the finest) last placed every particle, the positions unchanged since (level −1:
+  // not so). The end-of-step migration of that level (Search::Finest from it) would then find
+  // every particle in the patch it has, on the rank it is on: it is skipped while the layout is
+  // still this one. Any drift or other assignment clears it.
+  struct Placed {
+    int level = -1;
+    std::vector<std::vector<Box>> boxes;
+    std::vector<std::vector<int>> owner;
+  };
+  Placed placed_;
   // Per level k (max_level + 1 entries): the time the positions and velocities of the particles
   // owned by level k refer to (the end of level k's current or last step).
   std::vector<double> particle_time_;

@@ -84,6 +84,13 @@ class Comm {
   bool any(bool v) const;
   void barrier() const;
   std::string broadcast(const std::string& s, int from = 0) const;
+  // A sparse all-to-all of doubles: send[offset[r] .. offset[r] + count[r]) goes to rank r (this
+  // rank's own block must be empty; count has size() entries), and the blocks received are
+  // returned concatenated in rank order, as MPI_Alltoallv would put them. One MPI_Alltoall of the
+  // counts, then a message only per non-empty block: an MPI_Alltoallv synchronises every pair of
+  // ranks even when every block is empty, the usual case of a particle migration, and on a loaded
+  // machine each synchronisation costs about a scheduler time slice. Counts are MPI ints.
+  std::vector<double> exchange_blocks(const std::vector<double>& send, const std::vector<int>& count) const;
   // Counts, in traffic(), one all-to-all whose per-rank send counts (of elements of `bytes_each`) are
   // `counts` (this rank's own block is not traffic).
   void count_all_to_all(const int* counts, std::size_t bytes_each) const;

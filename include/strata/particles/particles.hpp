@@ -194,7 +194,8 @@ class Particles {
   //  1. mapped back into the domain: wrapped across periodic faces; mirrored across reflecting
   //     faces (the normal velocity flips sign); removed beyond outflow and inflow faces;
   //  2. assigned to the finest level whose patches contain its cell, and that patch;
-  //  3. sent to the rank owning that patch (one MPI_Alltoallv, with the attributes);
+  //  3. sent to the rank owning that patch (one sparse all-to-all, Comm::exchange_blocks, with
+  //     the attributes: a message only where particles change rank);
   // and each rank's particles are then sorted by id (ties, which unique ids never have, by
   // position), so the storage and every later id-ordered sum are the same on any rank count.
   // Particles outside every patch cannot happen for a hierarchy whose root tiles the domain.
