@@ -179,9 +179,45 @@ DepositPlan::DepositPlan(const Level& level, DepositKernel kernel)
       halo_({}, level.domain()),
       fold_(fold_plan(level, level.geometry().ghosts(2 * static_cast<int>(kernel_reach(kernel))))) {
   Halo h = halo_boxes(level, level.geometry().ghosts(static_cast<int>(kernel_reach(kernel))));
+  // The blocks: root cells (ratio_to_root cells of this level), coarsened by 2 until at most
+  // 2^21 of them (a 256 KB bitmap).
+  const Box& domain = level.domain();
+  for (int d = 0; d < 3; ++d) block_[d] = std::max<Index>(1, level.ratio_to_root()[d]);
+  auto count_blocks = [&] {
+    for (int d = 0; d < 3; ++d) blocks_[d] = (domain.length(d) + block_[d] - 1) / block_[d];
+    return blocks_[0] * blocks_[1] * blocks_[2];
+  };
+  while (count_blocks() > (Index(1) << 21))
+    for (int d = 0; d < 3; ++d)
+      if (blocks_[d] > 1) block_[d] *= 2;
+  near_.assign(static_cast<std::size_t>((count_blocks() + 63) / 64), 0);
+  for (const Box& whole : h.boxes) {  // each patch's grown box (and images) holds the patch itself
+    const Box b = intersect(whole, domain);
+    if (b.empty()) continue;
+    IntVect lo, hi;
+    for (int d = 0; d < 3; ++d) {
+      lo[d] = (b.lo[d] - domain.lo[d]) / block_[d];
+      hi[d] = (b.hi[d] - domain.lo[d]) / block_[d];
+    }
+    for (Index k = lo[2]; k <= hi[2]; ++k)
+      for (Index j = lo[1]; j <= hi[1]; ++j)
+        for (Index i = lo[0]; i <= hi[0]; ++i) {
+          const auto n = static_cast<std::size_t>(i + blocks_[0] * (j + blocks_[1] * k));
+          near_[n / 64] |= std::uint64_t(1) << (n % 64);
+        }
+  }
   halo_ = PatchLocator(std::move(h.boxes), level.domain());
   halo_patch_ = std::move(h.patch);
   halo_shift_ = std::move(h.shift);
+}
+
+bool DepositPlan::near(const IntVect& cell, const Box& domain) const {
+  if (!domain.contains(cell)) return false;
+  const Index i = (cell[0] - domain.lo[0]) / block_[0];
+  const Index j = (cell[1] - domain.lo[1]) / block_[1];
+  const Index k = (cell[2] - domain.lo[2]) / block_[2];
+  const auto n = static_cast<std::size_t>(i + blocks_[0] * (j + blocks_[1] * k));
+  return (near_[n / 64] >> (n % 64)) & 1;
 }
 
 bool DepositPlan::matches(const Level& level) const {
@@ -200,6 +236,7 @@ void DepositPlan::deposit(Level& level, int field, const Particles& particles, D
   const PatchLocator& locator = locator_;
   const Geometry& g = level.geometry();
   const CellMap map(level);
+  const Box& domain = level.domain();
   const Comm& comm = level.comm();
   const int nranks = comm.size();
   // The scratch ghosts: the reach of a cloud centred up to one reach outside the patch.
@@ -223,7 +260,10 @@ void DepositPlan::deposit(Level& level, int field, const Particles& particles, D
     // The patch of the last assignment when it still holds the cell (boxes are disjoint, so it
     // is then the only one), else a look-up.
     int p = particles.level(i) == level.index() ? particles.patch(i) : -1;
-    if (p < 0 || p >= level.num_patches() || !level.box(p).contains(cell)) p = locator.find(cell);
+    if (p < 0 || p >= level.num_patches() || !level.box(p).contains(cell)) {
+      if (!near(cell, domain)) continue;  // in no patch and no halo: both look-ups would fail
+      p = locator.find(cell);
+    }
     const bool inside = p >= 0;
     if (!inside) {
       // Outside the level: its cloud may still reach a patch across the coarse-fine boundary.

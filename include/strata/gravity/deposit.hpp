@@ -122,6 +122,12 @@ class DepositPlan {
   std::vector<int> halo_patch_;    // the patch of each of halo_'s boxes
   std::vector<IntVect> halo_shift_;  // and its periodic image
   std::vector<CopyOp> fold_;  // scratch ghosts → interiors, in summation order
+  // Blocks of cells (about a root cell each) that meet a patch or its halo, one bit each: a
+  // particle whose cell lies in an unmarked block reaches no patch and skips both look-ups (most
+  // of a finer level's deposit: every particle of the hierarchy is visited, few are near it).
+  IntVect block_{1, 1, 1}, blocks_{1, 1, 1};
+  std::vector<std::uint64_t> near_;
+  bool near(const IntVect& cell, const Box& domain) const;
 };
 
 // Interpolates fields [first_field, first_field + n) of `level` (cell-centred, ghost cells
