@@ -445,3 +445,41 @@ TEST(Wrap, GivenPositionsOutsideAPeriodicDomain_WhenWrapped_ThenTheyLieInLoHi) {
   EXPECT_GE(y[0], -1.0);
   EXPECT_LT(y[0], 1.0);
 }
+
+// The sparse all-to-all migration and the deposit send through: each rank sends rank + 1 values to
+// the next rank and rank + 2 to the one after (nothing to the others, nothing to itself), so on 4
+// ranks some pairs exchange nothing; every rank must get exactly its blocks, in rank order.
+TEST(ExchangeBlocks, GivenBlocksForSomeRanksOnly_ThenEachRankReceivesItsBlocksInRankOrder) {
+  const Comm comm = Comm::world();
+  const int n = comm.size(), me = comm.rank();
+  auto value = [](int from, int to, int k) { return 1000.0 * from + 10.0 * to + k; };
+  std::vector<int> count(static_cast<std::size_t>(n), 0);
+  std::vector<std::vector<double>> blocks(static_cast<std::size_t>(n));
+  if (n > 1) {
+    const int next = (me + 1) % n, after = (me + 2) % n;
+    for (int k = 0; k < me + 1; ++k) blocks[static_cast<std::size_t>(next)].push_back(value(me, next, k));
+    if (after != me)
+      for (int k = 0; k < me + 2; ++k) blocks[static_cast<std::size_t>(after)].push_back(value(me, after, k));
+  }
+  std::vector<double> send;
+  for (int r = 0; r < n; ++r) {
+    count[static_cast<std::size_t>(r)] = static_cast<int>(blocks[static_cast<std::size_t>(r)].size());
+    send.insert(send.end(), blocks[static_cast<std::size_t>(r)].begin(), blocks[static_cast<std::size_t>(r)].end());
+  }
+  const std::vector<double> got = comm.exchange_blocks(send, count);
+  std::vector<double> expected;
+  for (int from = 0; from < n && n > 1; ++from) {
+    if ((from + 1) % n == me)
+      for (int k = 0; k < from + 1; ++k) expected.push_back(value(from, me, k));
+    if ((from + 2) % n == me && (from + 2) % n != from)
+      for (int k = 0; k < from + 2; ++k) expected.push_back(value(from, me, k));
+  }
+  EXPECT_EQ(got, expected) << "rank " << me << " of " << n;
+  if (n > 1) {
+    EXPECT_FALSE(got.empty());  // rank me − 1 always sends here
+  }
+  // A block for this rank itself is refused (it is not traffic: the caller keeps it).
+  std::vector<int> own(static_cast<std::size_t>(n), 0);
+  own[static_cast<std::size_t>(me)] = 1;
+  EXPECT_THROW(comm.exchange_blocks({1.0}, own), std::invalid_argument);
+}
