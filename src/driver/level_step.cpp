@@ -342,6 +342,7 @@ void Simulation::apply_level_floors(int l) {
 }
 
 void Simulation::level_step(int l, double dt, double t_new) {
+  memory_.set_moment("a level step", cycle_ + 1, l);  // the ledger's peak says which piece of the run it came in
   Level& level = hierarchy_->level(l);
   const std::size_t ul = static_cast<std::size_t>(l);
   const bool has_child = l + 1 < num_levels();
@@ -419,11 +420,15 @@ void Simulation::level_step(int l, double dt, double t_new) {
   // Regrid the finer levels when due, unless this was the last sub-step of a parent step after
   // which the parent rebuilds them anyway (one rebuild instead of two at the same time).
   const bool parent_rebuilds = l > 0 && clock_.ends_parent_step(l, t_new) && regridder_.due(clock_.steps(l - 1));
-  if (l < regridder_.max_level() && regridder_.due(clock_.steps(l)) && !parent_rebuilds) regrid(l);
+  if (l < regridder_.max_level() && regridder_.due(clock_.steps(l)) && !parent_rebuilds) {
+    memory_.set_moment("a regrid of the finer levels", cycle_ + 1, l);
+    regrid(l);
+  }
   if (particles_ && gravity_ && l < regridder_.max_level()) {
     // Levels l and finer are all at t_new: the particles they own go to the finest level holding
     // them (the finer levels may also have been rebuilt), with g from that level at t_new.
     for (std::size_t k = ul + 1; k < particle_time_.size(); ++k) particle_time_[k] = t_new;
+    memory_.set_moment("a particle migration", cycle_ + 1, l);
     {
       ScopedTimer t(timers_, "particle_migrate");
       migrate_particles(l, Particles::Search::Finest);

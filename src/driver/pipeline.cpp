@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "strata/driver/report.hpp"
 #include "strata/driver/simulation.hpp"
 
 namespace strata {
@@ -218,10 +219,27 @@ std::string profile_json(const Simulation& sim) {
   }
   s += "  },\n  \"memory\": {\n";
   const MemoryLedger& memory = sim.memory();
-  std::snprintf(buf, sizeof buf, "    \"peak_bytes\": %.17g,\n    \"kinds\": {\n",
-                comm.max(static_cast<double>(memory.peak())));
+  std::snprintf(buf, sizeof buf, "    \"peak_bytes\": %.17g,\n", comm.max(static_cast<double>(memory.peak())));
   s += buf;
   const auto& kinds = memory_kinds();
+  {
+    // The mix of kinds when the busiest rank's total peaked, and the moment (the driver's last label).
+    const int busiest = busiest_memory_rank(memory, comm);
+    const bool here = comm.rank() == busiest;
+    const MemoryLedger::Moment& when = memory.peak_moment();
+    const std::string what = comm.broadcast(std::string(*when.what ? when.what : "the set-up"), busiest);
+    std::snprintf(buf, sizeof buf, "    \"peak_moment\": {\"rank\": %d, \"what\": \"%s\", \"level\": %d, \"cycle\": %lld},\n",
+                  busiest, what.c_str(), int(comm.sum(here ? double(when.level) : 0.0)),
+                  static_cast<long long>(comm.sum(here ? double(when.cycle) : 0.0)));
+    s += buf;
+    s += "    \"at_peak_bytes\": {";
+    for (std::size_t n = 0; n < kinds.size(); ++n) {
+      const double bytes = comm.sum(here ? static_cast<double>(memory.at_peak(kinds[n])) : 0.0);
+      std::snprintf(buf, sizeof buf, "%s\"%s\": %.17g", n ? ", " : "", kinds[n].c_str(), bytes);
+      s += buf;
+    }
+    s += "},\n    \"kinds\": {\n";
+  }
   for (std::size_t n = 0; n < kinds.size(); ++n) {
     const double peak = comm.max(static_cast<double>(memory.peak(kinds[n])));
     const double allocated = comm.sum(static_cast<double>(memory.allocated(kinds[n])));

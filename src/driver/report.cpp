@@ -40,30 +40,49 @@ std::string timing_table(const Timers& timers, const Comm& comm, double total_se
   return s;
 }
 
+int busiest_memory_rank(const MemoryLedger& memory, const Comm& comm) {
+  const double mine = static_cast<double>(memory.peak());
+  const double top = comm.max(mine);
+  return static_cast<int>(comm.min(mine == top ? double(comm.rank()) : double(comm.size())));
+}
+
 std::string memory_table(const MemoryLedger& memory, const Comm& comm, Index cells) {
-  std::string s = "memory kind                   peak MB    allocated MB\n";
+  const int busiest = busiest_memory_rank(memory, comm);
+  const bool here = comm.rank() == busiest;
+  std::string s = "memory kind                   peak MB  at the peak MB    allocated MB\n";
   std::string never;
   for (const std::string& kind : memory_kinds()) {
     const double peak = comm.max(static_cast<double>(memory.peak(kind)));
     const double allocated = comm.sum(static_cast<double>(memory.allocated(kind)));
+    const double at_peak = comm.sum(here ? static_cast<double>(memory.at_peak(kind)) : 0.0);
     if (allocated == 0.0) {
       never += (never.empty() ? "" : ", ") + kind;
       continue;
     }
     char buf[160];
-    std::snprintf(buf, sizeof buf, "%-26s %10.3f %15.3f\n", kind.c_str(), peak / 1e6, allocated / 1e6);
+    std::snprintf(buf, sizeof buf, "%-26s %10.3f %15.3f %15.3f\n", kind.c_str(), peak / 1e6, at_peak / 1e6,
+                  allocated / 1e6);
     s += buf;
   }
   for (const auto& [kind, k] : memory.kinds())
     if (std::find(memory_kinds().begin(), memory_kinds().end(), kind) == memory_kinds().end())
       log::warning("memory kind " + kind + " is not in memory_kinds()");
   const double peak_sum = comm.sum(static_cast<double>(memory.peak()));
-  char buf[300];
+  const MemoryLedger::Moment& when = memory.peak_moment();
+  const std::string what = comm.broadcast(std::string(*when.what ? when.what : "the set-up"), busiest);
+  const double cycle = comm.sum(here ? double(when.cycle) : 0.0);
+  const double level = comm.sum(here ? double(when.level) : 0.0);
+  char buf[400];
   std::snprintf(buf, sizeof buf, "peak of all kinds together %.3f MB on the busiest rank; %.1f bytes per cell (the ranks' "
                 "peaks over the %lld cells of the final hierarchy)",
                 comm.max(static_cast<double>(memory.peak())) / 1e6, peak_sum / double(std::max<Index>(cells, 1)),
                 (long long)cells);
   s += buf;
+  {
+    std::snprintf(buf, sizeof buf, "\nthe busiest rank (%d) peaked in %s, level %d, cycle %lld (\"at the peak\": its kinds then)",
+                  busiest, what.c_str(), int(level), (long long)cycle);
+    s += buf;
+  }
   if (!never.empty()) s += "\nnever allocated: " + never;
   return s;
 }

@@ -3,7 +3,8 @@
 // mesh, the solvers and the particles, and each allocation claims its bytes under a kind it is
 // told (the mesh files them under the labels its owner gives its fields; it knows nothing of what
 // they are). Per kind the ledger keeps the bytes held now, the most ever held at once, and the
-// sum of every claim (zero means: never allocated), plus the peak of the total over all kinds.
+// sum of every claim (zero means: never allocated), plus the peak of the total over all kinds, what
+// each kind held at that moment and the moment itself (as the owner last named it: set_moment).
 #pragma once
 
 #include <algorithm>
@@ -21,6 +22,14 @@ class MemoryLedger {
     std::size_t peak = 0;       // the most held at once
     std::size_t allocated = 0;  // every claim summed (0: never allocated)
     long long claims = 0;       // how many claims
+    std::size_t at_peak = 0;    // bytes held when the total over all kinds peaked
+  };
+  // Where the run is (a static label, the cycle, the level), as the owner says; the peak of the
+  // total keeps the last moment named before it.
+  struct Moment {
+    const char* what = "";
+    long long cycle = 0;
+    int level = -1;
   };
 
   void add(const std::string& kind, std::size_t bytes) {
@@ -30,7 +39,11 @@ class MemoryLedger {
     ++k.claims;
     k.peak = std::max(k.peak, k.current);
     current_ += bytes;
-    peak_ = std::max(peak_, current_);
+    if (current_ > peak_) {
+      peak_ = current_;
+      for (auto& [name, each] : kinds_) each.at_peak = each.current;
+      peak_moment_ = moment_;
+    }
   }
   void remove(const std::string& kind, std::size_t bytes) {
     Kind& k = kinds_[kind];
@@ -45,6 +58,9 @@ class MemoryLedger {
     if (bytes > now) add(kind, bytes - now);
     else remove(kind, now - bytes);
   }
+
+  void set_moment(const char* what, long long cycle, int level) { moment_ = {what, cycle, level}; }
+  const Moment& peak_moment() const { return peak_moment_; }
 
   const std::map<std::string, Kind>& kinds() const { return kinds_; }
   std::size_t current() const { return current_; }
@@ -61,10 +77,16 @@ class MemoryLedger {
     auto it = kinds_.find(kind);
     return it == kinds_.end() ? 0 : it->second.peak;
   }
+  // Bytes of `kind` held when the total over all kinds peaked (these sum to peak()).
+  std::size_t at_peak(const std::string& kind) const {
+    auto it = kinds_.find(kind);
+    return it == kinds_.end() ? 0 : it->second.at_peak;
+  }
 
  private:
   std::map<std::string, Kind> kinds_;
   std::size_t current_ = 0, peak_ = 0;
+  Moment moment_, peak_moment_;
 };
 
 // The bytes one owner holds in a ledger, given back when the owner is destroyed or clears it.

@@ -18,10 +18,14 @@ namespace strata {
 // leaves out set-up and output, which do not scale with the cycle count).
 std::string timing_table(const Timers& timers, const Comm& comm, double total_seconds, long long cycles, double cell_updates);
 
-// Collective. Per kind of memory_kinds(): the most bytes held at once on the busiest rank and every
-// claim summed over ranks; the peak of all kinds together, per cell of the final hierarchy
-// (`cells`); the kinds never allocated. Warns of a kind not in memory_kinds().
+// Collective. Per kind of memory_kinds(): the most bytes held at once on the busiest rank, the bytes
+// it held when the rank with the largest total peaked (its mix at that moment) and every claim
+// summed over ranks; the peak of all kinds together, per cell of the final hierarchy (`cells`),
+// and when it came; the kinds never allocated. Warns of a kind not in memory_kinds().
 std::string memory_table(const MemoryLedger& memory, const Comm& comm, Index cells);
+
+// Collective: the rank whose total over all kinds peaked highest (the lowest such rank on a tie).
+int busiest_memory_rank(const MemoryLedger& memory, const Comm& comm);
 
 // What a finished run reports besides its tables (every value already summed over ranks).
 struct RunSummary {
