@@ -230,6 +230,37 @@ int Hierarchy::local_slot(const Level& level, int patch) {
   return (it != local.end() && *it == patch) ? static_cast<int>(it - local.begin()) : -1;
 }
 
+std::vector<Box> Hierarchy::old_state_reads(int l) const {
+  // The sources of the full plan's copies. A narrower fill reads a subset of them: its uncovered ghost
+  // cells are among the full fill's, and each coarse cell comes from the same patch and ghost layer,
+  // chosen by the same rule (build_plan).
+  const Level& lev = level(l);
+  std::vector<Box> need(lev.local_patches().size());
+  for (const CopyOp& op : plans_[at(l + 1)]->ops) {
+    const int slot = local_slot(lev, op.src);
+    if (slot >= 0) need[at(slot)] = bounding_box(need[at(slot)], op.region.shifted(IntVect{0, 0, 0} - op.shift));
+  }
+  return need;
+}
+
+namespace {
+// The old state of a patch (interior `box`) that holds the cells `need` (inside the patch's grown box):
+// a layout whose interior is the patch's interior cells among them (what the driver's old-state
+// sources act on, as on the whole patch's interior before) and whose ghost layers reach the rest,
+// which lies in the patch's ghost zones. Needed ghost cells only take the nearest interior layer along.
+ArrayLayout old_state_layout(const Box& box, const Box& need) {
+  Box inner;
+  for (int d = 0; d < 3; ++d) {
+    inner.lo[d] = std::max(need.lo[d], box.lo[d]);
+    inner.hi[d] = std::min(need.hi[d], box.hi[d]);
+    if (inner.lo[d] > inner.hi[d]) inner.lo[d] = inner.hi[d] = need.hi[d] < box.lo[d] ? box.lo[d] : box.hi[d];
+  }
+  IntVect g{0, 0, 0};
+  for (int d = 0; d < 3; ++d) g[d] = std::max(inner.lo[d] - need.lo[d], need.hi[d] - inner.hi[d]);
+  return ArrayLayout(inner, g);
+}
+}  // namespace
+
 void Hierarchy::save_old_state(int l) {
   check_level(l, "save_old_state");
   Level& lev = level(l);
@@ -240,15 +271,38 @@ void Hierarchy::save_old_state(int l) {
   memory.resize(local.size());
   const std::string kind = fields_.empty() ? std::string() : fields_.front().kind;
   const std::string group = kind.empty() ? "unlabelled" : kind.substr(0, kind.find('.'));
+  // With a finer level, the cells its ghost fills read (its coarse-fine plan, built here when its
+  // first fill has not yet); without one, every cell.
+  const bool child = l + 1 < num_levels();
+  if (child && !plans_[at(l + 1)]) plans_[at(l + 1)] = std::make_unique<CoarseFinePlan>(build_plan(level(l + 1), lev, false, {}));
+  const std::vector<Box> need = child ? old_state_reads(l) : std::vector<Box>{};
   for (std::size_t s = 0; s < local.size(); ++s) {
     const FieldSet& now = lev.data(local[s]);
-    if (old[s].grown() == now.grown() && old[s].num_fields() == now.num_fields()) {
-      std::copy(now.raw().begin(), now.raw().end(), old[s].raw().begin());  // keep the allocation
-    } else {
-      old[s] = now;
+    if (child && need[s].empty()) {
+      if (!old[s].grown().empty()) {
+        old[s] = FieldSet();
+        memory[s] = MemoryClaim();
+      }
+      continue;
+    }
+    const ArrayLayout layout = child ? old_state_layout(lev.box(local[s]), need[s]) : now.layout();
+    if (!(old[s].interior() == layout.interior && old[s].grown() == layout.grown && old[s].num_fields() == now.num_fields())) {
+      old[s] = FieldSet(layout.interior, layout.ghosts, now.num_fields());
       memory[s] = MemoryClaim(ledger_);
       claim_fields(memory[s], old[s], fields_, group + ".old_state");
     }
+    if (old[s].grown() == now.grown()) {
+      std::copy(now.raw().begin(), now.raw().end(), old[s].raw().begin());  // keep the allocation
+      continue;
+    }
+    const Box& g = old[s].grown();
+    const Index n = g.length(0);
+    for (int f = 0; f < now.num_fields(); ++f)
+      for (Index k = g.lo[2]; k <= g.hi[2]; ++k)
+        for (Index j = g.lo[1]; j <= g.hi[1]; ++j) {
+          const double* from = now.field(f) + now.layout().index(g.lo[0], j, k);
+          std::copy(from, from + n, old[s].field(f) + old[s].layout().index(g.lo[0], j, k));
+        }
   }
   old_valid_[at(l)] = true;
 }
@@ -457,6 +511,14 @@ void Hierarchy::interpolate_from_parent(const CoarseFinePlan& plan, const Level&
   src_owner.insert(src_owner.end(), coarse.owner().begin(), coarse.owner().end());
   dst_owner.insert(dst_owner.end(), fine.owner().begin(), fine.owner().end());
   std::vector<FieldSet>& coarse_old = old_[at(l - 1)];
+  if (use_old)
+    for (const CopyOp& op : plan.ops) {
+      // The old state holds only the cells the finer level's fills read when it was saved.
+      const int slot = local_slot(coarse, op.src);
+      if (slot >= 0 && !coarse_old[at(slot)].grown().contains(op.region.shifted(IntVect{0, 0, 0} - op.shift)))
+        throw std::logic_error("Hierarchy::fill_ghosts: the old state of " + level_name(l - 1) + " was saved for another " +
+                               level_name(l) + " (save_old_state after the finer level changes)");
+    }
   const PatchLookup src_local = [&](int q) -> FieldSet* {
     const int patch = q < nc ? q : q - nc;
     const int slot = local_slot(coarse, patch);

@@ -85,12 +85,20 @@ class Hierarchy {
   static std::size_t metadata_bytes_per_patch();
 
   // ---- old state (the level's state at the start of its step) ---------------------------------
-  // Copy interior and ghost cells of every local patch of level l into its old-state FieldSet
-  // (same layout as the patch data).
+  // Copy into the old state of every local patch of level l the cells the ghost fills of level
+  // l+1 read (fill_ghosts (b): the coarse cells under its uncovered ghost cells and their slope
+  // stencil, interior or ghost cells of the patch), or, when level l has no finer level, all its
+  // interior and ghost cells. The copy is a FieldSet over the bounding box of those cells: its
+  // interior is the patch's interior cells in that box, its ghost layers reach the needed ghost
+  // cells of the patch (where no interior cell is needed, it takes the nearest interior layer
+  // along); a patch none of whose cells is read keeps an empty FieldSet. Level l+1 must then stay
+  // as it is until its fills at time fractions < 1 are done (a fill from an old state saved for
+  // another level l+1 throws std::logic_error). Builds level l+1's coarse-fine plan if not yet.
   void save_old_state(int l);
   bool has_old_state(int l) const;
-  // The old state of local patch `patch` of level l; throws std::logic_error before save_old_state
-  // (or after set_level replaced the level) and std::invalid_argument for a patch not held here.
+  // The old state of local patch `patch` of level l (see save_old_state for which cells it holds);
+  // throws std::logic_error before save_old_state (or after set_level replaced the level) and
+  // std::invalid_argument for a patch not held here.
   FieldSet& old_data(int l, int patch);
   const FieldSet& old_data(int l, int patch) const;
 
@@ -171,6 +179,9 @@ class Hierarchy {
   void interpolate_from_parent(const CoarseFinePlan& plan, const Level& fine, double alpha,
                                const InflowFill& coarse_inflow, const std::function<FieldSet&(int patch)>& target_of);
   static int local_slot(const Level& level, int patch);  // -1 when not local
+  // Per local patch of level l (local_patches order), the bounding box of the cells the full ghost
+  // fill of level l+1 reads from it (its plan's copy sources; empty: none). The plan must exist.
+  std::vector<Box> old_state_reads(int l) const;
 
   Geometry geometry_;
   IntVect ratio_;
