@@ -415,6 +415,10 @@ void Simulation::level_step(int l, double dt, double t_new) {
       ScopedTimer t(timers_, "reflux");
       reflux(l);
     }
+    // Level l+1 has caught up: nothing reads level l's state at t^n until its next step saves it
+    // again (the regrid below fills the new levels at time fraction 1).
+    hierarchy_->release_old_state(l);
+    if (gravity_) gravity_->release_old_state(l);
   }
   clock_.synchronised(l, t_new);  // with the finer levels again
   // Regrid the finer levels when due, unless this was the last sub-step of a parent step after

@@ -307,6 +307,13 @@ void Hierarchy::save_old_state(int l) {
   old_valid_[at(l)] = true;
 }
 
+void Hierarchy::release_old_state(int l) {
+  check_level(l, "release_old_state");
+  old_[at(l)].clear();
+  old_memory_[at(l)].clear();
+  old_valid_[at(l)] = false;
+}
+
 bool Hierarchy::has_old_state(int l) const {
   check_level(l, "has_old_state");
   return old_valid_[at(l)];

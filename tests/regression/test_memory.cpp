@@ -77,8 +77,8 @@ std::vector<Index> cells_read_from(const Level& coarse, const Level& fine, const
 TEST(Memory, GivenAnAmrRun_ThenTheOldStatesHoldTheCellsTheFinerFillsReadNotWholePatches) {
   // GIVEN amr_cosmology on a 16^3 root in 8^3 patches with one refined level on a static region
   // (the overdensity criteria flag nothing this early) that reaches the periodic faces, 3 root steps
-  // (the regrid interval is 4: level 1 is the one the set-up built, for which the last step saved
-  // the root's old states, hydro and gravity)
+  // (the regrid interval is 4: level 1 is the one the set-up built, for which every step saved
+  // the root's old states, hydro and gravity, and gave them back)
   auto sim = test::run_problem("problems/cosmology/amr_cosmology.toml",
                                {"time.max_cycles=3", "domain.root_dims=[16,16,16]", "mesh.max_patch_size=8", "amr.max_level=1",
                                 "amr.criteria.region.boxes=[0.05,0.2,0.3,0.6,0.55,0.95]"},
@@ -92,37 +92,28 @@ TEST(Memory, GivenAnAmrRun_ThenTheOldStatesHoldTheCellsTheFinerFillsReadNotWhole
   ASSERT_GT(root.num_patches(), 1);
   std::vector<char> read;
   const std::vector<Index> hydro_cells = cells_read_from(root, fine, h.refinement_ratio(), read);
-  // THEN every root cell the hydro fill reads is in the interior of its patch's old state (the cells
-  // the unkick and the expansion act on), and a patch none of whose cells is read holds none
-  const Box cd = root.domain();
+  // THEN the old states were given back after each step (none outlives its step), and at their
+  // peak (one root step's, the same level 1 at every step) they held the cells the fills read and
+  // not much more. That they hold every cell a fill reads the fill itself checks (it refuses an old
+  // state without them), and regression_amr's runs do that through time.
+  EXPECT_EQ(m.current("hydro.old_state"), 0u);
+  EXPECT_EQ(m.current("gravity.old_state"), 0u);
   std::size_t must = 0, whole = 0;
   for (int p : root.local_patches()) {
-    const FieldSet& old = h.old_data(0, p);
-    const Index n = hydro_cells[static_cast<std::size_t>(p)];
-    must += static_cast<std::size_t>(n);
+    must += static_cast<std::size_t>(hydro_cells[static_cast<std::size_t>(p)]);
     whole += static_cast<std::size_t>(root.data(p).grown().cells());
-    if (n == 0) {
-      EXPECT_TRUE(old.grown().empty()) << "patch " << p;
-      continue;
-    }
-    for_each_cell(root.box(p), [&](Index i, Index j, Index k) {
-      const auto at = static_cast<std::size_t>((i - cd.lo[0]) + cd.length(0) * ((j - cd.lo[1]) + cd.length(1) * (k - cd.lo[2])));
-      if (read[at]) {
-        EXPECT_TRUE(old.interior().contains(IntVect{i, j, k})) << "patch " << p << " cell " << i << " " << j << " " << k;
-      }
-    });
   }
   ASSERT_GT(must, 0u);
   const std::size_t bytes_per_cell = static_cast<std::size_t>(h.num_fields()) * sizeof(double);
-  const double hydro_over = double(m.current("hydro.old_state")) / double(must * bytes_per_cell);
-  const double hydro_whole = double(m.current("hydro.old_state")) / double(whole * bytes_per_cell);
+  const double hydro_over = double(m.peak("hydro.old_state")) / double(must * bytes_per_cell);
+  const double hydro_whole = double(m.peak("hydro.old_state")) / double(whole * bytes_per_cell);
   // AND the gravity old states the same way, with the gravity level's ghost width
   const Level& gfine = *sim->gravity_level(1);
   std::size_t gmust = 0;
   const std::vector<Index> gravity_cells = cells_read_from(*sim->gravity_level(0), gfine, h.refinement_ratio(), read);
   for (int p : root.local_patches()) gmust += static_cast<std::size_t>(gravity_cells[static_cast<std::size_t>(p)]);
   const std::size_t gbytes_per_cell = static_cast<std::size_t>(gfine.num_fields()) * sizeof(double);
-  const double gravity_over = double(m.current("gravity.old_state")) / double(gmust * gbytes_per_cell);
+  const double gravity_over = double(m.peak("gravity.old_state")) / double(gmust * gbytes_per_cell);
   std::printf("old states of the root (%d patches of 8^3, level 1 %lld cells): hydro %.3f times the cells its fills read "
               "(%zu), %.3f of whole patches with ghosts; gravity %.3f times the cells read (%zu)\n",
               root.num_patches(), (long long)fine.cells(), hydro_over, must, hydro_whole, gravity_over, gmust);

@@ -790,6 +790,47 @@ TEST(Hierarchy, GivenLevelData_WhenOldStateIsSaved_ThenItIsACopyOfInteriorAndGho
   for (int p : h->level(1).local_patches()) EXPECT_THROW(h->old_data(1, p), std::logic_error);
 }
 
+TEST(Hierarchy, GivenAFinerLevel_WhenTheOldStateIsSaved_ThenItHoldsWhatTheFinerFillsReadUntilReleased) {
+  // GIVEN a 3D hierarchy with two levels and data on the root
+  const Comm comm = Comm::world();
+  auto h = interior_layout(3, 2, 2, comm);
+  Level& root = h->level(0);
+  for (int p : root.local_patches())
+    for_each_cell(root.data(p).grown(), [&](Index i, Index j, Index k) {
+      for (int f = 0; f < root.num_fields(); ++f) root.data(p)(f, i, j, k) = double(i + 3 * j + 7 * k + f);
+    });
+  // WHEN the root's old state is saved
+  h->save_old_state(0);
+  // THEN each local patch's old state holds the saved values in less than the whole patch, and
+  // the fill of level 1 at alpha = 0 gives what the same fill from the current state (alpha = 1) does
+  std::size_t held = 0, whole = 0;
+  for (int p : root.local_patches()) {
+    const FieldSet& old = h->old_data(0, p);
+    whole += static_cast<std::size_t>(root.data(p).grown().cells());
+    held += static_cast<std::size_t>(old.grown().cells());
+    if (old.grown().empty()) continue;
+    EXPECT_TRUE(root.data(p).grown().contains(old.grown()));
+    EXPECT_TRUE(root.box(p).contains(old.interior()));
+    for_each_cell(old.grown(), [&](Index i, Index j, Index k) { EXPECT_EQ(old(2, i, j, k), double(i + 3 * j + 7 * k + 2)); });
+  }
+  EXPECT_LT(comm.sum(double(held)), comm.sum(double(whole)));
+  h->fill_ghosts(1, 0.0);
+  std::vector<std::vector<double>> from_old;
+  for (int p : h->level(1).local_patches()) from_old.push_back(h->level(1).data(p).raw());
+  h->fill_ghosts(1, 1.0);
+  std::size_t s = 0;
+  for (int p : h->level(1).local_patches()) EXPECT_EQ(h->level(1).data(p).raw(), from_old[s++]) << "patch " << p;
+  // WHEN it is released: THEN it is gone, and a fill between the times refuses to run
+  h->release_old_state(0);
+  EXPECT_FALSE(h->has_old_state(0));
+  EXPECT_THROW(h->fill_ghosts(1, 0.5), std::logic_error);
+  // WHEN it was saved for another level 1: THEN the fill between the times refuses it too
+  h->save_old_state(0);
+  const IntVect r = h->refinement_ratio();
+  h->set_level(1, h->make_level(1, {make_box(3, {14, 21}, {14, 21}, {14, 21}).refined(r)}));
+  EXPECT_THROW(h->fill_ghosts(1, 0.5), std::logic_error);
+}
+
 TEST(Hierarchy, GivenLinearFineData_WhenRestrictedToTheParent_ThenCoveredParentCellsHoldTheAverages) {
   // GIVEN linear data on level 1 and a marker on level 0
   const Comm comm = Comm::world();

@@ -95,6 +95,9 @@ class Hierarchy {
   // as it is until its fills at time fractions < 1 are done (a fill from an old state saved for
   // another level l+1 throws std::logic_error). Builds level l+1's coarse-fine plan if not yet.
   void save_old_state(int l);
+  // Give the old state of level l back (has_old_state is false until the next save): what the
+  // driver does once level l+1 has caught up with level l, so no old state outlives its step.
+  void release_old_state(int l);
   bool has_old_state(int l) const;
   // The old state of local patch `patch` of level l (see save_old_state for which cells it holds);
   // throws std::logic_error before save_old_state (or after set_level replaced the level) and
