@@ -127,8 +127,19 @@ FlagField grown_flags(const std::vector<std::int64_t>& cells, const std::vector<
 
 }  // namespace
 
+void Regridder::Pass::forget(int level) {
+  const std::size_t l = static_cast<std::size_t>(level);
+  if (l < flagged.size()) flagged[l].reset();
+  if (l < keep.size()) keep[l].reset();
+}
+
 std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hooks& hooks, const Comm& comm, Timers& timers,
                                           MemoryLedger& memory) {
+  return refined_boxes(hierarchy, k, hooks, comm, timers, memory, nullptr);
+}
+
+std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hooks& hooks, const Comm& comm, Timers& timers,
+                                          MemoryLedger& memory, Pass* pass) {
   const Geometry& geometry = hierarchy.geometry();
   Level& level = hierarchy.level(k);
   std::optional<ScopedTimer> flag_timer(std::in_place, timers, "regrid_flag");
@@ -178,7 +189,20 @@ std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hoo
     }
     return comm.all_gather(mine);
   };
-  const std::vector<std::int64_t> all = flagged_cells(k);
+  // Within one regrid (pass), each level is flagged once (see Pass).
+  const bool reuse = pass && criteria_.stencil() == 0;
+  if (reuse) {
+    const std::size_t n = static_cast<std::size_t>(hierarchy.num_levels());
+    if (pass->flagged.size() < n) pass->flagged.resize(n);
+    if (pass->keep.size() < n) pass->keep.resize(n);
+  }
+  auto level_flags = [&](int j) -> std::vector<std::int64_t> {
+    if (!reuse) return flagged_cells(j);
+    std::optional<std::vector<std::int64_t>>& slot = pass->flagged[static_cast<std::size_t>(j)];
+    if (!slot) slot = flagged_cells(j);
+    return *slot;
+  };
+  const std::vector<std::int64_t> all = level_flags(k);
 
   // The keep: cells of level k that stay flagged so that the new level k+1 holds level k+2 with
   // the nesting zone, nest_buffer_ cells of level k+1 (the flux registers' and regrid's need):
@@ -204,10 +228,22 @@ std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hoo
   const bool fine_flags = k + 1 < hierarchy.num_levels() && k + 2 <= max_level_ &&
                           (s == 0 || hierarchy.properly_nested(k + 1, std::max<Index>(0, (s + r - 1) / r + 1 - s)));
   std::vector<Box> need;  // in level j's index space, inside its domain
-  for (int j = std::min(hierarchy.num_levels() - 1, max_level_ - 1); fine_flags && j > k; --j) {
+  const int top = std::min(hierarchy.num_levels() - 1, max_level_ - 1);
+  if (reuse && pass->top != top) {
+    for (auto& kept : pass->keep) kept.reset();
+    pass->top = top;
+  }
+  for (int j = top; fine_flags && j > k; --j) {
+    if (reuse && pass->keep[static_cast<std::size_t>(j)]) {
+      need = *pass->keep[static_cast<std::size_t>(j)];
+      continue;
+    }
     const Box fine_domain = hierarchy.level(j).domain();
-    const std::vector<std::int64_t> fine = flagged_cells(j);
-    if (fine.empty() && need.empty()) continue;
+    const std::vector<std::int64_t> fine = level_flags(j);
+    if (fine.empty() && need.empty()) {
+      if (reuse) pass->keep[static_cast<std::size_t>(j)] = need;  // (empty)
+      continue;
+    }
     const FlagField marked = grown_flags(fine, need, flag_buffer_, geometry, fine_domain);
     const FlagField coarse = marked.coarsened(ratio);
     // One box per run of marked cells along x, grown by the zone, in level j-1.
@@ -223,6 +259,7 @@ std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hoo
           fold_into_domain(Box{{i, jj, kk}, {end, jj, kk}}.grown(reach), coarse_domain, periodic, need);
           i = end;
         }
+    if (reuse) pass->keep[static_cast<std::size_t>(j)] = need;
   }
   keep.insert(keep.end(), need.begin(), need.end());
   // Without the finer levels' flags, the existing level k+2's boxes stand for them.
@@ -271,8 +308,9 @@ std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hoo
 bool Regridder::regrid(Hierarchy& hierarchy, int base, const Hooks& hooks, const Comm& comm, Timers& timers,
                        MemoryLedger& memory) {
   bool changed = false;
+  Pass pass;
   for (int k = base; k < max_level_ && k < hierarchy.num_levels(); ++k) {
-    std::vector<Box> boxes = refined_boxes(hierarchy, k, hooks, comm, timers, memory);
+    std::vector<Box> boxes = refined_boxes(hierarchy, k, hooks, comm, timers, memory, &pass);
     if (boxes.empty()) {
       if (k + 1 < hierarchy.num_levels()) {
         hierarchy.truncate(k + 1);
@@ -288,6 +326,7 @@ bool Regridder::regrid(Hierarchy& hierarchy, int base, const Hooks& hooks, const
       ScopedTimer rebuild(timers, "regrid_rebuild");
       hierarchy.regrid(k + 1, std::move(boxes), coarse);
     }
+    pass.forget(k + 1);
     if (added && hooks.level_added) hooks.level_added(k + 1);
     changed = true;
   }

@@ -261,13 +261,27 @@ Signatures signatures(const FlagField& flags, const Box& region) {
   Signatures s;
   s.region = region;
   for (int d = 0; d < 3; ++d) s.planes[dim_index(d)].assign(static_cast<std::size_t>(region.length(d)), 0);
-  for_each_cell(region, [&](Index i, Index j, Index k) {
-    if (!flags.get(i, j, k)) return;
-    ++s.planes[0][static_cast<std::size_t>(i - region.lo[0])];
-    ++s.planes[1][static_cast<std::size_t>(j - region.lo[1])];
-    ++s.planes[2][static_cast<std::size_t>(k - region.lo[2])];
-    ++s.count;
-  });
+  // Row by row over the part of the region the field holds (outside it nothing is flagged).
+  const Box part = intersect(region, flags.box());
+  if (part.empty()) return s;
+  const Box& field = flags.box();
+  Index* px = s.planes[0].data() + (part.lo[0] - region.lo[0]);
+  for (Index k = part.lo[2]; k <= part.hi[2]; ++k)
+    for (Index j = part.lo[1]; j <= part.hi[1]; ++j) {
+      const std::uint8_t* row =
+          flags.data() +
+          static_cast<std::size_t>(((k - field.lo[2]) * field.length(1) + (j - field.lo[1])) * field.length(0) +
+                                   (part.lo[0] - field.lo[0]));
+      Index in_row = 0;
+      for (Index i = 0; i < part.length(0); ++i) {
+        const Index f = row[i] != 0 ? 1 : 0;
+        px[i] += f;
+        in_row += f;
+      }
+      s.planes[1][static_cast<std::size_t>(j - region.lo[1])] += in_row;
+      s.planes[2][static_cast<std::size_t>(k - region.lo[2])] += in_row;
+      s.count += in_row;
+    }
   return s;
 }
 
@@ -469,9 +483,15 @@ std::vector<Box> cluster_flags(const FlagField& flags, const ClusterOptions& opt
   const Limits lim = limits(opt, block, block_domain);
 
   // Cluster blocks, not cells: a block is flagged if any of its cells is. Boxes of whole blocks
-  // are blocked by construction and stay disjoint when refined back.
-  FlagField blocks(block_domain);
+  // are blocked by construction and stay disjoint when refined back. The block field spans the
+  // field's blocks grown by the minimum length less one block (within the domain), not the whole
+  // domain: the first bounding box (the flags' own, widened to the minimum length inside the
+  // region) then comes out the same as from the whole domain, and so does every box after it.
   const Box overlap = intersect(flags.box(), opt.domain);
+  if (overlap.empty()) return {};
+  IntVect widen;
+  for (int d = 0; d < 3; ++d) widen[d] = lim.min_len[d] - 1;
+  FlagField blocks(intersect(overlap.coarsened(block).grown(widen), block_domain));
   const Box& field = flags.box();
   for (Index k = overlap.lo[2]; k <= overlap.hi[2]; ++k)
     for (Index j = overlap.lo[1]; j <= overlap.hi[1]; ++j) {

@@ -47,6 +47,47 @@ Box bounding_box(const Box& a, const Box& b) {
   return r;
 }
 
+// The regions of one fine patch gathered into groups that prolong takes in one call (the slopes
+// of the bounding box of a group's coarse cells computed once), greedily, in order: a region joins
+// the group whose bounding box grows least when the group's cost does not rise above the two
+// apart. The cost of a call is the coarse cells its passes read (the bounding box of the coarse
+// cells grown by the slope stencil) plus a fixed part per call. Reorders `regions` so that each
+// group is contiguous and returns the end of each group.
+std::vector<std::size_t> group_regions(std::vector<Box>& regions, const IntVect& ratio, const IntVect& stencil) {
+  constexpr Index per_call = 16;  // the fixed work of a call, in coarse cells
+  struct Group {
+    Box cells;  // the bounding box of the coarse cells and their stencil
+    std::vector<Box> members;
+  };
+  std::vector<Group> groups;
+  for (const Box& region : regions) {
+    const Box cells = region.coarsened(ratio).grown(stencil);
+    std::size_t best = groups.size();
+    Index best_saving = -1;
+    for (std::size_t g = 0; g < groups.size(); ++g) {
+      const Index joined = bounding_box(groups[g].cells, cells).cells();
+      const Index saving = groups[g].cells.cells() + cells.cells() + per_call - joined;
+      if (saving >= 0 && saving > best_saving) {
+        best = g;
+        best_saving = saving;
+      }
+    }
+    if (best == groups.size()) {
+      groups.push_back({cells, {region}});
+    } else {
+      groups[best].cells = bounding_box(groups[best].cells, cells);
+      groups[best].members.push_back(region);
+    }
+  }
+  std::vector<std::size_t> ends;
+  regions.clear();
+  for (const Group& g : groups) {
+    regions.insert(regions.end(), g.members.begin(), g.members.end());
+    ends.push_back(regions.size());
+  }
+  return ends;
+}
+
 // Stand-in for the inflow state of a gathered coarse buffer when the caller gives none: the
 // nearest inside cell (zero gradient), which sets the normal slope of the edge cells to zero.
 void nearest_inside(FieldSet& data, int dim, int side, const Box& region) {
@@ -287,6 +328,7 @@ Hierarchy::CoarseFinePlan Hierarchy::build_plan(const Level& fine, const Level& 
   CoarseFinePlan plan;
   plan.gather_box.resize(fine.local_patches().size());
   plan.regions.resize(fine.local_patches().size());
+  plan.groups.resize(fine.local_patches().size());
   const BoxIndex keep_index(interior ? keep : std::vector<Box>{});
   for (int p = 0; p < fine.num_patches(); ++p) {
     std::vector<Box> regions;
@@ -389,7 +431,8 @@ Hierarchy::CoarseFinePlan Hierarchy::build_plan(const Level& fine, const Level& 
     if (fine_here) {
       const int slot = local_slot(fine, p);
       plan.gather_box[at(slot)] = gather;
-      plan.regions[at(slot)] = regions;
+      plan.groups[at(slot)] = group_regions(regions, ratio_, stencil);
+      plan.regions[at(slot)] = std::move(regions);
     }
   }
   return plan;
@@ -487,10 +530,16 @@ void Hierarchy::interpolate_from_parent(const CoarseFinePlan& plan, const Level&
     }
     coarse.fill_physical_boundaries(*source, stencil_inflow);
     FieldSet& target = target_of(local[s]);
-    for (const Box& region : plan.regions[s]) {
-      prolong(*source, target, region, ratio_, 0, nf);
-      if (prolong_fix_) prolong_fix_(*source, target, region, ratio_);
+    // Each group of regions in one call (the same values as region by region), then the check of
+    // each region as before (it writes only the region's fine cells and reads the coarse ones).
+    const std::vector<Box>& regions = plan.regions[s];
+    std::size_t first = 0;
+    for (const std::size_t end : plan.groups[s]) {
+      prolong(*source, target, regions.data() + first, end - first, ratio_, 0, nf);
+      first = end;
     }
+    if (prolong_fix_)
+      for (const Box& region : regions) prolong_fix_(*source, target, region, ratio_);
   }
 }
 

@@ -159,12 +159,35 @@ IntVect refinement_ratio(const Level& coarse, const Level& fine) {
 
 void prolong(const FieldSet& coarse, FieldSet& fine, const Box& fine_region, const IntVect& ratio, int field_begin,
              int field_end) {
+  prolong(coarse, fine, &fine_region, 1, ratio, field_begin, field_end);
+}
+
+void prolong(const FieldSet& coarse, FieldSet& fine, const std::vector<Box>& fine_regions, const IntVect& ratio,
+             int field_begin, int field_end) {
+  prolong(coarse, fine, fine_regions.data(), fine_regions.size(), ratio, field_begin, field_end);
+}
+
+void prolong(const FieldSet& coarse, FieldSet& fine, const Box* fine_regions, std::size_t num_regions,
+             const IntVect& ratio, int field_begin, int field_end) {
   check_ratio(ratio, "prolong");
   check_fields(coarse, field_begin, field_end, "prolong");
   check_fields(fine, field_begin, field_end, "prolong");
-  if (fine_region.empty() || field_begin == field_end) return;
-  if (!fine.grown().contains(fine_region)) throw std::invalid_argument("prolong: region outside the fine patch");
-  const Box cbox = fine_region.coarsened(ratio);
+  if (field_begin == field_end) return;
+  // The coarse cells whose slopes are computed: the bounding box of the regions' coarse cells.
+  Box cbox;
+  bool any = false;
+  for (std::size_t r = 0; r < num_regions; ++r) {
+    const Box& region = fine_regions[r];
+    if (region.empty()) continue;
+    if (!fine.grown().contains(region)) throw std::invalid_argument("prolong: region outside the fine patch");
+    const Box c = region.coarsened(ratio);
+    for (int d = 0; d < 3; ++d) {
+      cbox.lo[d] = any ? std::min(cbox.lo[d], c.lo[d]) : c.lo[d];
+      cbox.hi[d] = any ? std::max(cbox.hi[d], c.hi[d]) : c.hi[d];
+    }
+    any = true;
+  }
+  if (!any) return;
   const IntVect width = stencil_width(ratio);
   if (!coarse.grown().contains(cbox.grown(width)))
     throw std::invalid_argument("prolong: coarse data do not cover the region and its slope stencil");
@@ -174,7 +197,6 @@ void prolong(const FieldSet& coarse, FieldSet& fine, const Box& fine_region, con
   const Index cnx = cbox.length(0);
   const Index cny = cbox.length(1);
   const Index cnz = cbox.length(2);
-  const Index fnx = fine_region.length(0), fny = fine_region.length(1), fnz = fine_region.length(2);
   // The extremes of each coarse cell's 3×3×3 neighbourhood (3 or 1 per dimension), by separable
   // passes: over x into rows of the region grown in y and z, then over y into rows grown in z, and
   // over z in the slope loop. The same values as the minimum over the whole block, at 9 instead
@@ -182,12 +204,15 @@ void prolong(const FieldSet& coarse, FieldSet& fine, const Box& fine_region, con
   const Index wx = width[0], wy = width[1], wz = width[2];
   const Index stride_y = wy * cl.stride[1], stride_z = wz * cl.stride[2];
   const Index gny = cny + 2 * wy, gnz = cnz + 2 * wz;
-  // Most calls fill a thin ghost slab of a few dozen fine cells (box32: 2.4 million calls over a
+  // Most regions are thin ghost slabs of a few dozen fine cells (box32: 2.4 million of them over a
   // run, 52 fine cells each on average), where allocating the tables and the work block at every
   // call cost as much as the interpolation: one scratch block per thread, grown as needed and
   // never cleared (every entry used is written before it is read).
+  std::size_t nfine = 0;
+  for (std::size_t r = 0; r < num_regions; ++r)
+    if (!fine_regions[r].empty())
+      nfine += at(fine_regions[r].length(0) + fine_regions[r].length(1) + fine_regions[r].length(2));
   const std::size_t ncells = at(cbox.cells()), nx_rows = at(cnx * gny * gnz), nxy_rows = at(cnx * cny * gnz);
-  const std::size_t nfine = at(fnx + fny + fnz);
   const std::size_t need = 3 * ncells + 2 * nx_rows + 2 * nxy_rows + nfine;
   thread_local std::vector<double> scratch;
   thread_local std::vector<Index> scratch_cells;
@@ -201,21 +226,26 @@ void prolong(const FieldSet& coarse, FieldSet& fine, const Box& fine_region, con
   double* const lo_xy = hi_x + nx_rows;
   double* const hi_xy = lo_xy + nxy_rows;
 
-  // Per dimension and fine index of the region: its coarse cell (relative to cbox.lo) and the offset
-  // of its centre from the coarse centre in coarse widths, (m + 1/2)/r - 1/2 for sub-cell m. The
+  // Per region, dimension and fine index: its coarse cell (relative to cbox.lo) and the offset of
+  // its centre from the coarse centre in coarse widths, (m + 1/2)/r - 1/2 for sub-cell m. The
   // offsets of a coarse cell's sub-cells sum to zero, which makes the interpolation conservative.
-  const std::array<Index*, 3> cell{scratch_cells.data(), scratch_cells.data() + fnx, scratch_cells.data() + fnx + fny};
-  const std::array<double*, 3> offset{hi_xy + nxy_rows, hi_xy + nxy_rows + fnx, hi_xy + nxy_rows + fnx + fny};
+  // The tables of the regions lie one after another (x, y, z of each).
   double max_offset[3];
-  for (int d = 0; d < 3; ++d) {
-    const Index r = ratio[d];
-    max_offset[d] = double(r - 1) / double(2 * r);
-    Index* c = cell[at(d)];
-    double* o = offset[at(d)];
-    for (Index i = fine_region.lo[d]; i <= fine_region.hi[d]; ++i) {
-      const Index ic = floor_div(i, r);
-      *c++ = ic - cbox.lo[d];
-      *o++ = (double(i - ic * r) + 0.5) / double(r) - 0.5;
+  for (int d = 0; d < 3; ++d) max_offset[d] = double(ratio[d] - 1) / double(2 * ratio[d]);
+  {
+    Index* c = scratch_cells.data();
+    double* o = hi_xy + nxy_rows;
+    for (std::size_t r = 0; r < num_regions; ++r) {
+      const Box& region = fine_regions[r];
+      if (region.empty()) continue;
+      for (int d = 0; d < 3; ++d) {
+        const Index rd = ratio[d];
+        for (Index i = region.lo[d]; i <= region.hi[d]; ++i) {
+          const Index ic = floor_div(i, rd);
+          *c++ = ic - cbox.lo[d];
+          *o++ = (double(i - ic * rd) + 0.5) / double(rd) - 0.5;
+        }
+      }
     }
   }
 
@@ -244,8 +274,8 @@ void prolong(const FieldSet& coarse, FieldSet& fine, const Box& fine_region, con
           hi[i] = std::max(std::max(hi_a[i], hi_a[i + up / 2]), hi_a[i + up]);
         }
       }
-    // Limited slopes of every coarse cell of the region. In an unrefined dimension the stride is
-    // 0: its slope is 0 and it adds nothing to the deviation.
+    // Limited slopes of every coarse cell of the box. In an unrefined dimension the stride is 0:
+    // its slope is 0 and it adds nothing to the deviation.
     for (Index k = 0; k < cnz; ++k)
       for (Index j = 0; j < cny; ++j) {
         const double* row = u + cl.index(cbox.lo[0], cbox.lo[1] + j, cbox.lo[2] + k);
@@ -259,27 +289,38 @@ void prolong(const FieldSet& coarse, FieldSet& fine, const Box& fine_region, con
         limited_slopes_row(row, wx, stride_y, stride_z, lo_a, hi_a, wz * plane, max_offset, cnx, out_x, out_y, out_z);
       }
 
-    // u_fine = u_coarse + Σ_d slope_d · offset_d.
+    // u_fine = u_coarse + Σ_d slope_d · offset_d, region by region.
     double* v = fine.field(f);
-    for (Index k = fine_region.lo[2]; k <= fine_region.hi[2]; ++k) {
-      const std::size_t tk = at(k - fine_region.lo[2]);
-      const Index kc = cell[2][tk];
-      const double oz = offset[2][tk];
-      for (Index j = fine_region.lo[1]; j <= fine_region.hi[1]; ++j) {
-        const std::size_t tj = at(j - fine_region.lo[1]);
-        const Index jc = cell[1][tj];
-        const double oy = offset[1][tj];
-        const std::size_t base = at((kc * cny + jc) * cnx);
-        const double* urow = u + cl.index(cbox.lo[0], cbox.lo[1] + jc, cbox.lo[2] + kc);
-        const double* sx = slope_x + base;
-        const double* sy = slope_y + base;
-        const double* sz = slope_z + base;
-        double* row = v + fl.index(fine_region.lo[0], j, k);
-        const Index* ic = cell[0];
-        const double* ox = offset[0];
-        for (Index i = 0; i < fnx; ++i) {
-          const Index c = ic[i];
-          row[i] = urow[c] + ((sx[c] * ox[i] + sy[c] * oy) + sz[c] * oz);
+    const Index* cells = scratch_cells.data();
+    const double* offsets = hi_xy + nxy_rows;
+    for (std::size_t r = 0; r < num_regions; ++r) {
+      const Box& fine_region = fine_regions[r];
+      if (fine_region.empty()) continue;
+      const Index fnx = fine_region.length(0), fny = fine_region.length(1), fnz = fine_region.length(2);
+      const std::array<const Index*, 3> cell{cells, cells + fnx, cells + fnx + fny};
+      const std::array<const double*, 3> offset{offsets, offsets + fnx, offsets + fnx + fny};
+      cells += fnx + fny + fnz;
+      offsets += fnx + fny + fnz;
+      for (Index k = fine_region.lo[2]; k <= fine_region.hi[2]; ++k) {
+        const std::size_t tk = at(k - fine_region.lo[2]);
+        const Index kc = cell[2][tk];
+        const double oz = offset[2][tk];
+        for (Index j = fine_region.lo[1]; j <= fine_region.hi[1]; ++j) {
+          const std::size_t tj = at(j - fine_region.lo[1]);
+          const Index jc = cell[1][tj];
+          const double oy = offset[1][tj];
+          const std::size_t base = at((kc * cny + jc) * cnx);
+          const double* urow = u + cl.index(cbox.lo[0], cbox.lo[1] + jc, cbox.lo[2] + kc);
+          const double* sx = slope_x + base;
+          const double* sy = slope_y + base;
+          const double* sz = slope_z + base;
+          double* row = v + fl.index(fine_region.lo[0], j, k);
+          const Index* ic = cell[0];
+          const double* ox = offset[0];
+          for (Index i = 0; i < fnx; ++i) {
+            const Index c = ic[i];
+            row[i] = urow[c] + ((sx[c] * ox[i] + sy[c] * oy) + sz[c] * oz);
+          }
         }
       }
     }

@@ -427,6 +427,51 @@ TEST(Cluster, GivenRandomFlagsIn1D2DAnd3D_WhenClustered_ThenEveryInvariantHolds)
   }
 }
 
+// The clustering reads only the flagged cells, not how far the field's box reaches: the same
+// flags in a field over their bounding box, over the domain and past it give the same boxes (the
+// block field spans the field's blocks, grown by the minimum length, not the whole domain).
+TEST(Cluster, GivenTheSameFlagsInFieldsOfDifferentBoxes_WhenClustered_ThenTheBoxesAreTheSame) {
+  const std::vector<Index> blockings{1, 2, 4};
+  int nonempty = 0;
+  for (unsigned seed = 1; seed <= 90; ++seed) {
+    std::mt19937 rng(seed + 1000);
+    const int dims = 1 + int(seed % 3);
+    const Index blocking = blockings[seed % blockings.size()];
+    const Index n = dims == 3 ? 24 : (dims == 2 ? 48 : 128);
+    const Box domain{{-8, 0, 0}, {-8 + n - 1, dims > 1 ? n - 1 : 0, dims > 2 ? n - 1 : 0}};
+    const Index max_size = blocking * (2 + Index(seed % 4) * 3);
+    const Index min_size = Index(seed % 3) * blocking * ((max_size / blocking + 1) / 4);
+    const ClusterOptions opt = options(domain, blocking, 0.7, max_size, std::min(min_size, (max_size + blocking) / 2));
+    // Sparse flags: a few small boxes and points, so that their bounding box is well inside the domain.
+    FlagField whole(domain);
+    std::uniform_int_distribution<int> count(0, 3);
+    const int boxes = count(rng);
+    for (int b = 0; b < boxes; ++b) whole.set(random_box(rng, domain, 3));
+    const int points = count(rng);
+    for (int b = 0; b < points; ++b) whole.set(random_box(rng, domain, 1));
+    const Box bound = whole.bounding_box();
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    const auto expected = cluster_flags(whole, opt);
+    if (bound.empty()) {
+      EXPECT_TRUE(expected.empty());
+      continue;
+    }
+    ++nonempty;
+    FlagField tight(bound);
+    IntVect past;
+    for (int d = 0; d < 3; ++d) past[d] = domain.length(d) > 1 ? 5 : 0;
+    FlagField beyond(domain.grown(past));
+    for_each_cell(bound, [&](Index i, Index j, Index k) {
+      if (!whole.get(i, j, k)) return;
+      tight.set(i, j, k);
+      beyond.set(i, j, k);
+    });
+    EXPECT_EQ(cluster_flags(tight, opt), expected);
+    EXPECT_EQ(cluster_flags(beyond, opt), expected);
+  }
+  EXPECT_GT(nonempty, 60);
+}
+
 // ---------------------------------------------------------------------------------------------
 // enforce_nesting
 

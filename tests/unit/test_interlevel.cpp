@@ -201,6 +201,49 @@ TEST_P(Prolongation, GivenRandomCoarseData_WhenProlongedIntoAnUnalignedRegion_Th
     });
 }
 
+TEST_P(Prolongation, GivenSeveralDisjointRegions_WhenProlongedInOneCall_ThenEveryValueIsThatOfOneCallPerRegion) {
+  const auto [dim, r] = GetParam();
+  const IntVect ratio = ratio_for(dim, r);
+  FieldSet coarse(cube(dim, 0, 6), in_active(dim, 2), 2);
+  fill_random(coarse, 47u + unsigned(dim) * 10u + unsigned(r));
+  for_each_cell(cube(dim, 4, 5), [&](Index i, Index j, Index k) { coarse(1, i, j, k) = 0.25; });
+  FieldSet fine(cube(dim, r, 5 * r - 1), in_active(dim, 3), 2);
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    // The fine grown box cut into slabs along x, some of them dropped, each cut again along y: a
+    // set of disjoint, unaligned regions far apart and side by side.
+    std::mt19937 rng(seed);
+    std::vector<Box> regions;
+    const Box all = fine.grown();
+    Index x = all.lo[0];
+    while (x <= all.hi[0]) {
+      const Index end = std::min(all.hi[0], x + Index(rng() % 5));
+      Box slab = all;
+      slab.lo[0] = x;
+      slab.hi[0] = end;
+      x = end + 1;
+      if (rng() % 3 == 0) continue;
+      if (dim > 1) {
+        const Index cut = slab.lo[1] + Index(rng() % std::uint32_t(slab.length(1)));
+        Box lower = slab, upper = slab;
+        lower.hi[1] = cut - 1;
+        upper.lo[1] = cut;
+        if (!lower.empty() && rng() % 2 == 0) regions.push_back(lower);
+        regions.push_back(upper);
+      } else {
+        regions.push_back(slab);
+      }
+    }
+    if (regions.empty()) regions.push_back(all);
+    FieldSet one(fine.interior(), in_active(dim, 3), 2), each(fine.interior(), in_active(dim, 3), 2);
+    for (double& v : one.raw()) v = -3.0;
+    for (double& v : each.raw()) v = -3.0;
+    prolong(coarse, one, regions, ratio, 0, 2);
+    for (const Box& region : regions) prolong(coarse, each, region, ratio, 0, 2);
+    SCOPED_TRACE("seed " + std::to_string(seed) + ", " + std::to_string(regions.size()) + " regions");
+    for (std::size_t n = 0; n < one.raw().size(); ++n) ASSERT_EQ(one.raw()[n], each.raw()[n]) << "entry " << n;
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(DimensionsAndRatios, Prolongation,
                          ::testing::Combine(::testing::Values(1, 2, 3), ::testing::Values(Index{2}, Index{4})));
 

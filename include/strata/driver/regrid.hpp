@@ -8,7 +8,9 @@
 #pragma once
 
 #include <functional>
+#include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "strata/core/memory.hpp"
@@ -91,6 +93,20 @@ class Regridder {
     std::vector<Box> parent_boxes, boxes;
   };
   std::vector<ClusterMemo> cluster_memo_;
+
+  // What one regrid computes once per level for every level it regrids, when the criteria read no
+  // ghost cells (then level j's flags depend on level j's data alone, which the rebuilds of the
+  // levels below it leave as they are): each level's flagged cells, and the keep of level j (what
+  // levels j, j+1, ... need of level j-1, in its index space), which is a function of the flags of
+  // levels j and above. Rebuilding level l forgets level l's entries.
+  struct Pass {
+    std::vector<std::optional<std::vector<std::int64_t>>> flagged;  // per level
+    std::vector<std::optional<std::vector<Box>>> keep;               // per level j >= 1
+    int top = -1;  // the finest level the keeps start from
+    void forget(int level);
+  };
+  std::vector<Box> refined_boxes(Hierarchy& hierarchy, int k, const Hooks& hooks, const Comm& comm, Timers& timers,
+                                 MemoryLedger& memory, Pass* pass);
 };
 
 }  // namespace strata

@@ -157,6 +157,9 @@ class Hierarchy {
     // every ghost cell is a sibling's or outside the domain) and the fine cells to interpolate.
     std::vector<Box> gather_box;
     std::vector<std::vector<Box>> regions;
+    // Per local fine patch: the regions in groups that are prolonged in one call each (the end of
+    // each group in regions).
+    std::vector<std::vector<std::size_t>> groups;
   };
 
   void check_level(int l, const char* who) const;

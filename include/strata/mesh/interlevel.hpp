@@ -47,6 +47,15 @@ IntVect refinement_ratio(const Level& coarse, const Level& fine);
 // active dimensions. Throws std::invalid_argument on a bad region, ratio or field range.
 void prolong(const FieldSet& coarse, FieldSet& fine, const Box& fine_region, const IntVect& ratio,
              int field_begin, int field_end);
+// The same for several disjoint regions: the fine values of prolong of each region in turn, bit for
+// bit, with the slopes of the coarse cells computed once over the bounding box of the regions'
+// coarse cells (so `coarse` must hold that box grown by 1 cell; the values of its cells outside
+// the regions' stencils are read but do not reach any fine cell). Worth it when the regions are
+// small and close (one call instead of one per region), not when the box is mostly empty.
+void prolong(const FieldSet& coarse, FieldSet& fine, const std::vector<Box>& fine_regions, const IntVect& ratio,
+             int field_begin, int field_end);
+void prolong(const FieldSet& coarse, FieldSet& fine, const Box* fine_regions, std::size_t num_regions,
+             const IntVect& ratio, int field_begin, int field_end);
 
 // Volume average of the fine cells onto the coarse cells of `coarse_region` (coarse index space),
 // fields [field_begin, field_end). coarse_region.refined(ratio) must lie in fine's interior.
