@@ -101,28 +101,20 @@ void fold_into_domain(const Box& b, const Box& domain, const std::array<bool, 3>
       for (const auto& x : spans[0]) out.push_back(Box{{x.first, y.first, z.first}, {x.second, y.second, z.second}});
 }
 
-// The flag field of a level over just the region its flags reach: the flagged cells (the {i, j, k}
-// triples of flagged_cells) grown by `buffer` cells within `domain`, then the `boxes` (kept cells,
-// not grown). At least one of the two is not empty.
-FlagField grown_flags(const std::vector<std::int64_t>& cells, const std::vector<Box>& boxes, Index buffer,
-                      const Geometry& geometry, const Box& domain) {
-  Box bound;
-  bool any = false;
-  auto extend = [&](const Box& b) {
-    for (int d = 0; d < 3; ++d) {
-      bound.lo[d] = any ? std::min(bound.lo[d], b.lo[d]) : b.lo[d];
-      bound.hi[d] = any ? std::max(bound.hi[d], b.hi[d]) : b.hi[d];
-    }
-    any = true;
-  };
-  for (std::size_t n = 0; n < cells.size(); n += 3)
-    extend(Box{{cells[n], cells[n + 1], cells[n + 2]}, {cells[n], cells[n + 1], cells[n + 2]}});
-  for (const Box& b : boxes) extend(b);
-  FlagField flags(intersect(bound.grown(geometry.ghosts(static_cast<int>(buffer))), domain));
-  for (std::size_t n = 0; n < cells.size(); n += 3) flags.set(cells[n], cells[n + 1], cells[n + 2]);
-  flags.grow(buffer, domain);
-  for (const Box& b : boxes) flags.set(b);
-  return flags;
+// The flags of a level as runs, touching only the flagged rows: the flagged cells (the {i, j, k}
+// triples of flagged_cells, x fastest within each patch) grown by `buffer` cells in the active
+// dimensions within `domain`, then the `boxes` (kept cells, not grown).
+FlagRuns grown_flags(const std::vector<std::int64_t>& cells, const std::vector<Box>& boxes, Index buffer,
+                     const Geometry& geometry, const Box& domain) {
+  std::vector<FlagRuns::Run> runs;
+  for (std::size_t n = 0; n < cells.size(); n += 3) {
+    const Index i = cells[n], j = cells[n + 1], k = cells[n + 2];
+    if (!runs.empty() && runs.back().j == j && runs.back().k == k && runs.back().hi + 1 == i)
+      runs.back().hi = i;
+    else
+      runs.push_back({i, i, j, k});
+  }
+  return FlagRuns(std::move(runs)).grown(geometry.ghosts(static_cast<int>(buffer)), domain).with(boxes);
 }
 
 }  // namespace
@@ -244,21 +236,12 @@ std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hoo
       if (reuse) pass->keep[static_cast<std::size_t>(j)] = need;  // (empty)
       continue;
     }
-    const FlagField marked = grown_flags(fine, need, flag_buffer_, geometry, fine_domain);
-    const FlagField coarse = marked.coarsened(ratio);
-    // One box per run of marked cells along x, grown by the zone, in level j-1.
+    const FlagRuns coarse = grown_flags(fine, need, flag_buffer_, geometry, fine_domain).coarsened(ratio);
+    // One box per run of marked cells along x (z, then y, then x), grown by the zone, in level j-1.
     need.clear();
     const Box coarse_domain = hierarchy.level(j - 1).domain();
-    const Box& cb = coarse.box();
-    for (Index kk = cb.lo[2]; kk <= cb.hi[2]; ++kk)
-      for (Index jj = cb.lo[1]; jj <= cb.hi[1]; ++jj)
-        for (Index i = cb.lo[0]; i <= cb.hi[0]; ++i) {
-          if (!coarse.get(i, jj, kk)) continue;
-          Index end = i;
-          while (end + 1 <= cb.hi[0] && coarse.get(end + 1, jj, kk)) ++end;
-          fold_into_domain(Box{{i, jj, kk}, {end, jj, kk}}.grown(reach), coarse_domain, periodic, need);
-          i = end;
-        }
+    for (const FlagRuns::Run& run : coarse.runs())
+      fold_into_domain(Box{{run.lo, run.j, run.k}, {run.hi, run.j, run.k}}.grown(reach), coarse_domain, periodic, need);
     if (reuse) pass->keep[static_cast<std::size_t>(j)] = need;
   }
   keep.insert(keep.end(), need.begin(), need.end());
@@ -270,7 +253,7 @@ std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hoo
       fold_into_domain(b.coarsened(r2).grown(reach), level.domain(), periodic, keep);
   }
   if (all.empty() && keep.empty()) return {};
-  FlagField flags = grown_flags(all, keep, flag_buffer_, geometry, level.domain());
+  FlagRuns flags = grown_flags(all, keep, flag_buffer_, geometry, level.domain());
   flag_timer.reset();
 
   // The boxes are a function of the flags and of level k's boxes (the nesting) alone: when

@@ -171,6 +171,148 @@ FlagField FlagField::coarsened(const IntVect& ratio) const {
 }
 
 // ---------------------------------------------------------------------------------------------
+// FlagRuns
+
+namespace {
+
+using Run = FlagRuns::Run;
+
+bool run_before(const Run& a, const Run& b) {
+  if (a.k != b.k) return a.k < b.k;
+  if (a.j != b.j) return a.j < b.j;
+  return a.lo < b.lo;
+}
+
+// Sorted by z, y, x, with the overlapping or adjacent runs of each row merged (empty ones dropped).
+void make_canonical(std::vector<Run>& runs) {
+  if (!std::is_sorted(runs.begin(), runs.end(), run_before)) std::sort(runs.begin(), runs.end(), run_before);
+  std::size_t out = 0;
+  for (std::size_t n = 0; n < runs.size(); ++n) {
+    const Run r = runs[n];
+    if (r.lo > r.hi) continue;
+    if (out > 0) {
+      Run& last = runs[out - 1];
+      if (last.k == r.k && last.j == r.j && r.lo <= last.hi + 1) {
+        last.hi = std::max(last.hi, r.hi);
+        continue;
+      }
+    }
+    runs[out++] = r;
+  }
+  runs.resize(out);
+}
+
+}  // namespace
+
+FlagRuns::FlagRuns(const FlagField& field) {
+  const Box& b = field.box();
+  if (b.empty()) return;
+  const Index nx = b.length(0);
+  const std::uint8_t* f = field.data();
+  for (Index k = b.lo[2]; k <= b.hi[2]; ++k)
+    for (Index j = b.lo[1]; j <= b.hi[1]; ++j, f += nx)
+      for (Index i = 0; i < nx; ++i) {
+        if (f[i] == 0) continue;
+        Index end = i;
+        while (end + 1 < nx && f[end + 1] != 0) ++end;
+        runs_.push_back({b.lo[0] + i, b.lo[0] + end, j, k});
+        i = end;
+      }
+}
+
+FlagRuns::FlagRuns(std::vector<Run> runs) : runs_(std::move(runs)) { make_canonical(runs_); }
+
+Index FlagRuns::count() const {
+  Index n = 0;
+  for (const Run& r : runs_) n += r.hi - r.lo + 1;
+  return n;
+}
+
+Box FlagRuns::bounding_box() const {
+  if (runs_.empty()) return Box{};
+  Box b{{runs_.front().lo, runs_.front().j, runs_.front().k}, {runs_.front().hi, runs_.front().j, runs_.front().k}};
+  for (const Run& r : runs_) {
+    b.lo[0] = std::min(b.lo[0], r.lo);
+    b.hi[0] = std::max(b.hi[0], r.hi);
+    b.lo[1] = std::min(b.lo[1], r.j);
+    b.hi[1] = std::max(b.hi[1], r.j);
+  }
+  b.lo[2] = runs_.front().k;
+  b.hi[2] = runs_.back().k;
+  return b;
+}
+
+bool FlagRuns::contains(Index i, Index j, Index k) const {
+  // The last run that starts at or before (i, j, k).
+  const Run key{i, i, j, k};
+  auto it = std::upper_bound(runs_.begin(), runs_.end(), key, run_before);
+  if (it == runs_.begin()) return false;
+  --it;
+  return it->k == k && it->j == j && it->lo <= i && i <= it->hi;
+}
+
+FlagRuns FlagRuns::grown(const IntVect& reach, const Box& clip) const {
+  for (int d = 0; d < 3; ++d)
+    if (reach[d] < 0) throw std::invalid_argument("FlagRuns::grown: negative reach");
+  // A box dilation is separable: along x (each run widened), then y and z (each run copied to the
+  // rows within reach), merging after each step; then the clip.
+  std::vector<Run> runs = runs_;
+  for (Run& r : runs) {
+    r.lo -= reach[0];
+    r.hi += reach[0];
+  }
+  make_canonical(runs);
+  for (int d = 1; d < 3; ++d) {
+    if (reach[d] == 0) continue;
+    std::vector<Run> spread;
+    spread.reserve(runs.size() * static_cast<std::size_t>(2 * reach[d] + 1));
+    for (const Run& r : runs)
+      for (Index s = -reach[d]; s <= reach[d]; ++s) {
+        Run c = r;
+        (d == 1 ? c.j : c.k) += s;
+        spread.push_back(c);
+      }
+    make_canonical(spread);
+    runs.swap(spread);
+  }
+  std::size_t out = 0;
+  for (const Run& r : runs) {
+    if (r.j < clip.lo[1] || r.j > clip.hi[1] || r.k < clip.lo[2] || r.k > clip.hi[2]) continue;
+    const Index lo = std::max(r.lo, clip.lo[0]), hi = std::min(r.hi, clip.hi[0]);
+    if (lo > hi) continue;
+    runs[out++] = {lo, hi, r.j, r.k};
+  }
+  runs.resize(out);
+  FlagRuns result;
+  result.runs_ = std::move(runs);  // clipping keeps the canonical form
+  return result;
+}
+
+FlagRuns FlagRuns::coarsened(const IntVect& ratio) const {
+  std::vector<Run> runs;
+  runs.reserve(runs_.size());
+  for (const Run& r : runs_)
+    runs.push_back({floor_div(r.lo, ratio[0]), floor_div(r.hi, ratio[0]), floor_div(r.j, ratio[1]), floor_div(r.k, ratio[2])});
+  return FlagRuns(std::move(runs));
+}
+
+FlagRuns FlagRuns::with(const std::vector<Box>& boxes) const {
+  std::vector<Run> runs = runs_;
+  for (const Box& b : boxes) {
+    if (b.empty()) continue;
+    for (Index k = b.lo[2]; k <= b.hi[2]; ++k)
+      for (Index j = b.lo[1]; j <= b.hi[1]; ++j) runs.push_back({b.lo[0], b.hi[0], j, k});
+  }
+  return FlagRuns(std::move(runs));
+}
+
+FlagField FlagRuns::field(const Box& box) const {
+  FlagField f(box);
+  for (const Run& r : runs_) f.set(Box{{r.lo, r.j, r.k}, {r.hi, r.j, r.k}});
+  return f;
+}
+
+// ---------------------------------------------------------------------------------------------
 // Box helpers
 
 IntVect blocking_factors(const Box& domain, Index blocking) {
@@ -477,21 +619,37 @@ Limits limits(const ClusterOptions& opt, const IntVect& block, const Box& block_
 // ---------------------------------------------------------------------------------------------
 // Public entry points
 
+namespace {
+
+// The block field spans the flagged blocks grown by the minimum length less one block (within the
+// domain), not the whole domain: the first bounding box (the flags' own, widened to the minimum
+// length inside the region) then comes out the same as from the whole domain, and so does every
+// box after it. `cells`: a box of cells holding every flagged cell inside the domain.
+FlagField block_field(const Box& cells, const IntVect& block, const Box& block_domain, const Limits& lim) {
+  IntVect widen;
+  for (int d = 0; d < 3; ++d) widen[d] = lim.min_len[d] - 1;
+  return FlagField(intersect(cells.coarsened(block).grown(widen), block_domain));
+}
+
+std::vector<Box> cluster_block_field(const FlagField& blocks, const Limits& lim, const IntVect& block) {
+  std::vector<Box> boxes = cluster_blocks(blocks, lim);
+  for (Box& b : boxes) b = b.refined(block);
+  sort_boxes(boxes);
+  return boxes;
+}
+
+}  // namespace
+
 std::vector<Box> cluster_flags(const FlagField& flags, const ClusterOptions& opt) {
   const IntVect block = blocking_factors(opt.domain, opt.blocking);
   const Box block_domain = opt.domain.coarsened(block);
   const Limits lim = limits(opt, block, block_domain);
 
   // Cluster blocks, not cells: a block is flagged if any of its cells is. Boxes of whole blocks
-  // are blocked by construction and stay disjoint when refined back. The block field spans the
-  // field's blocks grown by the minimum length less one block (within the domain), not the whole
-  // domain: the first bounding box (the flags' own, widened to the minimum length inside the
-  // region) then comes out the same as from the whole domain, and so does every box after it.
+  // are blocked by construction and stay disjoint when refined back.
   const Box overlap = intersect(flags.box(), opt.domain);
   if (overlap.empty()) return {};
-  IntVect widen;
-  for (int d = 0; d < 3; ++d) widen[d] = lim.min_len[d] - 1;
-  FlagField blocks(intersect(overlap.coarsened(block).grown(widen), block_domain));
+  FlagField blocks = block_field(overlap, block, block_domain, lim);
   const Box& field = flags.box();
   for (Index k = overlap.lo[2]; k <= overlap.hi[2]; ++k)
     for (Index j = overlap.lo[1]; j <= overlap.hi[1]; ++j) {
@@ -504,11 +662,36 @@ std::vector<Box> cluster_flags(const FlagField& flags, const ClusterOptions& opt
         if (row[i - overlap.lo[0]] != 0)
           blocks.set(floor_div(i, block[0]), floor_div(j, block[1]), floor_div(k, block[2]));
     }
+  return cluster_block_field(blocks, lim, block);
+}
 
-  std::vector<Box> boxes = cluster_blocks(blocks, lim);
-  for (Box& b : boxes) b = b.refined(block);
-  sort_boxes(boxes);
-  return boxes;
+std::vector<Box> cluster_flags(const FlagRuns& flags, const ClusterOptions& opt) {
+  const IntVect block = blocking_factors(opt.domain, opt.blocking);
+  const Box block_domain = opt.domain.coarsened(block);
+  const Limits lim = limits(opt, block, block_domain);
+  // The runs' parts inside the domain, and their bounding box.
+  const Box& dom = opt.domain;
+  std::vector<Box> inside;
+  Box bound;
+  for (const FlagRuns::Run& r : flags.runs()) {
+    if (r.j < dom.lo[1] || r.j > dom.hi[1] || r.k < dom.lo[2] || r.k > dom.hi[2]) continue;
+    const Index lo = std::max(r.lo, dom.lo[0]), hi = std::min(r.hi, dom.hi[0]);
+    if (lo > hi) continue;
+    const Box b{{lo, r.j, r.k}, {hi, r.j, r.k}};
+    if (inside.empty()) {
+      bound = b;
+    } else {
+      for (int d = 0; d < 3; ++d) {
+        bound.lo[d] = std::min(bound.lo[d], b.lo[d]);
+        bound.hi[d] = std::max(bound.hi[d], b.hi[d]);
+      }
+    }
+    inside.push_back(b);
+  }
+  if (inside.empty()) return {};
+  FlagField blocks = block_field(bound, block, block_domain, lim);
+  for (const Box& b : inside) blocks.set(b.coarsened(block));
+  return cluster_block_field(blocks, lim, block);
 }
 
 std::vector<Box> enforce_nesting(std::vector<Box> proposed, const std::vector<Box>& coarse_level_boxes, Index buffer,

@@ -2,7 +2,9 @@
 // Follows Berger & Rigoutsos (1991), IEEE Trans. Systems, Man, and Cybernetics 21, 1278.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "strata/mesh/cluster.hpp"
@@ -470,6 +472,121 @@ TEST(Cluster, GivenTheSameFlagsInFieldsOfDifferentBoxes_WhenClustered_ThenTheBox
     EXPECT_EQ(cluster_flags(beyond, opt), expected);
   }
   EXPECT_GT(nonempty, 60);
+}
+
+// ---------------------------------------------------------------------------------------------
+// FlagRuns: the same sets as the flag fields, touching only the flagged rows
+
+TEST(FlagRuns, GivenRandomFields_WhenHeldAsRuns_ThenTheCellsCountAndBoundsAreTheField) {
+  for (unsigned seed = 1; seed <= 30; ++seed) {
+    std::mt19937 rng(seed);
+    const Box domain{{-6, 3, 0}, {17, 20, 11}};
+    const FlagField f = random_flags(rng, domain);
+    const FlagRuns runs(f);
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    EXPECT_EQ(runs.count(), f.count());
+    EXPECT_EQ(runs.bounding_box(), f.bounding_box());
+    EXPECT_TRUE(runs.field(domain) == f);
+    for_each_cell(domain.grown(IntVect{1, 1, 1}), [&](Index i, Index j, Index k) {
+      ASSERT_EQ(runs.contains(i, j, k), f.get(i, j, k)) << IntVect{i, j, k};
+    });
+    // Canonical: sorted by z, y, x, and two runs of a row at least one cell apart.
+    for (std::size_t n = 1; n < runs.runs().size(); ++n) {
+      const FlagRuns::Run& a = runs.runs()[n - 1];
+      const FlagRuns::Run& b = runs.runs()[n];
+      ASSERT_TRUE(a.k < b.k || (a.k == b.k && (a.j < b.j || (a.j == b.j && a.hi + 1 < b.lo))));
+    }
+  }
+}
+
+TEST(FlagRuns, GivenRunsInAnyOrderOverlappingOrAdjacent_WhenMade_ThenTheyAreTheSameAsFromTheField) {
+  std::mt19937 rng(11);
+  const Box domain{{0, 0, 0}, {15, 15, 7}};
+  FlagField f(domain);
+  std::vector<FlagRuns::Run> runs;
+  for (int n = 0; n < 200; ++n) {
+    const Box b = random_box(rng, domain, 5);
+    const Box row{{b.lo[0], b.lo[1], b.lo[2]}, {b.hi[0], b.lo[1], b.lo[2]}};
+    f.set(row);
+    runs.push_back({row.lo[0], row.hi[0], row.lo[1], row.lo[2]});
+  }
+  std::shuffle(runs.begin(), runs.end(), rng);
+  EXPECT_TRUE(FlagRuns(runs) == FlagRuns(f));
+}
+
+TEST(FlagRuns, GivenRandomFlags_WhenGrownCoarsenedOrGivenBoxes_ThenTheyMatchTheFlagField) {
+  for (unsigned seed = 1; seed <= 40; ++seed) {
+    std::mt19937 rng(seed + 300);
+    const int dims = 1 + int(seed % 3);
+    const Index n = dims == 3 ? 20 : (dims == 2 ? 40 : 100);
+    const Box domain{{-4, 0, 0}, {-4 + n - 1, dims > 1 ? n - 1 : 0, dims > 2 ? n - 1 : 0}};
+    const FlagField f = random_flags(rng, domain);
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    // Grown within a clip inside the field's box (so that the field's dilation is not cut by it).
+    const Index buffer = Index(seed % 3) + 1;
+    Box clip = domain;
+    for (int d = 0; d < dims; ++d) {
+      clip.lo[d] += Index(seed % 4);
+      clip.hi[d] -= Index(seed % 3);
+    }
+    IntVect reach;
+    for (int d = 0; d < 3; ++d) reach[d] = d < dims ? buffer : 0;
+    FlagField grown = f;
+    grown.grow(buffer, clip);
+    EXPECT_TRUE(FlagRuns(f).grown(reach, clip) == FlagRuns(grown));
+    // Coarsened by 2 or 4 in the used dimensions.
+    IntVect ratio;
+    for (int d = 0; d < 3; ++d) ratio[d] = d < dims ? (seed % 2 == 0 ? 2 : 4) : 1;
+    EXPECT_TRUE(FlagRuns(f).coarsened(ratio) == FlagRuns(f.coarsened(ratio)));
+    // Boxes added.
+    std::vector<Box> boxes;
+    FlagField with = f;
+    for (int b = 0; b < 4; ++b) {
+      boxes.push_back(random_box(rng, domain, 6));
+      with.set(boxes.back());
+    }
+    EXPECT_TRUE(FlagRuns(f).with(boxes) == FlagRuns(with));
+  }
+}
+
+TEST(FlagRuns, GivenTwoFields_WhenHeldAsRuns_ThenTheRunsAreEqualExactlyWhenTheFlaggedCellsAre) {
+  std::mt19937 rng(5);
+  const Box domain{{0, 0, 0}, {23, 23, 23}};
+  const FlagField a = random_flags(rng, domain);
+  // The same cells in a field over another box: equal.
+  const Box bound = a.bounding_box();
+  ASSERT_FALSE(bound.empty());
+  FlagField tight(bound);
+  for_each_cell(bound, [&](Index i, Index j, Index k) { tight.set(i, j, k, a.get(i, j, k)); });
+  EXPECT_TRUE(FlagRuns(a) == FlagRuns(tight));
+  // Any one cell changed: not equal.
+  std::uniform_int_distribution<Index> at(0, 23);
+  for (int n = 0; n < 50; ++n) {
+    const IntVect c{at(rng), at(rng), at(rng)};
+    FlagField b = a;
+    b.set(c, !a.get(c));
+    EXPECT_FALSE(FlagRuns(a) == FlagRuns(b)) << c;
+  }
+}
+
+TEST(Cluster, GivenRandomFlags_WhenClusteredAsRunsAndAsAField_ThenTheBoxesAreTheSame) {
+  const std::vector<Index> blockings{1, 2, 4, 8};
+  for (unsigned seed = 1; seed <= 60; ++seed) {
+    std::mt19937 rng(seed + 77);
+    const int dims = 1 + int(seed % 3);
+    const Index blocking = blockings[seed % blockings.size()];
+    const Index n = dims == 3 ? 16 + 8 * Index(seed % 3) : (dims == 2 ? 32 + 16 * Index(seed % 3) : 128);
+    const Box domain{{8, 0, 0}, {8 + n - 1, dims > 1 ? n - 1 : 0, dims > 2 ? n - 1 : 0}};
+    const Index max_size = blocking * (2 + Index((seed / 4) % 4) * 3);
+    const Index min_size = (seed % 5 == 0) ? blocking * ((max_size / blocking + 1) / 2) : Index(seed % 2) * blocking;
+    const ClusterOptions opt = options(domain, blocking, 0.7, max_size, min_size);
+    // Flags also outside the domain, which both ignore.
+    IntVect past;
+    for (int d = 0; d < 3; ++d) past[d] = d < dims ? 3 : 0;
+    const FlagField flags = random_flags(rng, domain.grown(past));
+    SCOPED_TRACE("seed " + std::to_string(seed));
+    EXPECT_EQ(cluster_flags(FlagRuns(flags), opt), cluster_flags(flags, opt));
+  }
 }
 
 // ---------------------------------------------------------------------------------------------

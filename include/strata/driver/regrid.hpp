@@ -85,11 +85,11 @@ class Regridder {
   double mean_density_ = 1.0;
   double mean_particle_density_ = 1.0;  // the particle overdensity criterion's mean (total mass / volume)
   long long regrids_ = 0;
-  // Per level k, the input of its last clustering (the grown flags and level k's boxes, which the
-  // nesting reads) and the boxes it gave: a regrid whose flags did not change reuses them.
+  // Per level k, the input of its last clustering (the grown flags, as runs, and level k's boxes,
+  // which the nesting reads) and the boxes it gave: a regrid whose flags did not change reuses them.
   struct ClusterMemo {
     bool valid = false;
-    FlagField flags;
+    FlagRuns flags;
     std::vector<Box> parent_boxes, boxes;
   };
   std::vector<ClusterMemo> cluster_memo_;

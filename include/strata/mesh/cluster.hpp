@@ -53,6 +53,45 @@ class FlagField {
   std::vector<std::uint8_t> flags_;
 };
 
+// A set of cells as runs along x: the canonical form of a flag field that touches only the flagged
+// rows. Runs are kept sorted by z, then y, then x, disjoint and not adjacent (two runs of a row
+// are at least one unflagged cell apart), so two sets are equal exactly when their runs are.
+class FlagRuns {
+ public:
+  struct Run {
+    Index lo, hi, j, k;  // the cells lo..hi of row (j, k)
+    bool operator==(const Run& o) const { return lo == o.lo && hi == o.hi && j == o.j && k == o.k; }
+  };
+
+  FlagRuns() = default;
+  // The flagged cells of `field`.
+  explicit FlagRuns(const FlagField& field);
+  // From runs in any order, overlapping or adjacent: sorted and merged into the canonical form.
+  explicit FlagRuns(std::vector<Run> runs);
+
+  const std::vector<Run>& runs() const { return runs_; }
+  bool empty() const { return runs_.empty(); }
+  Index count() const;
+  Box bounding_box() const;  // empty if none
+  bool contains(Index i, Index j, Index k) const;
+
+  // The set with every cell within reach[d] cells along each dimension d (a box around each cell)
+  // added, then only the cells inside `clip` kept: FlagField::grow with a buffer per dimension.
+  FlagRuns grown(const IntVect& reach, const Box& clip) const;
+  // The cells of the index space coarsened by `ratio` that hold a cell of the set.
+  FlagRuns coarsened(const IntVect& ratio) const;
+  // The set with the cells of `boxes` added.
+  FlagRuns with(const std::vector<Box>& boxes) const;
+  // The set as a flag field over `box` (cells outside it dropped).
+  FlagField field(const Box& box) const;
+
+  bool operator==(const FlagRuns& other) const { return runs_ == other.runs_; }
+  std::size_t bytes() const { return runs_.capacity() * sizeof(Run); }
+
+ private:
+  std::vector<Run> runs_;
+};
+
 // The blocking factor of each dimension of `domain`: 1 where the domain is one cell thick,
 // min(blocking, length) elsewhere (as tile_box). Throws std::invalid_argument unless the domain
 // is a whole number of blocks starting on a block boundary.
@@ -74,6 +113,8 @@ struct ClusterOptions {
 // coarsened by the blocking factor (one cell per block) and refines the boxes back, so snapped
 // boxes never overlap. Deterministic; sorted by lo in z, then y, then x.
 std::vector<Box> cluster_flags(const FlagField& flags, const ClusterOptions& opt);
+// The same boxes for the same flagged cells held as runs.
+std::vector<Box> cluster_flags(const FlagRuns& flags, const ClusterOptions& opt);
 
 // Proper nesting. `proposed` are the next finer level's boxes in this (the coarse) level's index
 // space; each is cut to the pieces lying at least `buffer` coarse cells inside the union of
