@@ -101,34 +101,37 @@ void fold_into_domain(const Box& b, const Box& domain, const std::array<bool, 3>
       for (const auto& x : spans[0]) out.push_back(Box{{x.first, y.first, z.first}, {x.second, y.second, z.second}});
 }
 
-// The flag field of a level over just the region its flags reach: the flagged cells (the {i, j, k}
-// triples of flagged_cells) grown by `buffer` cells within `domain`, then the `boxes` (kept cells,
-// not grown). At least one of the two is not empty.
-FlagField grown_flags(const std::vector<std::int64_t>& cells, const std::vector<Box>& boxes, Index buffer,
-                      const Geometry& geometry, const Box& domain) {
-  Box bound;
-  bool any = false;
-  auto extend = [&](const Box& b) {
-    for (int d = 0; d < 3; ++d) {
-      bound.lo[d] = any ? std::min(bound.lo[d], b.lo[d]) : b.lo[d];
-      bound.hi[d] = any ? std::max(bound.hi[d], b.hi[d]) : b.hi[d];
-    }
-    any = true;
-  };
-  for (std::size_t n = 0; n < cells.size(); n += 3)
-    extend(Box{{cells[n], cells[n + 1], cells[n + 2]}, {cells[n], cells[n + 1], cells[n + 2]}});
-  for (const Box& b : boxes) extend(b);
-  FlagField flags(intersect(bound.grown(geometry.ghosts(static_cast<int>(buffer))), domain));
-  for (std::size_t n = 0; n < cells.size(); n += 3) flags.set(cells[n], cells[n + 1], cells[n + 2]);
-  flags.grow(buffer, domain);
-  for (const Box& b : boxes) flags.set(b);
-  return flags;
+// The flags of a level as runs, touching only the flagged rows: the flagged cells (the {i, j, k}
+// triples of flagged_cells, x fastest within each patch) grown by `buffer` cells in the active
+// dimensions within `domain`, then the `boxes` (kept cells, not grown).
+FlagRuns grown_flags(const std::vector<std::int64_t>& cells, const std::vector<Box>& boxes, Index buffer,
+                     const Geometry& geometry, const Box& domain) {
+  std::vector<FlagRuns::Run> runs;
+  for (std::size_t n = 0; n < cells.size(); n += 3) {
+    const Index i = cells[n], j = cells[n + 1], k = cells[n + 2];
+    if (!runs.empty() && runs.back().j == j && runs.back().k == k && runs.back().hi + 1 == i)
+      runs.back().hi = i;
+    else
+      runs.push_back({i, i, j, k});
+  }
+  return FlagRuns(std::move(runs)).grown(geometry.ghosts(static_cast<int>(buffer)), domain).with(boxes);
 }
 
 }  // namespace
 
+void Regridder::Pass::forget(int level) {
+  const std::size_t l = static_cast<std::size_t>(level);
+  if (l < flagged.size()) flagged[l].reset();
+  if (l < keep.size()) keep[l].reset();
+}
+
 std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hooks& hooks, const Comm& comm, Timers& timers,
                                           MemoryLedger& memory) {
+  return refined_boxes(hierarchy, k, hooks, comm, timers, memory, nullptr);
+}
+
+std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hooks& hooks, const Comm& comm, Timers& timers,
+                                          MemoryLedger& memory, Pass* pass) {
   const Geometry& geometry = hierarchy.geometry();
   Level& level = hierarchy.level(k);
   std::optional<ScopedTimer> flag_timer(std::in_place, timers, "regrid_flag");
@@ -178,7 +181,20 @@ std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hoo
     }
     return comm.all_gather(mine);
   };
-  const std::vector<std::int64_t> all = flagged_cells(k);
+  // Within one regrid (pass), each level is flagged once (see Pass).
+  const bool reuse = pass && criteria_.stencil() == 0;
+  if (reuse) {
+    const std::size_t n = static_cast<std::size_t>(hierarchy.num_levels());
+    if (pass->flagged.size() < n) pass->flagged.resize(n);
+    if (pass->keep.size() < n) pass->keep.resize(n);
+  }
+  auto level_flags = [&](int j) -> std::vector<std::int64_t> {
+    if (!reuse) return flagged_cells(j);
+    std::optional<std::vector<std::int64_t>>& slot = pass->flagged[static_cast<std::size_t>(j)];
+    if (!slot) slot = flagged_cells(j);
+    return *slot;
+  };
+  const std::vector<std::int64_t> all = level_flags(k);
 
   // The keep: cells of level k that stay flagged so that the new level k+1 holds level k+2 with
   // the nesting zone, nest_buffer_ cells of level k+1 (the flux registers' and regrid's need):
@@ -204,25 +220,29 @@ std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hoo
   const bool fine_flags = k + 1 < hierarchy.num_levels() && k + 2 <= max_level_ &&
                           (s == 0 || hierarchy.properly_nested(k + 1, std::max<Index>(0, (s + r - 1) / r + 1 - s)));
   std::vector<Box> need;  // in level j's index space, inside its domain
-  for (int j = std::min(hierarchy.num_levels() - 1, max_level_ - 1); fine_flags && j > k; --j) {
+  const int top = std::min(hierarchy.num_levels() - 1, max_level_ - 1);
+  if (reuse && pass->top != top) {
+    for (auto& kept : pass->keep) kept.reset();
+    pass->top = top;
+  }
+  for (int j = top; fine_flags && j > k; --j) {
+    if (reuse && pass->keep[static_cast<std::size_t>(j)]) {
+      need = *pass->keep[static_cast<std::size_t>(j)];
+      continue;
+    }
     const Box fine_domain = hierarchy.level(j).domain();
-    const std::vector<std::int64_t> fine = flagged_cells(j);
-    if (fine.empty() && need.empty()) continue;
-    const FlagField marked = grown_flags(fine, need, flag_buffer_, geometry, fine_domain);
-    const FlagField coarse = marked.coarsened(ratio);
-    // One box per run of marked cells along x, grown by the zone, in level j-1.
+    const std::vector<std::int64_t> fine = level_flags(j);
+    if (fine.empty() && need.empty()) {
+      if (reuse) pass->keep[static_cast<std::size_t>(j)] = need;  // (empty)
+      continue;
+    }
+    const FlagRuns coarse = grown_flags(fine, need, flag_buffer_, geometry, fine_domain).coarsened(ratio);
+    // One box per run of marked cells along x (z, then y, then x), grown by the zone, in level j-1.
     need.clear();
     const Box coarse_domain = hierarchy.level(j - 1).domain();
-    const Box& cb = coarse.box();
-    for (Index kk = cb.lo[2]; kk <= cb.hi[2]; ++kk)
-      for (Index jj = cb.lo[1]; jj <= cb.hi[1]; ++jj)
-        for (Index i = cb.lo[0]; i <= cb.hi[0]; ++i) {
-          if (!coarse.get(i, jj, kk)) continue;
-          Index end = i;
-          while (end + 1 <= cb.hi[0] && coarse.get(end + 1, jj, kk)) ++end;
-          fold_into_domain(Box{{i, jj, kk}, {end, jj, kk}}.grown(reach), coarse_domain, periodic, need);
-          i = end;
-        }
+    for (const FlagRuns::Run& run : coarse.runs())
+      fold_into_domain(Box{{run.lo, run.j, run.k}, {run.hi, run.j, run.k}}.grown(reach), coarse_domain, periodic, need);
+    if (reuse) pass->keep[static_cast<std::size_t>(j)] = need;
   }
   keep.insert(keep.end(), need.begin(), need.end());
   // Without the finer levels' flags, the existing level k+2's boxes stand for them.
@@ -233,7 +253,7 @@ std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hoo
       fold_into_domain(b.coarsened(r2).grown(reach), level.domain(), periodic, keep);
   }
   if (all.empty() && keep.empty()) return {};
-  FlagField flags = grown_flags(all, keep, flag_buffer_, geometry, level.domain());
+  FlagRuns flags = grown_flags(all, keep, flag_buffer_, geometry, level.domain());
   flag_timer.reset();
 
   // The boxes are a function of the flags and of level k's boxes (the nesting) alone: when
@@ -271,8 +291,9 @@ std::vector<Box> Regridder::refined_boxes(Hierarchy& hierarchy, int k, const Hoo
 bool Regridder::regrid(Hierarchy& hierarchy, int base, const Hooks& hooks, const Comm& comm, Timers& timers,
                        MemoryLedger& memory) {
   bool changed = false;
+  Pass pass;
   for (int k = base; k < max_level_ && k < hierarchy.num_levels(); ++k) {
-    std::vector<Box> boxes = refined_boxes(hierarchy, k, hooks, comm, timers, memory);
+    std::vector<Box> boxes = refined_boxes(hierarchy, k, hooks, comm, timers, memory, &pass);
     if (boxes.empty()) {
       if (k + 1 < hierarchy.num_levels()) {
         hierarchy.truncate(k + 1);
@@ -288,6 +309,7 @@ bool Regridder::regrid(Hierarchy& hierarchy, int base, const Hooks& hooks, const
       ScopedTimer rebuild(timers, "regrid_rebuild");
       hierarchy.regrid(k + 1, std::move(boxes), coarse);
     }
+    pass.forget(k + 1);
     if (added && hooks.level_added) hooks.level_added(k + 1);
     changed = true;
   }
