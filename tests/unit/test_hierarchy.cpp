@@ -823,12 +823,23 @@ TEST(Hierarchy, GivenAFinerLevel_WhenTheOldStateIsSaved_ThenItHoldsWhatTheFinerF
   // WHEN it is released: THEN it is gone, and a fill between the times refuses to run
   h->release_old_state(0);
   EXPECT_FALSE(h->has_old_state(0));
-  EXPECT_THROW(h->fill_ghosts(1, 0.5), std::logic_error);
+  // (On several ranks only the ranks whose patches take part in the fill refuse it; the refusal comes
+  // before any message, so every rank returns and the check is whether some rank refused.)
+  const auto refused = [&] {
+    bool threw = false;
+    try {
+      h->fill_ghosts(1, 0.5);
+    } catch (const std::logic_error&) {
+      threw = true;
+    }
+    return comm.any(threw);
+  };
+  EXPECT_TRUE(refused());
   // WHEN it was saved for another level 1: THEN the fill between the times refuses it too
   h->save_old_state(0);
   const IntVect r = h->refinement_ratio();
   h->set_level(1, h->make_level(1, {make_box(3, {14, 21}, {14, 21}, {14, 21}).refined(r)}));
-  EXPECT_THROW(h->fill_ghosts(1, 0.5), std::logic_error);
+  EXPECT_TRUE(refused());
 }
 
 TEST(Hierarchy, GivenLinearFineData_WhenRestrictedToTheParent_ThenCoveredParentCellsHoldTheAverages) {
